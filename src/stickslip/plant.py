@@ -1,0 +1,277 @@
+"""The robot's dynamics: one compiled step of plant.md §1.3–1.5, and the loops built on it.
+
+Datasheet
+---------
+State vector ``s`` (float64, length :data:`N_STATE`):
+
+=====  ========  ======  ==============================================================
+index  name      unit    meaning
+=====  ========  ======  ==============================================================
+0      X         m       world position of the centre of mass
+1      Y         m       world position of the centre of mass
+2      phi       rad     yaw φ
+3      Xdot      m/s     world velocity
+4      Ydot      m/s     world velocity
+5      phidot    rad/s   yaw rate
+6      theta_e   rad     angle of motor e's eccentric (0 = mass at the top)
+7      theta_d   rad     angle of motor d's eccentric
+8–13   s_a…s_c   m       tangential deflection of legs a, b, c (world x, y pairs)
+=====  ========  ======  ==============================================================
+
+Inputs: motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.actuator`).
+Outputs: x = X cos φ + Y sin φ (eq 21) and φ; also the normal forces N_a, N_b, N_c [N].
+
+Equations: rigid body eqs 17–19 with the friction forces of the legs in the body frame; quasi-static normal
+forces (§1.4) from the previous step's friction; Coulomb friction with elastic legs (§1.5). Integrator: fixed-step
+semi-implicit Euler (§4): velocities from forces, then positions and motor angles from the new velocities, then
+the friction update.
+
+The step is written once, :func:`step`; the batch loops below call it, and ``step.py_func`` is the same
+equations run by the Python interpreter (used by the benchmark).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, prange
+from numpy.typing import NDArray
+
+from .params import RobotParams
+
+__all__ = [
+    "N_STATE",
+    "N_AUX",
+    "N_RECORD",
+    "pack_params",
+    "initial_state",
+    "step",
+    "advance",
+    "integrate",
+    "steady_rates_batch",
+]
+
+N_STATE = 14
+"""Length of the state vector (see the module datasheet)."""
+N_AUX = 5
+"""Length of the auxiliary output of :func:`step`: N_a, N_b, N_c [N], body-frame friction F_fx, F_fy [N]."""
+
+# Indices into the packed parameter vector.
+_M, _I, _D1, _H, _L, _MRE, _MRD, _MU, _K, _G = range(10)
+_LEGX = 10  # x_a, x_b, x_c at 10..12
+_LEGY = 13  # y_a, y_b, y_c at 13..15
+N_PARAMS = 16
+
+_SQRT3 = math.sqrt(3.0)
+
+
+def pack_params(params: RobotParams) -> NDArray[np.float64]:
+    """Pack ``params`` into the flat float64 vector the compiled loops read."""
+    legs = params.leg_positions
+    return np.array(
+        [
+            params.M,
+            params.I,
+            params.d1,
+            params.h,
+            params.l,
+            params.m_e * params.r_e,
+            params.m_d * params.r_d,
+            params.mu,
+            params.k,
+            params.g,
+            legs[0][0],
+            legs[1][0],
+            legs[2][0],
+            legs[0][1],
+            legs[1][1],
+            legs[2][1],
+        ],
+        dtype=np.float64,
+    )
+
+
+def initial_state(phases: tuple[float, float] = (0.0, 0.0)) -> NDArray[np.float64]:
+    """Zero state (at rest, legs relaxed) with motor angles θ_e, θ_d = ``phases`` [rad]."""
+    s = np.zeros(N_STATE)
+    s[6], s[7] = phases
+    return s
+
+
+@njit(cache=True)
+def normal_forces(p, fze, fzd, ffx, ffy, aux):  # type: ignore[no-untyped-def]
+    """Quasi-static normal forces (plant.md §1.4) into ``aux[0:3]``, clipped at zero (no adhesion).
+
+    ``fze``, ``fzd``: upward motor forces [N]; ``ffx``, ``ffy``: body-frame friction totals [N].
+    """
+    w = p[_M] * p[_G] - fze - fzd
+    nb = w / 3.0 + (2.0 * p[_H] / (_SQRT3 * p[_L])) * ffx
+    sum_ac = w - nb
+    diff_ac = (2.0 / p[_L]) * (p[_D1] * (fze - fzd) - p[_H] * ffy)
+    na = 0.5 * (sum_ac + diff_ac)
+    nc = 0.5 * (sum_ac - diff_ac)
+    aux[0] = na if na > 0.0 else 0.0
+    aux[1] = nb if nb > 0.0 else 0.0
+    aux[2] = nc if nc > 0.0 else 0.0
+    aux[3] = ffx
+    aux[4] = ffy
+
+
+@njit(cache=True)
+def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
+    """Advance state ``s`` in place by one step ``dt`` [s] at motor speeds ``w_e``, ``w_d`` [rad/s].
+
+    ``p`` is :func:`pack_params`'s vector; ``aux`` (length :data:`N_AUX`) receives the normal forces used for
+    this step's friction update and the body-frame friction totals. No allocation.
+    """
+    phi = s[2]
+    # Actuator forces in the body frame (plant.md §1.2).
+    fe = p[_MRE] * w_e * w_e
+    fd = p[_MRD] * w_d * w_d
+    sin_e = math.sin(s[6])
+    sin_d = math.sin(s[7])
+    fx_act = -fe * sin_e + fd * sin_d
+    fze = fe * math.cos(s[6])
+    fzd = fd * math.cos(s[7])
+    tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
+
+    # Leg forces f_i = -k s_i (world), rotated into the body frame.
+    c = math.cos(phi)
+    sn = math.sin(phi)
+    k = p[_K]
+    ffx = 0.0
+    ffy = 0.0
+    tau_f = 0.0
+    for i in range(3):
+        fwx = -k * s[8 + 2 * i]
+        fwy = -k * s[9 + 2 * i]
+        fbx = c * fwx + sn * fwy
+        fby = -sn * fwx + c * fwy
+        ffx += fbx
+        ffy += fby
+        tau_f += p[_LEGX + i] * fby - p[_LEGY + i] * fbx
+
+    # Eqs 17-19, then semi-implicit Euler: velocities first, positions from the new velocities.
+    fbx_total = fx_act + ffx
+    s[3] += (fbx_total * c - ffy * sn) / p[_M] * dt
+    s[4] += (fbx_total * sn + ffy * c) / p[_M] * dt
+    s[5] += (tau_f + tau_act) / p[_I] * dt
+    s[0] += s[3] * dt
+    s[1] += s[4] * dt
+    s[2] += s[5] * dt
+    s[6] += w_e * dt
+    s[7] += w_d * dt
+
+    # Friction update (plant.md §1.5) with N from this step's (the previous) friction totals (§1.4).
+    normal_forces(p, fze, fzd, ffx, ffy, aux)
+    c = math.cos(s[2])
+    sn = math.sin(s[2])
+    mu = p[_MU]
+    for i in range(3):
+        rho_x = c * p[_LEGX + i] - sn * p[_LEGY + i]
+        rho_y = sn * p[_LEGX + i] + c * p[_LEGY + i]
+        sx = s[8 + 2 * i] + (s[3] - s[5] * rho_y) * dt
+        sy = s[9 + 2 * i] + (s[4] + s[5] * rho_x) * dt
+        limit = mu * aux[i]
+        spring = k * math.sqrt(sx * sx + sy * sy)
+        if spring > limit:  # slip: project back onto the friction cone
+            scale = limit / spring
+            sx *= scale
+            sy *= scale
+        s[8 + 2 * i] = sx
+        s[9 + 2 * i] = sy
+
+
+@njit(cache=True)
+def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
+    """Advance ``s`` in place by ``n_steps`` steps at constant motor speeds; returns the mean of x (eq 21) [m].
+
+    The mean is over the post-step states of the interval, the sampled-data measurement a controller sees.
+    """
+    acc = 0.0
+    for _ in range(n_steps):
+        step(s, p, w_e, w_d, dt, aux)
+        acc += s[0] * math.cos(s[2]) + s[1] * math.sin(s[2])
+    return acc / n_steps if n_steps > 0 else s[0] * math.cos(s[2]) + s[1] * math.sin(s[2])
+
+
+@njit(cache=True)
+def _record(s, aux, w_e, w_d, row, out):  # type: ignore[no-untyped-def]
+    for j in range(8):
+        out[row, j] = s[j]
+    for j in range(N_AUX):
+        out[row, 8 + j] = aux[j]
+    out[row, 13] = w_e
+    out[row, 14] = w_d
+
+
+N_RECORD = 15
+"""Columns of :func:`integrate`'s record: state 0–7, aux 0–4, ω_e, ω_d."""
+
+
+@njit(cache=True)
+def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  # type: ignore[no-untyped-def]
+    """Run ``n_steps`` steps from ``s`` (in place) with sample-and-hold motor speeds.
+
+    ``omegas`` is (n_samples, 2) [rad/s]; sample j is held for ``steps_per_sample`` steps and the last one
+    after the end. Row r of ``out`` ((n_steps // record_every + 1, :data:`N_RECORD`)) is the state after
+    r·record_every steps; row 0 is the initial state with its rest normal forces.
+    """
+    aux = np.zeros(N_AUX)
+    n_samples = omegas.shape[0]
+    # Initial normal forces include the motors' vertical forces at t = 0.
+    w_e = omegas[0, 0]
+    w_d = omegas[0, 1]
+    fze = p[_MRE] * w_e * w_e * math.cos(s[6])
+    fzd = p[_MRD] * w_d * w_d * math.cos(s[7])
+    normal_forces(p, fze, fzd, 0.0, 0.0, aux)
+    _record(s, aux, w_e, w_d, 0, out)
+    row = 1
+    for n in range(n_steps):
+        j = n // steps_per_sample
+        if j >= n_samples:
+            j = n_samples - 1
+        w_e = omegas[j, 0]
+        w_d = omegas[j, 1]
+        step(s, p, w_e, w_d, dt, aux)
+        if (n + 1) % record_every == 0:
+            _record(s, aux, w_e, w_d, row, out)
+            row += 1
+
+
+@njit(cache=True, parallel=True)
+def steady_rates_batch(p, omegas, phases, t_settle, t_measure, dt, out):  # type: ignore[no-untyped-def]
+    """Steady body-frame rates for many constant motor-speed pairs, in parallel over cases.
+
+    ``omegas``: (n, 2) [rad/s]; each case starts at rest with motor angles ``phases`` (2,), settles for
+    ``t_settle`` [s], then averages over ``t_measure`` [s] with a Hann window (which suppresses the motor ripple):
+    ``out[i] = (forward speed [m/s], lateral speed [m/s], yaw rate [rad/s])`` in the body frame.
+    """
+    n_settle = int(round(t_settle / dt))
+    n_measure = int(round(t_measure / dt))
+    for i in prange(omegas.shape[0]):
+        s = np.zeros(N_STATE)
+        s[6] = phases[0]
+        s[7] = phases[1]
+        aux = np.zeros(N_AUX)
+        w_e = omegas[i, 0]
+        w_d = omegas[i, 1]
+        for _ in range(n_settle):
+            step(s, p, w_e, w_d, dt, aux)
+        wsum = 0.0
+        u_acc = 0.0
+        v_acc = 0.0
+        r_acc = 0.0
+        for n in range(n_measure):
+            step(s, p, w_e, w_d, dt, aux)
+            w = 1.0 - math.cos(2.0 * math.pi * (n + 0.5) / n_measure)
+            c = math.cos(s[2])
+            sn = math.sin(s[2])
+            u_acc += w * (s[3] * c + s[4] * sn)
+            v_acc += w * (-s[3] * sn + s[4] * c)
+            r_acc += w * s[5]
+            wsum += w
+        out[i, 0] = u_acc / wsum
+        out[i, 1] = v_acc / wsum
+        out[i, 2] = r_acc / wsum

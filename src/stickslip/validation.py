@@ -1,0 +1,68 @@
+"""Input checks shared by every public entry point.
+
+Each check raises :class:`ParameterError` naming the parameter, the offending value and the allowed range, so
+that bad input is rejected before any simulation work starts.
+"""
+
+from __future__ import annotations
+
+import math
+from numbers import Real
+
+__all__ = ["ParameterError", "check_real", "check_int"]
+
+
+class ParameterError(ValueError):
+    """A parameter is outside its allowed range (the message names parameter, value and range)."""
+
+
+def _range_text(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
+    parts = []
+    if low is not None:
+        parts.append(f"{'>' if low_open else '>='} {low:g}")
+    if high is not None:
+        parts.append(f"{'<' if high_open else '<='} {high:g}")
+    return "a finite number" + (" " + " and ".join(parts) if parts else "")
+
+
+def check_real(
+    name: str,
+    value: object,
+    *,
+    low: float | None = None,
+    high: float | None = None,
+    low_open: bool = False,
+    high_open: bool = False,
+) -> float:
+    """Return ``value`` as a float, or raise :class:`ParameterError` if it is not a finite number in range.
+
+    ``low``/``high`` are inclusive bounds unless ``low_open``/``high_open`` make them strict.
+    """
+    allowed = _range_text(low, high, low_open, high_open)
+    if isinstance(value, bool) or not isinstance(value, Real):
+        raise ParameterError(f"{name} = {value!r} is not a number; allowed: {allowed}")
+    v = float(value)
+    ok = math.isfinite(v)
+    if ok and low is not None:
+        ok = v > low if low_open else v >= low
+    if ok and high is not None:
+        ok = v < high if high_open else v <= high
+    if not ok:
+        raise ParameterError(f"{name} = {v!r} is out of range; allowed: {allowed}")
+    return v
+
+
+def check_int(name: str, value: object, *, low: int | None = None, high: int | None = None) -> int:
+    """Return ``value`` as an int, or raise :class:`ParameterError` if it is not an integer in [low, high]."""
+    parts = []
+    if low is not None:
+        parts.append(f">= {low}")
+    if high is not None:
+        parts.append(f"<= {high}")
+    allowed = "an integer" + (" " + " and ".join(parts) if parts else "")
+    if isinstance(value, bool) or not hasattr(value, "__index__"):
+        raise ParameterError(f"{name} = {value!r} is not an integer; allowed: {allowed}")
+    v = int(value)  # type: ignore[call-overload]
+    if (low is not None and v < low) or (high is not None and v > high):
+        raise ParameterError(f"{name} = {v!r} is out of range; allowed: {allowed}")
+    return v
