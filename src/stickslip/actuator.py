@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["motor_speed", "V_DEAD_ZONE", "V_FIT_MAX", "eccentric_force"]
+__all__ = ["V_DEAD_ZONE", "V_FIT_MAX", "eccentric_force", "motor_speed"]
 
 V_DEAD_ZONE = 0.2
 """Below this |V| [V] the motor does not turn (eq 20)."""

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 from .results import SimulationResult
 from .validation import ParameterError
 
-__all__ = ["SteadyRates", "steady_rates", "ripple", "period_average"]
+__all__ = ["SteadyRates", "period_average", "ripple", "steady_rates"]
 
 
 @dataclass(frozen=True)

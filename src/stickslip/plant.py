@@ -41,15 +41,15 @@ from numpy.typing import NDArray
 from .params import RobotParams
 
 __all__ = [
-    "N_STATE",
     "N_AUX",
     "N_RECORD",
-    "pack_params",
-    "initial_state",
-    "step",
+    "N_STATE",
     "advance",
+    "initial_state",
     "integrate",
+    "pack_params",
     "steady_rates_batch",
+    "step",
 ]
 
 N_STATE = 14
@@ -132,8 +132,6 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     sin_e = math.sin(s[6])
     sin_d = math.sin(s[7])
     fx_act = -fe * sin_e + fd * sin_d
-    fze = fe * math.cos(s[6])
-    fzd = fd * math.cos(s[7])
     tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
 
     # Leg forces f_i = -k s_i (world), rotated into the body frame.
@@ -163,8 +161,11 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     s[6] += w_e * dt
     s[7] += w_d * dt
 
-    # Friction update (plant.md §1.5) with N from this step's (the previous) friction totals (§1.4).
-    normal_forces(p, fze, fzd, ffx, ffy, aux)
+    # Friction update (plant.md §1.5) at the new time: N (§1.4) from the motors' vertical forces at the new
+    # angles and the friction totals of the step just taken (the "previous step's friction"). Evaluating the
+    # vertical forces at the new angles keeps the scheme consistent: the speed at 3 V then changes by < 0.01 %
+    # from dt = 2e-5 to 2.5e-6 s (plant.md T12), against 1.3 % with the old angles.
+    normal_forces(p, fe * math.cos(s[6]), fd * math.cos(s[7]), ffx, ffy, aux)
     c = math.cos(s[2])
     sn = math.sin(s[2])
     mu = p[_MU]

@@ -14,7 +14,7 @@ from .params import RobotParams
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
 
-__all__ = ["SimulationResult", "VARIABLES"]
+__all__ = ["VARIABLES", "SimulationResult"]
 
 # name -> (unit, description); the order is the order of the NetCDF variables.
 VARIABLES: dict[str, tuple[str, str]] = {

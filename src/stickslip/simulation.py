@@ -14,7 +14,7 @@ from .params import RobotParams
 from .results import SimulationResult
 from .validation import ParameterError, check_int, check_real
 
-__all__ = ["simulate", "DEFAULT_DT", "DEFAULT_RECORD_INTERVAL"]
+__all__ = ["DEFAULT_DT", "DEFAULT_RECORD_INTERVAL", "simulate"]
 
 DEFAULT_DT = 1e-5
 """Default plant step [s] (plant.md §4)."""
@@ -44,7 +44,7 @@ def _input_table(name: str, value: object) -> NDArray[np.float64]:
     bad = ~np.isfinite(table)
     if bad.any():
         row, col = np.argwhere(bad)[0]
-        raise ParameterError(f"{name}[{row}, {'ed'[col]}] = {table[row, col]!r}; allowed: a finite number")
+        raise ParameterError(f"{name}[{row}, {'ed'[col]}] = {float(table[row, col])!r}; allowed: a finite number")
     return np.ascontiguousarray(table)
 
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from numbers import Real
 
-__all__ = ["ParameterError", "check_real", "check_int"]
+__all__ = ["ParameterError", "check_int", "check_real"]
 
 
 class ParameterError(ValueError):
