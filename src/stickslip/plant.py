@@ -246,12 +246,12 @@ def steady_rates_batch(p, omegas, phases, t_settle, t_measure, dt, out):  # type
     """Steady body-frame rates for many constant motor-speed pairs, in parallel over cases.
 
     ``omegas``: (n, 2) [rad/s]; each case starts at rest with motor angles ``phases`` (2,), settles for
-    ``t_settle`` [s], then averages over ``t_measure`` [s] with a Hann window (which suppresses the motor ripple):
-    ``out[i] = (forward speed [m/s], lateral speed [m/s], yaw rate [rad/s])`` in the body frame.
+    ``t_settle`` [s], then averages over ``t_measure[i]`` [s] with a Hann window (which suppresses the motor
+    ripple): ``out[i] = (forward speed [m/s], lateral speed [m/s], yaw rate [rad/s])`` in the body frame.
     """
     n_settle = int(round(t_settle / dt))
-    n_measure = int(round(t_measure / dt))
     for i in prange(omegas.shape[0]):
+        n_measure = int(round(t_measure[i] / dt))
         s = np.zeros(N_STATE)
         s[6] = phases[0]
         s[7] = phases[1]
