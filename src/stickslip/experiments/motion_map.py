@@ -22,7 +22,7 @@ __all__ = ["motion_map"]
 
 
 def measuring_windows(omegas: np.ndarray, t_measure: float, t_max: float) -> np.ndarray:
-    """Averaging window [s] per case: ``t_measure``, or a whole number (≥ 2) of beat periods, capped at ``t_max``."""
+    """Averaging window [s] per case: ``t_measure``, or whole beat periods (≥ 2), capped at ``t_max``."""
     a = np.abs(omegas)
     dw = np.abs(a[:, 0] - a[:, 1])
     beating = (dw > 1e-9) & (a.min(axis=1) > 0.0)
