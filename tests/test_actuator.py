@@ -60,7 +60,8 @@ def test_held_above_fit_range(v):
 
 @given(st.floats(min_value=0.2, max_value=3.0), st.floats(min_value=0.0, max_value=2.8))
 def test_monotone_on_fit_range(v, dv):
-    assert motor_speed(min(v + dv, 3.0)) >= motor_speed(v)
+    # p is nearly flat at 3 V (dp/dV = 2.0 rad/s/V); allow floating-point rounding of the polynomial only.
+    assert motor_speed(min(v + dv, 3.0)) >= motor_speed(v) - 1e-9
 
 
 @given(st.lists(volts, min_size=1, max_size=20))
