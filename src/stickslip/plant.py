@@ -16,6 +16,8 @@ index  name      unit    meaning
 6      theta_e   rad     angle of motor e's eccentric (0 = mass at the top)
 7      theta_d   rad     angle of motor d's eccentric
 8–13   s_a…s_c   m       tangential deflection of legs a, b, c (world x, y pairs)
+14     cos_phi   –       cos φ, derived: kept equal to cos(s[2]) by every step (saves trig)
+15     sin_phi   –       sin φ, derived: kept equal to sin(s[2])
 =====  ========  ======  ==============================================================
 
 Inputs: motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.actuator`).
@@ -45,6 +47,7 @@ __all__ = [
     "N_RECORD",
     "N_STATE",
     "advance",
+    "complete_state",
     "initial_state",
     "integrate",
     "pack_params",
@@ -52,7 +55,7 @@ __all__ = [
     "step",
 ]
 
-N_STATE = 14
+N_STATE = 16
 """Length of the state vector (see the module datasheet)."""
 N_AUX = 5
 """Length of the auxiliary output of :func:`step`: N_a, N_b, N_c [N], body-frame friction F_fx, F_fy [N]."""
@@ -61,7 +64,8 @@ N_AUX = 5
 _M, _I, _D1, _H, _L, _MRE, _MRD, _MU, _K, _G = range(10)
 _LEGX = 10  # x_a, x_b, x_c at 10..12
 _LEGY = 13  # y_a, y_b, y_c at 13..15
-N_PARAMS = 16
+_INV_M, _INV_I, _NB_COEF, _DIFF_COEF = range(16, 20)  # 1/M, 1/I, 2h/(√3 l), 2/l (precomputed)
+N_PARAMS = 20
 
 _SQRT3 = math.sqrt(3.0)
 
@@ -87,6 +91,10 @@ def pack_params(params: RobotParams) -> NDArray[np.float64]:
             legs[0][1],
             legs[1][1],
             legs[2][1],
+            1.0 / params.M,
+            1.0 / params.I,
+            2.0 * params.h / (_SQRT3 * params.l),
+            2.0 / params.l,
         ],
         dtype=np.float64,
     )
@@ -96,6 +104,16 @@ def initial_state(phases: tuple[float, float] = (0.0, 0.0)) -> NDArray[np.float6
     """Zero state (at rest, legs relaxed) with motor angles θ_e, θ_d = ``phases`` [rad]."""
     s = np.zeros(N_STATE)
     s[6], s[7] = phases
+    s[14] = 1.0
+    return s
+
+
+def complete_state(state: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Copy of a state vector (the first 14 entries, or all 16) with the derived cos φ, sin φ recomputed."""
+    s = np.zeros(N_STATE)
+    s[:14] = np.asarray(state, dtype=np.float64)[:14]
+    s[14] = math.cos(s[2])
+    s[15] = math.sin(s[2])
     return s
 
 
@@ -106,9 +124,9 @@ def normal_forces(p, fze, fzd, ffx, ffy, aux):  # type: ignore[no-untyped-def]
     ``fze``, ``fzd``: upward motor forces [N]; ``ffx``, ``ffy``: body-frame friction totals [N].
     """
     w = p[_M] * p[_G] - fze - fzd
-    nb = w / 3.0 + (2.0 * p[_H] / (_SQRT3 * p[_L])) * ffx
+    nb = w * (1.0 / 3.0) + p[_NB_COEF] * ffx
     sum_ac = w - nb
-    diff_ac = (2.0 / p[_L]) * (p[_D1] * (fze - fzd) - p[_H] * ffy)
+    diff_ac = p[_DIFF_COEF] * (p[_D1] * (fze - fzd) - p[_H] * ffy)
     na = 0.5 * (sum_ac + diff_ac)
     nc = 0.5 * (sum_ac - diff_ac)
     aux[0] = na if na > 0.0 else 0.0
@@ -125,7 +143,6 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     ``p`` is :func:`pack_params`'s vector; ``aux`` (length :data:`N_AUX`) receives the normal forces used for
     this step's friction update and the body-frame friction totals. No allocation.
     """
-    phi = s[2]
     # Actuator forces in the body frame (plant.md §1.2).
     fe = p[_MRE] * w_e * w_e
     fd = p[_MRD] * w_d * w_d
@@ -135,8 +152,8 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
 
     # Leg forces f_i = -k s_i (world), rotated into the body frame.
-    c = math.cos(phi)
-    sn = math.sin(phi)
+    c = s[14]
+    sn = s[15]
     k = p[_K]
     ffx = 0.0
     ffy = 0.0
@@ -152,9 +169,9 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
 
     # Eqs 17-19, then semi-implicit Euler: velocities first, positions from the new velocities.
     fbx_total = fx_act + ffx
-    s[3] += (fbx_total * c - ffy * sn) / p[_M] * dt
-    s[4] += (fbx_total * sn + ffy * c) / p[_M] * dt
-    s[5] += (tau_f + tau_act) / p[_I] * dt
+    s[3] += (fbx_total * c - ffy * sn) * p[_INV_M] * dt
+    s[4] += (fbx_total * sn + ffy * c) * p[_INV_M] * dt
+    s[5] += (tau_f + tau_act) * p[_INV_I] * dt
     s[0] += s[3] * dt
     s[1] += s[4] * dt
     s[2] += s[5] * dt
@@ -168,6 +185,8 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     normal_forces(p, fe * math.cos(s[6]), fd * math.cos(s[7]), ffx, ffy, aux)
     c = math.cos(s[2])
     sn = math.sin(s[2])
+    s[14] = c
+    s[15] = sn
     mu = p[_MU]
     for i in range(3):
         rho_x = c * p[_LEGX + i] - sn * p[_LEGY + i]
@@ -193,8 +212,8 @@ def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
     acc = 0.0
     for _ in range(n_steps):
         step(s, p, w_e, w_d, dt, aux)
-        acc += s[0] * math.cos(s[2]) + s[1] * math.sin(s[2])
-    return acc / n_steps if n_steps > 0 else s[0] * math.cos(s[2]) + s[1] * math.sin(s[2])
+        acc += s[0] * s[14] + s[1] * s[15]
+    return acc / n_steps if n_steps > 0 else s[0] * s[14] + s[1] * s[15]
 
 
 @njit(cache=True)
@@ -255,6 +274,7 @@ def steady_rates_batch(p, omegas, phases, t_settle, t_measure, dt, out):  # type
         s = np.zeros(N_STATE)
         s[6] = phases[0]
         s[7] = phases[1]
+        s[14] = 1.0
         aux = np.zeros(N_AUX)
         w_e = omegas[i, 0]
         w_d = omegas[i, 1]
@@ -267,8 +287,8 @@ def steady_rates_batch(p, omegas, phases, t_settle, t_measure, dt, out):  # type
         for n in range(n_measure):
             step(s, p, w_e, w_d, dt, aux)
             w = 1.0 - math.cos(2.0 * math.pi * (n + 0.5) / n_measure)
-            c = math.cos(s[2])
-            sn = math.sin(s[2])
+            c = s[14]
+            sn = s[15]
             u_acc += w * (s[3] * c + s[4] * sn)
             v_acc += w * (-s[3] * sn + s[4] * c)
             r_acc += w * s[5]

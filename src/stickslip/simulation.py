@@ -122,8 +122,11 @@ def simulate(
         s = plant.initial_state((phase_e, phase_d))
     else:
         s = np.array(state, dtype=np.float64)
-        if s.shape != (plant.N_STATE,) or not np.all(np.isfinite(s)):
-            raise ParameterError(f"state must be {plant.N_STATE} finite numbers (a result's final_state)")
+        if s.shape not in ((14,), (plant.N_STATE,)) or not np.all(np.isfinite(s)):
+            raise ParameterError(
+                f"state must be 14 or {plant.N_STATE} finite numbers (a result's final_state); got shape {s.shape}"
+            )
+        s = plant.complete_state(s)
 
     n_rec = n_steps // record_every + 1
     out = np.empty((n_rec, plant.N_RECORD))
