@@ -95,3 +95,101 @@ def motion_map(ds: xr.Dataset) -> Figure:
     title = "Motion map: long-run mean rates" + (f", μ = {mu:g}" if mu is not None else "")
     fig.suptitle(f"{title}\n(off the diagonals the motors beat through every relative phase)", fontsize="medium")
     return fig
+
+
+_STYLE = {"neural": {"color": "C0", "ls": "-"}, "fixed": {"color": "C3", "ls": "--"}}
+
+
+def _style(name: str) -> dict[str, str]:
+    return _STYLE.get(name, {"color": "C2", "ls": ":"})
+
+
+def _mark_change(axes: np.ndarray, t_change: float | None) -> None:
+    if t_change is not None:
+        for ax in np.ravel(axes):
+            ax.axvline(t_change, color="0.5", lw=0.8, ls=":")
+
+
+def closed_loop_tracking(results: dict, title: str, t_change: float | None = None) -> Figure:
+    """x, its error, Y, φ and its error against time for each controller (paper Figs 12–19)."""
+    fig = Figure(figsize=(8.0, 10.0), layout="constrained")
+    axes = fig.subplots(5, 1, sharex=True)
+    first = True
+    for name, r in results.items():
+        st = _style(name)
+        if first:
+            axes[0].plot(r.t, r.x_d * 1e3, color="k", lw=0.8, label="x_d")
+            axes[3].plot(r.t, r.phi_d, color="k", lw=0.8, label="φ_d")
+            first = False
+        axes[0].plot(r.t, r.x * 1e3, lw=1.2, label=f"x ({name})", **st)
+        axes[1].plot(r.t, r.e_t * 1e3, lw=1.0, label=name, **st)
+        axes[2].plot(r.t, r.Y * 1e3, lw=1.0, label=name, **st)
+        axes[3].plot(r.t, r.phi, lw=1.2, label=f"φ ({name})", **st)
+        axes[4].plot(r.t, r.e_r, lw=1.0, label=name, **st)
+    labels = ["x [mm] (filtered)", "e_t = x_d − x [mm]", "Y [mm]", "φ [rad] (filtered)", "e_r = φ_d − φ [rad]"]
+    for ax, label in zip(axes, labels, strict=True):
+        ax.set_ylabel(label)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize="x-small")
+    axes[-1].set_xlabel("t [s]")
+    _mark_change(axes, t_change)
+    fig.suptitle(title, fontsize="medium")
+    return fig
+
+
+def closed_loop_gains(results: dict, title: str) -> Figure:
+    """Kp, Ki, Kd of both loops against time, for each controller."""
+    fig = Figure(figsize=(10.0, 7.0), layout="constrained")
+    axes = fig.subplots(3, 2, sharex=True)
+    units = {"t": ("V/m", "V/(m s)", "V s/m"), "r": ("V/rad", "V/(rad s)", "V s/rad")}
+    for col, (loop, label) in enumerate((("t", "translation"), ("r", "rotation"))):
+        for row, gain in enumerate(("Kp", "Ki", "Kd")):
+            ax = axes[row, col]
+            for name, r in results.items():
+                ax.plot(r.t, r[f"{gain}_{loop}"], lw=1.0, label=name, **_style(name))
+            ax.set_ylabel(f"{gain} [{units[loop][row]}]")
+            ax.grid(True, alpha=0.3)
+        axes[0, col].set_title(f"{label} loop")
+        axes[-1, col].set_xlabel("t [s]")
+    axes[0, 0].legend(fontsize="x-small")
+    fig.suptitle(f"{title}\nPID gains", fontsize="medium")
+    return fig
+
+
+def closed_loop_identifier(results: dict, title: str) -> Figure:
+    """Identifier Jacobians J_m and one-step prediction errors of both loops."""
+    fig = Figure(figsize=(10.0, 6.0), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    for col, (loop, y, unit, scale) in enumerate((("t", "x", "m", 1e6), ("r", "phi", "rad", 1e3))):
+        for name, r in results.items():
+            st = _style(name)
+            axes[0, col].plot(r.t, r[f"J_{loop}"], lw=1.0, label=name, **st)
+            pred_err = np.full(r.n, np.nan)
+            pred_err[1:] = (r[y][1:] - r[f"y_hat_{loop}"][:-1]) * scale
+            axes[1, col].plot(r.t, pred_err, lw=0.8, label=name, **st)
+        axes[0, col].set_ylabel(f"J_m = ∂ŷ/∂u [{unit}/V]")
+        pre = "µ" if scale == 1e6 else "m"
+        axes[1, col].set_ylabel(f"y − ŷ (one step) [{pre}{unit}]")
+        axes[0, col].set_title("translation identifier" if loop == "t" else "rotation identifier")
+        axes[1, col].set_xlabel("t [s]")
+        for ax in axes[:, col]:
+            ax.grid(True, alpha=0.3)
+    axes[0, 0].legend(fontsize="x-small")
+    fig.suptitle(f"{title}\nneural identifiers", fontsize="medium")
+    return fig
+
+
+def closed_loop_voltages(results: dict, title: str) -> Figure:
+    """Controller outputs u_t, u_r and motor voltages V_e, V_d against time."""
+    fig = Figure(figsize=(8.0, 7.0), layout="constrained")
+    axes = fig.subplots(4, 1, sharex=True)
+    for name, r in results.items():
+        for ax, sig in zip(axes, ("u_t", "u_r", "V_e", "V_d"), strict=True):
+            ax.plot(r.t, r[sig], lw=0.8, label=name, **_style(name))
+    for ax, sig in zip(axes, ("u_t", "u_r", "V_e", "V_d"), strict=True):
+        ax.set_ylabel(f"{sig} [V]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize="x-small")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{title}\ncontroller outputs and motor voltages", fontsize="medium")
+    return fig

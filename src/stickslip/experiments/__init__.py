@@ -115,4 +115,4 @@ def get(name: str) -> Experiment:
 
 
 # Importing the modules registers their experiments, in this order.
-from . import sweeps, motion_map  # noqa: E402, F401, I001
+from . import sweeps, motion_map, control  # noqa: E402, F401, I001

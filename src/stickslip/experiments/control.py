@@ -1,0 +1,363 @@
+"""Closed-loop scenarios of the paper's §4 (Figs 12–19) and beyond: neural self-tuning PID against a tuned PID.
+
+Every scenario runs twice from rest, with the neural controllers (and identifiers) and with fixed-gain PIDs
+whose gains were tuned offline on the scenario's own nominal cost (:mod:`stickslip.tuning`), and writes
+``metrics.json`` shaped ``{controller: {loop: {metric: value}}}``, the two logs as NetCDF, and figures.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import plots
+from ..closed_loop import ClosedLoopResult, LoopSettings, run_closed_loop
+from ..controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
+from ..identifier import NeuralIdentifier, NeuralIdentifierConfig
+from ..metrics import loop_metrics
+from ..params import RobotParams
+from ..siso import LoopDivergedError
+from ..tuning import tune_gains
+from . import Context, Option, register
+
+__all__ = [
+    "SCENARIOS",
+    "ControlDesign",
+    "Scenario",
+    "default_design",
+    "run_scenario",
+]
+
+TS = 1e-2
+"""Controller period T_c [s] of the scenarios (a choice; spec control.md §3 suggests 1–10 ms)."""
+
+
+@dataclass(frozen=True)
+class ControlDesign:
+    """The controllers and identifiers of both loops, and the start point of the fixed-PID tuning."""
+
+    neural_t: NeuralPIDConfig
+    neural_r: NeuralPIDConfig
+    ident_t: NeuralIdentifierConfig
+    ident_r: NeuralIdentifierConfig
+    fixed_t: tuple[float, float, float]
+    fixed_r: tuple[float, float, float]
+
+
+def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The documented default design (README "Closed loop").
+
+    Gain scales K_max are twice a rough hand design (translation: 3 V for a 5 mm error, integral time 2 s,
+    derivative time 80 ms; rotation: 3 V for 0.05 rad, same times), so the neural PID starts near that design
+    and learns from there. Inputs and cost are normalised by 1 mm (0.01 rad); plant gains by 1e-7 m/V
+    (1e-4 rad/V) per sample, the order the identifiers find.
+    """
+    neural_t = NeuralPIDConfig(
+        kp_max=2400.0, ki_max=1200.0, kd_max=200.0, ts=ts, u_limit=3.0, hidden=6, eta=0.1,
+        e_scale=1e-3, i_scale=1e-3, d_scale=1e-3, y_scale=1e-3, u_scale=3.0, jacobian_scale=1e-7, seed=seed,
+    )  # fmt: skip
+    neural_r = NeuralPIDConfig(
+        kp_max=120.0, ki_max=60.0, kd_max=10.0, ts=ts, u_limit=3.0, hidden=6, eta=0.01,
+        e_scale=1e-2, i_scale=1e-2, d_scale=1e-2, y_scale=1e-2, u_scale=3.0, jacobian_scale=1e-4, seed=seed + 1,
+    )  # fmt: skip
+    ident_t = NeuralIdentifierConfig(
+        n_u=2, n_y=2, hidden=8, eta=0.05, u_scale=3.0, y_scale=0.02, residual=True, dy_scale=3.42e-3 * ts,
+        seed=seed + 2,
+    )  # fmt: skip
+    ident_r = NeuralIdentifierConfig(
+        n_u=2, n_y=2, hidden=8, eta=0.05, u_scale=3.0, y_scale=0.2, residual=True, dy_scale=0.1 * ts,
+        seed=seed + 3,
+    )  # fmt: skip
+    return ControlDesign(neural_t, neural_r, ident_t, ident_r, (600.0, 300.0, 50.0), (60.0, 30.0, 5.0))
+
+
+def _const(value: float) -> Callable[[np.ndarray], np.ndarray]:
+    return lambda t: np.full(t.shape, value)
+
+
+def _staircase(levels: tuple[float, ...], period: float) -> Callable[[np.ndarray], np.ndarray]:
+    lv = np.asarray(levels)
+    return lambda t: lv[np.minimum((t // period).astype(int), lv.size - 1)]
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A closed-loop scenario: references, horizon, plant variant, allocation and optional mid-run change.
+
+    Attributes:
+        name, summary, figures: registry entries.
+        t_end: horizon [s].
+        x_d, phi_d: references as functions of time [m], [rad].
+        plant: robot used (from the user's parameters).
+        change: robot after ``t_end / 2`` (robustness runs), or None.
+        allocation: ``"mixer"`` or ``"primitives"``.
+        deadzone: V_min [V] of the mixer's dead-zone inverse (0 = the plain plant.md §1.6 mixer).
+        tune_loop: which fixed-PID loop is tuned offline (the other keeps its start gains).
+    """
+
+    name: str
+    summary: str
+    figures: str
+    t_end: float
+    x_d: Callable[[np.ndarray], np.ndarray]
+    phi_d: Callable[[np.ndarray], np.ndarray]
+    plant: Callable[[RobotParams], RobotParams] = lambda p: p
+    change: Callable[[RobotParams], RobotParams] | None = None
+    allocation: str = "mixer"
+    tune_loop: str = "translation"
+    deadzone: float = 2.05
+
+
+SCENARIOS: dict[str, Scenario] = {
+    s.name: s
+    for s in (
+        Scenario("translate", "x_d = 20 mm, phi_d = 0 at Table 1", "Figs 12-15", 20.0, _const(0.02), _const(0.0)),
+        Scenario(
+            "rotate", "x_d = 0, phi_d = 0.2 rad at Table 1 with the plant.md mixer", "Figs 16-19", 120.0,
+            _const(0.0), _const(0.2), tune_loop="rotation", deadzone=0.0,
+        ),
+        Scenario(
+            "rotate-primitives", "x_d = 0, phi_d = 0.2 rad at Table 1, switching between motion primitives",
+            "Figs 16-19", 120.0, _const(0.0), _const(0.2), allocation="primitives", tune_loop="rotation",
+        ),
+        Scenario(
+            "rotate-low-friction", "x_d = 0, phi_d = 0.2 rad on a mu = 0.1 surface (mixer)", "Figs 16-19", 20.0,
+            _const(0.0), _const(0.2), plant=lambda p: dataclasses.replace(p, mu=0.1), tune_loop="rotation",
+            deadzone=0.0,
+        ),
+        Scenario(
+            "track-ramp", "x_d ramps to 20 mm at 2 mm/s, then holds", "several paths", 20.0,
+            lambda t: np.minimum(2e-3 * t, 0.02), _const(0.0),
+        ),
+        Scenario(
+            "track-staircase", "x_d steps 5, 10, 15, 20 mm every 5 s", "several paths", 20.0,
+            _staircase((0.005, 0.010, 0.015, 0.020), 5.0), _const(0.0),
+        ),
+        Scenario(
+            "track-sine", "x_d = 5 mm (1 - cos(2 pi t / 20 s)), 40 s", "several paths", 40.0,
+            lambda t: 0.005 * (1.0 - np.cos(2.0 * np.pi * t / 20.0)), _const(0.0),
+        ),
+        Scenario(
+            "track-phi-staircase", "phi_d steps 0.05, 0.1, 0.15, 0.2 rad every 30 s (primitives, Table 1)",
+            "several paths", 120.0, _const(0.0), _staircase((0.05, 0.10, 0.15, 0.20), 30.0),
+            allocation="primitives", tune_loop="rotation",
+        ),
+        Scenario(
+            "robust-friction", "x_d staircase 10/20/10/20 mm, mu 0.36 -> 0.25 at half-time", "robustness", 40.0,
+            _staircase((0.010, 0.020, 0.010, 0.020), 10.0), _const(0.0),
+            change=lambda p: dataclasses.replace(p, mu=0.25),
+        ),
+        Scenario(
+            "robust-mass", "x_d staircase 10/20/10/20 mm, mass +30 % at half-time", "robustness", 40.0,
+            _staircase((0.010, 0.020, 0.010, 0.020), 10.0), _const(0.0),
+            change=lambda p: dataclasses.replace(p, M=1.3 * p.M),
+        ),
+    )
+}  # fmt: skip
+
+
+def _controllers(design: ControlDesign, fixed_t: tuple[float, float, float], fixed_r: tuple[float, float, float]):  # type: ignore[no-untyped-def]
+    ts = design.neural_t.ts
+    return {
+        "neural": lambda: (NeuralPID(design.neural_t), NeuralPID(design.neural_r)),
+        "fixed": lambda: (FixedPID(FixedPIDConfig(*fixed_t, ts=ts)), FixedPID(FixedPIDConfig(*fixed_r, ts=ts))),
+    }
+
+
+def _settings(scenario: Scenario, params: RobotParams, ts: float, deadzone: float = 0.0) -> LoopSettings:
+    if scenario.allocation == "primitives":
+        from ..allocation import primitives
+
+        return LoopSettings(ts=ts, allocation="primitives", primitives=primitives(params), dwell=5)
+    return LoopSettings(ts=ts, deadzone_inverse=deadzone)
+
+
+def _run_once(
+    scenario: Scenario,
+    params: RobotParams,
+    settings: LoopSettings,
+    design: ControlDesign,
+    pair: tuple[NeuralPID | FixedPID, NeuralPID | FixedPID],
+    t_end: float,
+    with_change: bool = True,
+) -> ClosedLoopResult:
+    t = np.arange(round(t_end / settings.ts)) * settings.ts
+    change = scenario.change if with_change else None
+    return run_closed_loop(
+        params, scenario.x_d(t), scenario.phi_d(t), pair[0], pair[1],
+        NeuralIdentifier(design.ident_t), NeuralIdentifier(design.ident_r), settings,
+        params_after=None if change is None else change(params), t_change=None if change is None else t_end / 2,
+    )  # fmt: skip
+
+
+def run_scenario(
+    scenario: Scenario,
+    params: RobotParams,
+    *,
+    design: ControlDesign | None = None,
+    t_end: float | None = None,
+    tune_evals: int = 40,
+    deadzone: float | None = None,
+) -> dict[str, Any]:
+    """Tune the fixed PID, run both controllers; returns logs, metrics, tuning record and errors.
+
+    ``deadzone`` overrides the scenario's dead-zone inverse V_min [V] (0 = plain mixer).
+    """
+    design = default_design() if design is None else design
+    t_end = scenario.t_end if t_end is None else t_end
+    plant_params = scenario.plant(params)
+    deadzone = scenario.deadzone if deadzone is None else deadzone
+    settings = _settings(scenario, plant_params, design.neural_t.ts, deadzone)
+    loop_name = scenario.tune_loop
+
+    def cost(gains: tuple[float, float, float]) -> float:
+        fixed_t, fixed_r = (gains, design.fixed_r) if loop_name == "translation" else (design.fixed_t, gains)
+        pair = _controllers(design, fixed_t, fixed_r)["fixed"]()
+        res = _run_once(scenario, plant_params, settings, design, pair, t_end, with_change=False)
+        return loop_metrics(res)[loop_name]["iae"]
+
+    start = design.fixed_t if loop_name == "translation" else design.fixed_r
+    tuning = tune_gains(cost, start, max_evals=tune_evals)
+    fixed_t, fixed_r = (
+        (tuning.gains, design.fixed_r) if loop_name == "translation" else (design.fixed_t, tuning.gains)
+    )
+
+    results: dict[str, ClosedLoopResult] = {}
+    errors: dict[str, str] = {}
+    for name, make in _controllers(design, fixed_t, fixed_r).items():
+        try:
+            results[name] = _run_once(scenario, plant_params, settings, design, make(), t_end)
+        except LoopDivergedError as err:
+            results[name] = err.partial  # type: ignore[assignment]
+            errors[name] = str(err)
+    metrics: dict[str, Any] = {}
+    t_change = t_end / 2 if scenario.change is not None else None
+    for name, res in results.items():
+        m = loop_metrics(res) if res.n > 1 else {}
+        if t_change is not None and res.n > 1:
+            after = loop_metrics(res, t_from=t_change)
+            for loop in m:
+                m[loop]["iae_after_change"] = after[loop]["iae"]
+        metrics[name] = m
+    return {
+        "results": results,
+        "metrics": metrics,
+        "errors": errors,
+        "tuning": {
+            "loop": loop_name,
+            "start_gains": list(tuning.start),
+            "start_iae": tuning.start_cost,
+            "tuned_gains": list(tuning.gains),
+            "tuned_iae": tuning.cost,
+            "evaluations": tuning.evaluations,
+            "fixed_translation_gains": list(fixed_t),
+            "fixed_rotation_gains": list(fixed_r),
+        },
+        "settings": settings,
+        "params": plant_params,
+        "t_change": t_change,
+    }
+
+
+def _json_safe(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _json_safe(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_json_safe(v) for v in obj]
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    return obj
+
+
+def _write(ctx: Context, scenario: Scenario, out: dict[str, Any]) -> list[Path]:
+    written = []
+    metrics_path = ctx.out / "metrics.json"
+    metrics_path.write_text(json.dumps(_json_safe(out["metrics"]), indent=2) + "\n")
+    written.append(metrics_path)
+    info = {
+        "scenario": scenario.name,
+        "summary": scenario.summary,
+        "tuning": out["tuning"],
+        "errors": out["errors"],
+        "allocation": out["settings"].allocation,
+        "primitives": [dataclasses.asdict(p) for p in out["settings"].primitives],
+        "params": dataclasses.asdict(out["params"]),
+        "t_change": out["t_change"],
+    }
+    info_path = ctx.out / "run.json"
+    info_path.write_text(json.dumps(_json_safe(info), indent=2) + "\n")
+    written.append(info_path)
+    for name, res in out["results"].items():
+        if res.n > 0:
+            written.append(res.to_netcdf(ctx.out / f"{name}.nc"))
+    results = {k: v for k, v in out["results"].items() if v.n > 1}
+    title = f"{scenario.name}: {scenario.summary}"
+    for kind, fig in (
+        ("tracking", plots.closed_loop_tracking(results, title, out["t_change"])),
+        ("gains", plots.closed_loop_gains(results, title)),
+        ("identifier", plots.closed_loop_identifier(results, title)),
+        ("voltages", plots.closed_loop_voltages(results, title)),
+    ):
+        written.append(plots.save(fig, ctx.out / f"{scenario.name}_{kind}.png"))
+    return written
+
+
+def _summary(out: dict[str, Any]) -> str:
+    lines = []
+    for ctrl, loops in out["metrics"].items():
+        for loop, m in loops.items():
+            if loop == "translation":
+                lines.append(
+                    f"    {ctrl:>6} translation: IAE {m['iae'] * 1e3:.3g} mm s, "
+                    f"steady-state error {m['steady_state_error'] * 1e3:.3g} mm, settling {m['settling_time']:.3g} s"
+                )
+            else:
+                lines.append(
+                    f"    {ctrl:>6} rotation:    IAE {m['iae']:.3g} rad s, "
+                    f"steady-state error {m['steady_state_error']:.3g} rad, settling {m['settling_time']:.3g} s"
+                )
+    for ctrl, err in out["errors"].items():
+        lines.append(f"    {ctrl}: {err}")
+    return "\n".join(lines)
+
+
+def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
+    def run(ctx: Context) -> list[Path]:
+        quick = ctx.quick
+        t_end = min(scenario.t_end, 3.0) if quick else float(ctx.options["t_end"] or scenario.t_end)
+        evals = 4 if quick else int(ctx.options["tune_evals"])
+        design = default_design(seed=int(ctx.options["seed"]))
+        deadzone = float(ctx.options["deadzone"])
+        out = run_scenario(
+            scenario, ctx.params, design=design, t_end=t_end, tune_evals=evals,
+            deadzone=None if deadzone < 0 else deadzone,
+        )  # fmt: skip
+        print(_summary(out))
+        return _write(ctx, scenario, out)
+
+    run.__doc__ = f"Closed-loop scenario {scenario.name}: {scenario.summary}."
+    return run
+
+
+for _scenario in SCENARIOS.values():
+    register(
+        _scenario.name,
+        _scenario.summary,
+        figures=_scenario.figures,
+        t_end=Option(0.0, f"horizon [s] (0: the scenario's {_scenario.t_end:g} s)", low=0.0),
+        tune_evals=Option(40, "closed-loop runs for tuning the fixed PID", low=1),
+        seed=Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0),
+        deadzone=Option(
+            -1.0,
+            f"mixer dead-zone inverse V_min [V], 0 = off (-1: the scenario's {_scenario.deadzone:g})",
+            low=-1.0,
+            high=2.99,
+        ),
+    )(_make_runner(_scenario))
