@@ -92,3 +92,31 @@ def test_console_script_is_installed():
     result = subprocess.run([str(exe), "run", "nope", "--out", "x"], capture_output=True, text=True, check=False)
     assert result.returncode == 2
     assert "unknown experiment 'nope'" in result.stderr and "Traceback" not in result.stderr
+
+
+def test_closed_loop_scenario_writes_metrics_json_of_the_required_shape(tmp_path):
+    import json
+
+    from stickslip.metrics import METRICS
+
+    assert main(["run", "translate", "--out", str(tmp_path), "--quick"]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert set(metrics) == {"neural", "fixed"}
+    for loops in metrics.values():
+        assert set(loops) == {"translation", "rotation"}
+        for m in loops.values():
+            assert set(METRICS) <= set(m)
+    run = json.loads((tmp_path / "run.json").read_text())
+    assert run["tuning"]["evaluations"] >= 1 and len(run["tuning"]["tuned_gains"]) == 3
+    for name in ("neural.nc", "fixed.nc", "translate_tracking.png", "translate_gains.png"):
+        assert (tmp_path / name).stat().st_size > 0
+    ds = xr.open_dataset(tmp_path / "neural.nc", engine="scipy")
+    assert ds.Kp_t.attrs["units"] == "V/m"
+
+
+def test_robustness_scenario_reports_iae_after_the_change(tmp_path):
+    import json
+
+    assert main(["run", "robust-friction", "--out", str(tmp_path), "--quick"]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert "iae_after_change" in metrics["neural"]["translation"]

@@ -246,17 +246,13 @@ def run_closed_loop(
     ring = np.zeros((n_f, 2))
     filt = np.zeros(4)
     log = np.full((n, loop.N_LOG), np.nan)
-    ct, cr, it, ir = controller_t.state, controller_r.state, identifier_t.state, identifier_r.state
-    sct, scr = controller_t._scratch, controller_r._scratch  # noqa: SLF001 - the loop owns these buffers
-    sit, sir = identifier_t._scratch, identifier_r._scratch  # noqa: SLF001
+    allocation = loop.MIXER if settings.allocation == "mixer" else loop.PRIMITIVES
     done, fault = loop.closed_loop_kernel(
-        s, plant.pack_params(params), p_after, k_change, settings.dt, settings.steps_per_sample, xd, pd, ring, filt,
-        controller_t.packed_config, ct.mem, ct.gains, ct.W1, ct.W2, ct.x, ct.o1, ct.o2, controller_t.adaptive, *sct,
-        controller_r.packed_config, cr.mem, cr.gains, cr.W1, cr.W2, cr.x, cr.o1, cr.o2, controller_r.adaptive, *scr,
-        identifier_t.packed_config, it.mem, it.hist_u, it.hist_y, it.W1, it.W2, it.z, it.o1, it.o2, *sit,
-        identifier_r.packed_config, ir.mem, ir.hist_u, ir.hist_y, ir.W1, ir.W2, ir.z, ir.o1, ir.o2, *sir,
-        loop.MIXER if settings.allocation == "mixer" else loop.PRIMITIVES, settings.v_limit, settings.deadzone_inverse,
-        settings.primitive_table(), settings.dwell, log,
+        s, plant.pack_params(params), p_after, k_change, settings.dt, settings.steps_per_sample,
+        xd, pd, ring, filt,
+        *controller_t.kernel_args(), *controller_r.kernel_args(),
+        *identifier_t.kernel_args(), *identifier_r.kernel_args(),
+        allocation, settings.v_limit, settings.deadzone_inverse, settings.primitive_table(), settings.dwell, log,
     )  # fmt: skip
     meta = {"t_change": -1.0 if t_change is None else float(t_change), "final_state": s}
     result = ClosedLoopResult(

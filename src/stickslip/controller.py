@@ -237,10 +237,10 @@ class _PIDBase:
                 raise ParameterError(f"state.{name} has shape {a.shape}; this controller needs {b.shape}")
         self.state = state.copy()
 
-    @property
-    def packed_config(self) -> NDArray[np.float64]:
-        """The configuration vector the compiled loops read."""
-        return self._cfg
+    def kernel_args(self) -> tuple[Any, ...]:
+        """(config, state arrays, adaptive, scratch buffers): the arguments the compiled loops take, in order."""
+        s = self.state
+        return (self._cfg, s.mem, s.gains, s.W1, s.W2, s.x, s.o1, s.o2, self.adaptive, *self._scratch)
 
     @property
     def gains(self) -> tuple[float, float, float]:

@@ -17,6 +17,7 @@ learned quantities end in ``_``; asking for a prediction before the first sample
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -195,10 +196,10 @@ class NeuralIdentifier:
         )
         self._scratch = (np.zeros(1), np.zeros(1), np.zeros_like(W1), np.zeros_like(W2))
 
-    @property
-    def packed_config(self) -> NDArray[np.float64]:
-        """The configuration vector the compiled loops read."""
-        return self._cfg
+    def kernel_args(self) -> tuple[Any, ...]:
+        """(config, state arrays, scratch buffers): the arguments the compiled loops take, in order."""
+        s = self.state
+        return (self._cfg, s.mem, s.hist_u, s.hist_y, s.W1, s.W2, s.z, s.o1, s.o2, *self._scratch)
 
     def get_state(self) -> IdentifierState:
         """A copy of the current state."""

@@ -99,7 +99,7 @@ def _deadzone_inverse(v, lim, v_min):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def closed_loop_kernel(  # type: ignore[no-untyped-def]  # noqa: PLR0913
+def closed_loop_kernel(  # type: ignore[no-untyped-def]
     s, p_before, p_after, k_change, dt, n_sub, x_d, phi_d, ring, filt,
     cfg_t, mem_t, gains_t, W1_t, W2_t, x_t, o1_t, o2_t, adaptive_t, scr_t3, scr_t3b, dW1_t, dW2_t,
     cfg_r, mem_r, gains_r, W1_r, W2_r, x_r, o1_r, o2_r, adaptive_r, scr_r3, scr_r3b, dW1_r, dW2_r,

@@ -1,11 +1,12 @@
 """Tracking metrics of a closed-loop run, per loop, in SI units (judged on the filtered output).
 
 =====================  ==============================================================================
-iae                    ∫ |e| dt                                                       [y s]
+iae                    ∫ |e| dt (trapezoid rule, as all integrals here)               [y s]
 ise                    ∫ e² dt                                                        [y² s]
 settling_time          time from the last step of the reference until |e| stays within 2 % of that step
                        (|y_d(end) − y_d before it|; the initial output for a constant reference);
-                       NaN when there is no step or it never settles                   [s]
+                       NaN when the reference does not end on a constant held for the last 10 % of
+                       the horizon, or |e| is still outside the band in that last 10 %  [s]
 overshoot              largest excursion past the final reference in the direction of the last step,
                        as a fraction of that step; NaN when there is no step [1]
 steady_state_error     mean |e| over the last 10 % of the horizon                    [y]
@@ -20,6 +21,7 @@ import math
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.integrate import trapezoid
 
 from .closed_loop import ClosedLoopResult
 
@@ -40,34 +42,30 @@ def tracking_metrics(
     """The metrics of the module table for one loop, over samples with t ≥ ``t_from``."""
     sel = t >= t_from
     t, y_d, y, u, saturated = t[sel], y_d[sel], y[sel], u[sel], saturated[sel]
-    dt = float(t[1] - t[0]) if t.size > 1 else 0.0
     e = y_d - y
+    tail = max(1, e.size // 10)
     out = {
-        "iae": float(np.sum(np.abs(e)) * dt),
-        "ise": float(np.sum(e * e) * dt),
-        "effort": float(np.sum(u * u) * dt),
+        "iae": float(trapezoid(np.abs(e), t)),
+        "ise": float(trapezoid(e * e, t)),
+        "effort": float(trapezoid(u * u, t)),
         "saturated_fraction": float(np.mean(saturated > 0.5)),
-        "steady_state_error": float(np.mean(np.abs(e[int(0.9 * e.size) :]))),
+        "steady_state_error": float(np.mean(np.abs(e[-tail:]))),
+        "settling_time": math.nan,
+        "overshoot": math.nan,
     }
-    changes = np.flatnonzero(np.diff(y_d) != 0.0)
+    # The last step: the reference must end on a constant held for at least the last 10 % of the horizon.
     final = float(y_d[-1])
-    if changes.size and np.all(y_d[changes[-1] + 1 :] == final):  # the reference ends on a constant
-        i0 = changes[-1] + 1
-        before = float(y_d[changes[-1]])
-    else:
-        i0 = 0
-        before = float(y[0]) if np.all(y_d == final) else math.nan
+    changes = np.flatnonzero(y_d != final)
+    i0 = 0 if changes.size == 0 else int(changes[-1]) + 1
+    if e.size - i0 < tail:
+        return {name: out[name] for name in METRICS}
+    before = float(y[0]) if i0 == 0 else float(y_d[i0 - 1])
     step = final - before
-    if math.isnan(step) or step == 0.0 or not np.all(y_d[i0:] == final):
-        out["settling_time"] = math.nan
-        out["overshoot"] = math.nan
-    else:
+    if step != 0.0:
         outside = np.flatnonzero(np.abs(e[i0:]) > 0.02 * abs(step))
         if outside.size == 0:
             out["settling_time"] = 0.0
-        elif outside[-1] == e.size - i0 - 1:
-            out["settling_time"] = math.nan  # never settles within the horizon
-        else:
+        elif i0 + outside[-1] < e.size - tail:  # it stays inside over the last 10 % at least
             out["settling_time"] = float(t[i0 + outside[-1] + 1] - t[i0])
         past = (y[i0:] - final) * math.copysign(1.0, step)
         out["overshoot"] = float(max(0.0, past.max()) / abs(step))

@@ -57,13 +57,14 @@ class LoopDivergedError(RuntimeError):
     """A NaN or inf appeared in a closed loop. Names the time, the signal and the block; keeps the partial log.
 
     Attributes:
-        time: when [s] (or sample index for a SISO loop without a sample period).
+        time: when: seconds for the robot's loop, the sample index for :func:`run_siso`.
         signal: the name of the non-finite signal; block: the block that produced it.
         partial: the result logged up to (not including) that sample.
     """
 
-    def __init__(self, time: float, signal: str, block: str, partial: object) -> None:
-        super().__init__(f"non-finite {signal} from the {block} at t = {time:g}; the run stopped, log kept")
+    def __init__(self, time: float, signal: str, block: str, partial: object, unit: str = "s") -> None:
+        where = f"t = {time:g} s" if unit == "s" else f"sample {time:g}"
+        super().__init__(f"non-finite {signal} from the {block} at {where}; the run stopped, log kept")
         self.time = time
         self.signal = signal
         self.block = block
@@ -103,7 +104,7 @@ def run_siso(
     n = r.size
     log = {name: np.full(n, np.nan) for name in ("y", "e", "u", "kp", "ki", "kd", "jacobian", "y_hat")}
     y = float(y0)
-    y_hat = y
+    y_hat = y if identifier is not None else math.nan
     jac = 0.0
 
     def partial(k: int) -> SISOResult:
@@ -126,12 +127,12 @@ def run_siso(
             y_next_hat = math.nan
         for name, value, block in (("u", u, "controller"), ("Kp", kp, "controller"), ("J_m", jac, "identifier")):
             if not math.isfinite(value):
-                raise LoopDivergedError(k, name, block, partial(k))
+                raise LoopDivergedError(k, name, block, partial(k), unit="sample")
         values = (y, e, u, kp, ki, kd, jac, y_hat)
         for a, v in zip(log.values(), values, strict=True):
             a[k] = v
         y_hat = y_next_hat
         y = float(plant(u))
         if not math.isfinite(y):
-            raise LoopDivergedError(k + 1, "y", "plant", partial(k + 1))
+            raise LoopDivergedError(k + 1, "y", "plant", partial(k + 1), unit="sample")
     return partial(n)

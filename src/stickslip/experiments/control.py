@@ -25,6 +25,7 @@ from ..metrics import loop_metrics
 from ..params import RobotParams
 from ..siso import LoopDivergedError
 from ..tuning import tune_gains
+from ..validation import ParameterError
 from . import Context, Option, register
 
 __all__ = [
@@ -32,7 +33,10 @@ __all__ = [
     "ControlDesign",
     "Scenario",
     "default_design",
+    "make_controllers",
+    "run_once",
     "run_scenario",
+    "scenario_settings",
 ]
 
 TS = 1e-2
@@ -163,15 +167,25 @@ SCENARIOS: dict[str, Scenario] = {
 }  # fmt: skip
 
 
-def _controllers(design: ControlDesign, fixed_t: tuple[float, float, float], fixed_r: tuple[float, float, float]):  # type: ignore[no-untyped-def]
-    ts = design.neural_t.ts
-    return {
-        "neural": lambda: (NeuralPID(design.neural_t), NeuralPID(design.neural_r)),
-        "fixed": lambda: (FixedPID(FixedPIDConfig(*fixed_t, ts=ts)), FixedPID(FixedPIDConfig(*fixed_r, ts=ts))),
-    }
+def make_controllers(
+    design: ControlDesign,
+    kind: str,
+    fixed_t: tuple[float, float, float] | None = None,
+    fixed_r: tuple[float, float, float] | None = None,
+) -> tuple[NeuralPID | FixedPID, NeuralPID | FixedPID]:
+    """Fresh (translation, rotation) controllers of ``kind`` ``"neural"`` or ``"fixed"`` (gains default to the
+    design's tuning start point)."""
+    if kind == "neural":
+        return NeuralPID(design.neural_t), NeuralPID(design.neural_r)
+    if kind == "fixed":
+        ts = design.neural_t.ts
+        gt = design.fixed_t if fixed_t is None else fixed_t
+        gr = design.fixed_r if fixed_r is None else fixed_r
+        return FixedPID(FixedPIDConfig(*gt, ts=ts)), FixedPID(FixedPIDConfig(*gr, ts=ts))
+    raise ParameterError(f"controller kind = {kind!r}; allowed: 'neural', 'fixed'")
 
 
-def _settings(scenario: Scenario, params: RobotParams, ts: float, deadzone: float = 0.0) -> LoopSettings:
+def scenario_settings(scenario: Scenario, params: RobotParams, ts: float, deadzone: float = 0.0) -> LoopSettings:
     if scenario.allocation == "primitives":
         from ..allocation import primitives
 
@@ -179,7 +193,7 @@ def _settings(scenario: Scenario, params: RobotParams, ts: float, deadzone: floa
     return LoopSettings(ts=ts, deadzone_inverse=deadzone)
 
 
-def _run_once(
+def run_once(
     scenario: Scenario,
     params: RobotParams,
     settings: LoopSettings,
@@ -188,6 +202,7 @@ def _run_once(
     t_end: float,
     with_change: bool = True,
 ) -> ClosedLoopResult:
+    """One closed-loop run of ``scenario`` with the controller ``pair`` and fresh identifiers of ``design``."""
     t = np.arange(round(t_end / settings.ts)) * settings.ts
     change = scenario.change if with_change else None
     return run_closed_loop(
@@ -214,13 +229,13 @@ def run_scenario(
     t_end = scenario.t_end if t_end is None else t_end
     plant_params = scenario.plant(params)
     deadzone = scenario.deadzone if deadzone is None else deadzone
-    settings = _settings(scenario, plant_params, design.neural_t.ts, deadzone)
+    settings = scenario_settings(scenario, plant_params, design.neural_t.ts, deadzone)
     loop_name = scenario.tune_loop
 
     def cost(gains: tuple[float, float, float]) -> float:
         fixed_t, fixed_r = (gains, design.fixed_r) if loop_name == "translation" else (design.fixed_t, gains)
-        pair = _controllers(design, fixed_t, fixed_r)["fixed"]()
-        res = _run_once(scenario, plant_params, settings, design, pair, t_end, with_change=False)
+        pair = make_controllers(design, "fixed", fixed_t, fixed_r)
+        res = run_once(scenario, plant_params, settings, design, pair, t_end, with_change=False)
         return loop_metrics(res)[loop_name]["iae"]
 
     start = design.fixed_t if loop_name == "translation" else design.fixed_r
@@ -231,9 +246,10 @@ def run_scenario(
 
     results: dict[str, ClosedLoopResult] = {}
     errors: dict[str, str] = {}
-    for name, make in _controllers(design, fixed_t, fixed_r).items():
+    for name in ("neural", "fixed"):
         try:
-            results[name] = _run_once(scenario, plant_params, settings, design, make(), t_end)
+            pair = make_controllers(design, name, fixed_t, fixed_r)
+            results[name] = run_once(scenario, plant_params, settings, design, pair, t_end)
         except LoopDivergedError as err:
             results[name] = err.partial  # type: ignore[assignment]
             errors[name] = str(err)
@@ -315,8 +331,8 @@ def _summary(out: dict[str, Any]) -> str:
         for loop, m in loops.items():
             if loop == "translation":
                 lines.append(
-                    f"    {ctrl:>6} translation: IAE {m['iae'] * 1e3:.3g} mm s, "
-                    f"steady-state error {m['steady_state_error'] * 1e3:.3g} mm, settling {m['settling_time']:.3g} s"
+                    f"    {ctrl:>6} translation: IAE {m['iae'] * 1e3:.3g} mm s, steady-state error "
+                    f"{m['steady_state_error'] * 1e3:.3g} mm, settling {m['settling_time']:.3g} s"
                 )
             else:
                 lines.append(

@@ -1,0 +1,50 @@
+"""Tracking metrics on signals whose values are known by hand."""
+
+import math
+
+import numpy as np
+import pytest
+
+from stickslip.metrics import METRICS, tracking_metrics
+
+T = np.arange(1000) * 0.01  # 10 s at 100 Hz
+
+
+def test_first_order_step_response():
+    y = 1.0 - np.exp(-T / 0.5)
+    m = tracking_metrics(T, np.ones_like(T), y, u=np.full_like(T, 2.0), saturated=(T < 1.0).astype(float))
+    assert list(m) == list(METRICS)
+    assert m["iae"] == pytest.approx(0.5, rel=0.02)  # ∫ e^{-t/τ} dt = τ
+    assert m["ise"] == pytest.approx(0.25, rel=0.02)
+    assert m["settling_time"] == pytest.approx(-0.5 * math.log(0.02), abs=0.011)  # 1.956 s
+    assert m["overshoot"] == 0.0
+    assert m["steady_state_error"] == pytest.approx(np.mean(np.exp(-T[900:] / 0.5)))
+    assert m["effort"] == pytest.approx(4.0 * T[-1])
+    assert m["saturated_fraction"] == pytest.approx(0.1)
+
+
+def test_overshoot_and_no_settling():
+    y = 1.0 + 0.3 * np.sin(2 * np.pi * T)  # oscillates forever around the reference
+    m = tracking_metrics(T, np.ones_like(T), np.where(T < 0.01, 0.0, y), np.zeros_like(T), np.zeros_like(T))
+    assert m["overshoot"] == pytest.approx(0.3, rel=0.01)
+    assert math.isnan(m["settling_time"])
+
+
+def test_staircase_settling_is_measured_from_the_last_step():
+    r = np.where(T < 5.0, 1.0, 2.0)
+    y = np.where(T < 5.0, 1.0, 2.0 - np.exp(-(T - 5.0) / 0.2))
+    m = tracking_metrics(T, r, y, np.zeros_like(T), np.zeros_like(T))
+    assert m["settling_time"] == pytest.approx(-0.2 * math.log(0.02), abs=0.011)
+
+
+def test_no_step_means_no_settling_time():
+    m = tracking_metrics(T, np.zeros_like(T), np.zeros_like(T), np.zeros_like(T), np.zeros_like(T))
+    assert math.isnan(m["settling_time"]) and math.isnan(m["overshoot"]) and m["iae"] == 0.0
+    m = tracking_metrics(T, np.sin(T), np.sin(T), np.zeros_like(T), np.zeros_like(T))  # tracking, no step
+    assert math.isnan(m["settling_time"])
+
+
+def test_window_from():
+    y = np.zeros_like(T)
+    m = tracking_metrics(T, np.ones_like(T), y, np.zeros_like(T), np.zeros_like(T), t_from=5.0)
+    assert m["iae"] == pytest.approx(5.0, rel=0.01)
