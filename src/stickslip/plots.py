@@ -193,3 +193,22 @@ def closed_loop_voltages(results: dict, title: str) -> Figure:
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"{title}\ncontroller outputs and motor voltages", fontsize="medium")
     return fig
+
+
+def design_study(ds: xr.Dataset) -> Figure:
+    """Mean IAE (and its spread over seeds) of the neural translation PID over gain scale and learning rate."""
+    fig = Figure(figsize=(7.0, 4.2), layout="constrained")
+    ax = fig.subplots()
+    for i, m in enumerate(ds.multiplier.values):
+        vals = ds.iae.sel(multiplier=m) * 1e3
+        x = np.arange(ds.eta.size) + 0.08 * (i - 1.5)
+        mean = vals.mean("seed")
+        spread = [mean - vals.min("seed"), vals.max("seed") - mean]
+        ax.errorbar(x, mean, yerr=spread, fmt="o-", capsize=3, label=f"K_max = {m:g} × hand design")
+    ax.set_xticks(np.arange(ds.eta.size), [f"{e:g}" for e in ds.eta.values])
+    ax.set_xlabel("learning rate η (0 = frozen random network)")
+    ax.set_ylabel("IAE of x on translate [mm s]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small")
+    ax.set_title("Neural translation PID: mean and range over seeds")
+    return fig

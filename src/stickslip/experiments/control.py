@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import xarray as xr
 
 from .. import plots
 from ..closed_loop import ClosedLoopResult, LoopSettings, run_closed_loop
@@ -33,6 +34,7 @@ __all__ = [
     "ControlDesign",
     "Scenario",
     "default_design",
+    "design_study",
     "make_controllers",
     "run_once",
     "run_scenario",
@@ -377,3 +379,77 @@ for _scenario in SCENARIOS.values():
             high=2.99,
         ),
     )(_make_runner(_scenario))
+
+
+GAIN_MULTIPLIERS = (1.0, 2.0, 4.0, 8.0)
+LEARNING_RATES = (0.0, 0.01, 0.1, 1.0)
+
+
+def design_study(
+    params: RobotParams,
+    *,
+    multipliers: tuple[float, ...] = GAIN_MULTIPLIERS,
+    etas: tuple[float, ...] = LEARNING_RATES,
+    seeds: int = 5,
+    t_end: float = 20.0,
+) -> xr.Dataset:
+    """IAE and steady-state error of the neural translation PID on ``translate`` over K_max and η.
+
+    K_max = multiplier × the hand design (600 V/m, 300 V/(m s), 50 V s/m); η = 0 is the frozen random network
+    (a fixed, randomly gain-scheduled PID): the ablation that shows what learning adds. The default design was
+    chosen from this study (the lowest worst-case IAE over the seeds), then used unchanged in every scenario.
+    """
+    import xarray as xr
+
+    sc = SCENARIOS["translate"]
+    pp = sc.plant(params)
+    iae = np.empty((len(multipliers), len(etas), seeds))
+    sse = np.empty_like(iae)
+    for i, m in enumerate(multipliers):
+        for j, eta in enumerate(etas):
+            for s in range(seeds):
+                d = default_design(seed=s)
+                nt = dataclasses.replace(d.neural_t, kp_max=600.0 * m, ki_max=300.0 * m, kd_max=50.0 * m, eta=eta)
+                d = dataclasses.replace(d, neural_t=nt)
+                settings = scenario_settings(sc, pp, nt.ts, sc.deadzone)
+                res = run_once(sc, pp, settings, d, make_controllers(d, "neural"), t_end)
+                mt = loop_metrics(res)["translation"]
+                iae[i, j, s] = mt["iae"]
+                sse[i, j, s] = mt["steady_state_error"]
+    dims = ("multiplier", "eta", "seed")
+    return xr.Dataset(
+        {
+            "iae": (dims, iae, {"units": "m s", "long_name": "IAE of the translation loop"}),
+            "steady_state_error": (dims, sse, {"units": "m", "long_name": "steady-state error"}),
+        },
+        coords={
+            "multiplier": ("multiplier", np.asarray(multipliers), {"long_name": "K_max / hand design"}),
+            "eta": ("eta", np.asarray(etas), {"long_name": "learning rate"}),
+            "seed": ("seed", np.arange(seeds)),
+        },
+        attrs={"scenario": "translate", "t_end": t_end, "deadzone_inverse": sc.deadzone},
+    )
+
+
+@register(
+    "neural-design",
+    "design study of the neural translation PID: IAE on translate over K_max and learning rate, 5 seeds",
+    figures="(design)",
+    seeds=Option(5, "seeds per setting", low=1),
+)
+def run_design_study(ctx: Context) -> list[Path]:
+    """Write the design study (how the default K_max and η were chosen)."""
+    seeds = 1 if ctx.quick else int(ctx.options["seeds"])
+    t_end = 3.0 if ctx.quick else 20.0
+    ds = design_study(ctx.params, seeds=seeds, t_end=t_end)
+    worst = ds.iae.max("seed")
+    best = worst.where(worst == worst.min(), drop=True)
+    m_best, eta_best = float(best.multiplier[0]), float(best.eta[0])
+    mean = float(ds.iae.mean("seed").sel(multiplier=m_best, eta=eta_best))
+    print(
+        f"    lowest worst-case IAE over seeds: multiplier {m_best:g}, eta {eta_best:g}: "
+        f"{float(worst.min()) * 1e3:.2f} mm s (mean {mean * 1e3:.2f})"
+    )
+    nc = ctx.out / "neural-design.nc"
+    ds.to_netcdf(nc, engine="scipy")
+    return [nc, plots.save(plots.design_study(ds), ctx.out / "neural-design.png")]
