@@ -1,26 +1,49 @@
 """stickslip: simulation and neural self-tuning control of a vibration-driven stick-slip micro-robot.
 
-The public surface: :class:`RobotParams` (paper Table 1), :func:`motor_speed` (eq 20), :func:`simulate`
-(the plant of eqs 17–21 completed by spec plant.md), :class:`SimulationResult`, and :func:`steady_rates`.
+Open loop: :class:`RobotParams` (paper Table 1), :func:`motor_speed` (eq 20), :func:`simulate` (eqs 17–21 as
+completed by spec plant.md), :func:`steady_rates`. Control: :class:`NeuralPID` (§2-2, eqs 1–16),
+:class:`NeuralIdentifier`, :class:`FixedPID`, :func:`run_siso` (any SISO plant), :func:`run_closed_loop`
+(the robot's two-loop closed loop of Fig. 11) and :func:`loop_metrics`.
 """
 
 from .actuator import motor_speed
 from .analysis import SteadyRates, period_average, ripple, steady_rates
+from .closed_loop import ClosedLoopResult, LoopSettings, Primitive, run_closed_loop
+from .controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
+from .identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
+from .metrics import loop_metrics, tracking_metrics
 from .params import RobotParams
 from .results import SimulationResult
 from .simulation import simulate
+from .siso import LoopDivergedError, SISOResult, run_siso
 from .validation import ParameterError
 
 __all__ = [
+    "ClosedLoopResult",
+    "FixedPID",
+    "FixedPIDConfig",
+    "LoopDivergedError",
+    "LoopSettings",
+    "NeuralIdentifier",
+    "NeuralIdentifierConfig",
+    "NeuralPID",
+    "NeuralPIDConfig",
+    "NotFittedError",
     "ParameterError",
+    "Primitive",
     "RobotParams",
+    "SISOResult",
     "SimulationResult",
     "SteadyRates",
+    "loop_metrics",
     "motor_speed",
     "period_average",
     "ripple",
+    "run_closed_loop",
+    "run_siso",
     "simulate",
     "steady_rates",
+    "tracking_metrics",
 ]
 
 __version__ = "0.1.0"

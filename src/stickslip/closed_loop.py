@@ -75,8 +75,12 @@ class LoopSettings:
     Attributes:
         ts: controller period T_c [s], a whole multiple of ``dt``.
         dt: plant step [s].
-        filter_period: the measurement is x and φ averaged over this window [s]; default: one motor period
-            at 3 V, 2π/Ω(3 V) = 40.6 ms (plant.md T13).
+        filter_period: fixed averaging window of the measured x and φ [s], used when ``adaptive_filter`` is off
+            and while no motor turns; default: one motor period at 3 V, 2π/Ω(3 V) = 40.6 ms (plant.md T13).
+        adaptive_filter: while both motors turn at one speed, average over one motor period at that speed (at
+            most ``filter_max``), which removes the ripple at every voltage (default); otherwise, and with this
+            off, average over ``filter_period``.
+        filter_max: longest adaptive window [s].
         allocation: ``"mixer"`` (plant.md §1.6) or ``"primitives"`` (switching between ``primitives``).
         v_limit: motor voltage saturation [V].
         primitives: the primitives for ``"primitives"`` allocation.
@@ -87,6 +91,8 @@ class LoopSettings:
     ts: float = 1e-2
     dt: float = 1e-5
     filter_period: float = 2.0 * math.pi / 154.76
+    adaptive_filter: bool = True
+    filter_max: float = 0.1
     allocation: str = "mixer"
     v_limit: float = 3.0
     primitives: tuple[Primitive, ...] = ()
@@ -100,6 +106,7 @@ class LoopSettings:
         if not math.isclose(ratio, round(ratio), rel_tol=1e-9):
             raise ParameterError(f"LoopSettings.ts = {self.ts!r} must be a whole multiple of dt = {self.dt!r}")
         check_real("LoopSettings.filter_period", self.filter_period, low=self.dt)
+        check_real("LoopSettings.filter_max", self.filter_max, low=self.dt)
         check_real("LoopSettings.v_limit", self.v_limit, low=0.0, low_open=True)
         check_int("LoopSettings.dwell", self.dwell, low=1)
         check_real(
@@ -243,13 +250,14 @@ def run_closed_loop(
 
     s = plant.initial_state()
     n_f = max(1, round(settings.filter_period / settings.dt))
-    ring = np.zeros((n_f, 2))
-    filt = np.zeros(4)
+    n_max = max(n_f, round(settings.filter_max / settings.dt))
+    ring = np.zeros((n_max + 1, 2))
+    filt = np.array([0.0, 0.0, 0.0, 0.0, float(n_f)])
     log = np.full((n, loop.N_LOG), np.nan)
     allocation = loop.MIXER if settings.allocation == "mixer" else loop.PRIMITIVES
     done, fault = loop.closed_loop_kernel(
         s, plant.pack_params(params), p_after, k_change, settings.dt, settings.steps_per_sample,
-        xd, pd, ring, filt,
+        xd, pd, ring, filt, settings.adaptive_filter, float(n_f),
         *controller_t.kernel_args(), *controller_r.kernel_args(),
         *identifier_t.kernel_args(), *identifier_r.kernel_args(),
         allocation, settings.v_limit, settings.deadzone_inverse, settings.primitive_table(), settings.dwell, log,

@@ -14,7 +14,8 @@ descent on E = ½ (e(k+1) / y_scale)² (eq 10), back-propagated through the plan
 J_m = ∂ŷ(k+1)/∂u(k) (eq 16), through ∂u/∂K = [e, Σe, Δe] and both sigmoids (the full chain rule; eqs 12–15 as
 printed drop ∂u/∂K and f′). Signals are normalised (ũ = u / u_scale, J̃ = J_m / jacobian_scale), so η is
 dimensionless:  ∂E/∂o2_j = −(e(k+1)/y_scale) · J̃ · (term_j / u_scale) · K_max,j / 2.
-While the output is saturated ∂u/∂K = 0 and the network does not learn.
+While the output is saturated ∂u/∂K = 0 and the network does not learn; optionally it waits ``learn_after``
+samples for the identifier to learn first.
 """
 
 from __future__ import annotations
@@ -32,11 +33,11 @@ from .validation import ParameterError, check_int, check_real
 __all__ = ["FixedPID", "FixedPIDConfig", "NeuralPID", "NeuralPIDConfig", "PIDState"]
 
 # Packed configuration vector of the compiled law.
-_TS, _ULIM, _ETA, _ESC, _ISC, _DSC, _KP, _KI, _KD, _YSC, _USC, _JSC = range(12)
-N_CFG = 12
+_TS, _ULIM, _ETA, _ESC, _ISC, _DSC, _KP, _KI, _KD, _YSC, _USC, _JSC, _WARM, _JSIGN = range(14)
+N_CFG = 14
 # Memory vector.
-_EPREV, _INTEG, _DERIV, _E, _URAW, _U, _SAT, _STARTED = range(8)
-N_MEM = 8
+_EPREV, _INTEG, _DERIV, _E, _URAW, _U, _SAT, _STARTED, _COUNT = range(9)
+N_MEM = 9
 
 
 @njit(cache=True)
@@ -71,14 +72,17 @@ def pid_control(cfg, mem, gains, W1, W2, x, o1, o2, adaptive, e):  # type: ignor
     mem[_U] = u
     mem[_SAT] = sat
     mem[_STARTED] = 1.0
+    mem[_COUNT] += 1.0
     return u
 
 
 @njit(cache=True)
 def pid_learn(cfg, mem, W1, W2, x, o1, o2, scratch3, delta2, dW1, dW2, e_next, jac):  # type: ignore[no-untyped-def]
     """Gradient step on ½ (e(k+1)/y_scale)² for the last control sample, with plant Jacobian ``jac`` [y/u]."""
-    if mem[_STARTED] == 0.0 or mem[_SAT] > 0.0:
+    if mem[_STARTED] == 0.0 or mem[_SAT] > 0.0 or mem[_COUNT] <= cfg[_WARM]:
         return
+    if cfg[_JSIGN] != 0.0 and jac * cfg[_JSIGN] < 0.0:
+        return  # the Jacobian contradicts the known sign of the plant gain: do not learn from it
     g = -(e_next / cfg[_YSC]) * (jac / cfg[_JSC])  # ∂E/∂ũ with ũ = u / u_scale and J̃ = J / jacobian_scale
     terms0 = mem[_E]
     terms1 = mem[_INTEG]
@@ -97,7 +101,7 @@ class PIDState:
 
     Attributes:
         W1, W2: network weights (neural PID; empty for the fixed one).
-        mem: [e(k−1), Σe, Δe, e, u_raw, u, saturated, started].
+        mem: [e(k−1), Σe, Δe, e, u_raw, u, saturated, started, samples].
         gains: last (Kp, Ki, Kd).
         x, o1, o2: the network's last input, hidden and output vectors (needed by the next learning step).
     """
@@ -162,6 +166,10 @@ class NeuralPIDConfig:
         y_scale: output scale of the cost E = ½ (e/y_scale)² [y]; u_scale: scale of u in ∂u/∂K [u].
         jacobian_scale: typical plant gain [y/u]; the learning uses J̃ = J_m / jacobian_scale
             (default y_scale / u_scale, the consistent normalisation).
+        learn_after: the network learns only after this many samples, so that the identifier has learned
+            something before its Jacobian steers the gains (0: from the first sample).
+        jacobian_sign: the known sign of the plant gain ∂y/∂u (+1 or −1), or 0 (unknown: use J_m as it
+            comes). With a sign, samples whose J_m has the other sign are not learned from.
         init_scale: initial weights uniform in ±init_scale.
         seed: seed of the numpy Generator that draws the initial weights.
     """
@@ -179,6 +187,8 @@ class NeuralPIDConfig:
     y_scale: float = 1.0
     u_scale: float = 1.0
     jacobian_scale: float | None = None
+    learn_after: int = 0
+    jacobian_sign: int = 0
     init_scale: float = 0.5
     seed: int = 0
 
@@ -191,6 +201,8 @@ class NeuralPIDConfig:
             check_real(f"NeuralPIDConfig.{name}", getattr(self, name), low=0.0, low_open=True)
         check_real("NeuralPIDConfig.init_scale", self.init_scale, low=0.0, high=10.0)
         check_int("NeuralPIDConfig.hidden", self.hidden, low=1, high=256)
+        check_int("NeuralPIDConfig.learn_after", self.learn_after, low=0)
+        check_int("NeuralPIDConfig.jacobian_sign", self.jacobian_sign, low=-1, high=1)
         check_int("NeuralPIDConfig.seed", self.seed, low=0)
 
     def packed(self) -> NDArray[np.float64]:
@@ -201,6 +213,8 @@ class NeuralPIDConfig:
         cfg[_KP], cfg[_KI], cfg[_KD] = self.kp_max, self.ki_max, self.kd_max
         cfg[_YSC], cfg[_USC] = self.y_scale, self.u_scale
         cfg[_JSC] = self.y_scale / self.u_scale if self.jacobian_scale is None else self.jacobian_scale
+        cfg[_WARM] = self.learn_after
+        cfg[_JSIGN] = self.jacobian_sign
         return cfg
 
 

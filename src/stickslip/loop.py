@@ -2,7 +2,9 @@
 
 Per controller sample k (period T_c; the plant integrates at Δt in between, inputs held: zero-order hold):
 
-    x̄(k), φ̄(k)      measured outputs: x (eq 21) and φ averaged over the last motor period T_f (plant.md T13)
+    x̄(k), φ̄(k)      measured outputs: x (eq 21) and φ averaged over the last motor period (plant.md T13):
+                     while both motors turn at one speed the window is that motor period, so the ripple
+                     averages out at every voltage; otherwise a fixed window (40.6 ms, the 3 V period)
     e_t = x_d − x̄,  e_r = φ_d − φ̄                               eqs 22–23
     identifier_t.observe(x̄), identifier_r.observe(φ̄)
     controller_t.learn(e_t, J_t(k−1)), controller_r.learn(e_r, J_r(k−1))
@@ -32,7 +34,7 @@ from .controller import pid_control, pid_learn
 from .identifier import id_observe, id_predict
 from .plant import step
 
-__all__ = ["LOG_COLUMNS", "MIXER", "PRIMITIVES", "closed_loop_kernel", "filtered_advance"]
+__all__ = ["LOG_COLUMNS", "MIXER", "PRIMITIVES", "closed_loop_kernel", "filter_output", "filtered_advance"]
 
 MIXER = 0
 PRIMITIVES = 1
@@ -61,27 +63,46 @@ FAULTS = (
 
 @njit(cache=True)
 def filtered_advance(s, p, w_e, w_d, n_steps, dt, aux, ring, filt):  # type: ignore[no-untyped-def]
-    """Advance ``n_steps`` plant steps, pushing x (eq 21) and φ of each step into a moving-average filter.
+    """Advance ``n_steps`` plant steps, keeping running sums of x (eq 21) and φ for the moving-average filter.
 
-    ``ring`` is (N_f, 2), the last N_f values; ``filt`` = [head, count, Σx, Σφ]. The filter output is
-    Σ / count: the causal mean over the last N_f steps (fewer at the start).
+    ``ring`` (L, 2) holds the running sums Σx, Σφ after each of the last L steps; ``filt`` = [head, steps so
+    far, Σx, Σφ, window]. :func:`filter_output` reads the mean over the last ``window`` steps.
     """
-    n_f = ring.shape[0]
+    n_ring = ring.shape[0]
     for _ in range(n_steps):
         step(s, p, w_e, w_d, dt, aux)
-        x = s[0] * s[14] + s[1] * s[15]
-        phi = s[2]
         head = int(filt[0])
-        if filt[1] >= n_f:
-            filt[2] -= ring[head, 0]
-            filt[3] -= ring[head, 1]
-        else:
-            filt[1] += 1.0
-        ring[head, 0] = x
-        ring[head, 1] = phi
-        filt[2] += x
-        filt[3] += phi
-        filt[0] = (head + 1) % n_f
+        filt[2] += s[0] * s[14] + s[1] * s[15]
+        filt[3] += s[2]
+        ring[head, 0] = filt[2]
+        ring[head, 1] = filt[3]
+        filt[0] = (head + 1) % n_ring
+        filt[1] += 1.0
+
+
+@njit(cache=True)
+def filter_output(ring, filt, j):  # type: ignore[no-untyped-def]
+    """Mean of signal ``j`` (0: x, 1: φ) over the last ``filt[4]`` steps (all steps so far if fewer)."""
+    n_ring = ring.shape[0]
+    count = int(filt[1])
+    window = min(int(filt[4]), n_ring - 1)
+    total = filt[2 + j]
+    if count <= window:
+        return total / count
+    return (total - ring[(int(filt[0]) - 1 - window) % n_ring, j]) / window
+
+
+@njit(cache=True)
+def filter_window(w_e, w_d, dt, fallback, n_max):  # type: ignore[no-untyped-def]
+    """Filter window [steps]: one motor period when both motors turn at one speed, else ``fallback`` steps.
+
+    With unequal speeds the force pattern repeats only at the beat period, so no single motor period removes
+    the ripple; the fixed window is used then, and when no motor turns.
+    """
+    w = max(abs(w_e), abs(w_d))
+    if w <= 0.0 or abs(abs(w_e) - abs(w_d)) > 1e-9 * w:
+        return fallback
+    return min(max(1.0, round(2.0 * math.pi / (w * dt))), n_max)
 
 
 @njit(cache=True)
@@ -100,7 +121,7 @@ def _deadzone_inverse(v, lim, v_min):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def closed_loop_kernel(  # type: ignore[no-untyped-def]
-    s, p_before, p_after, k_change, dt, n_sub, x_d, phi_d, ring, filt,
+    s, p_before, p_after, k_change, dt, n_sub, x_d, phi_d, ring, filt, adaptive_filter, filter_steps,
     cfg_t, mem_t, gains_t, W1_t, W2_t, x_t, o1_t, o2_t, adaptive_t, scr_t3, scr_t3b, dW1_t, dW2_t,
     cfg_r, mem_r, gains_r, W1_r, W2_r, x_r, o1_r, o2_r, adaptive_r, scr_r3, scr_r3b, dW1_r, dW2_r,
     icfg_t, imem_t, hu_t, hy_t, iW1_t, iW2_t, z_t, io1_t, io2_t, id1_t, idl_t, idW1_t, idW2_t,
@@ -121,11 +142,10 @@ def closed_loop_kernel(  # type: ignore[no-untyped-def]
     ts = n_sub * dt
     for k in range(n):
         p = p_before if k < k_change else p_after
-        count = filt[1]
         x_raw = s[0] * s[14] + s[1] * s[15]
         phi_raw = s[2]
-        xm = filt[2] / count if count > 0 else x_raw
-        phim = filt[3] / count if count > 0 else phi_raw
+        xm = filter_output(ring, filt, 0) if filt[1] > 0 else x_raw
+        phim = filter_output(ring, filt, 1) if filt[1] > 0 else phi_raw
         if not math.isfinite(xm):
             return k, 1
         if not math.isfinite(phim):
@@ -209,5 +229,7 @@ def closed_loop_kernel(  # type: ignore[no-untyped-def]
 
         w_e = motor_speed_scalar(v_e)
         w_d = motor_speed_scalar(v_d)
+        if adaptive_filter:
+            filt[4] = filter_window(w_e, w_d, dt, filter_steps, ring.shape[0] - 1)
         filtered_advance(s, p, w_e, w_d, n_sub, dt, aux, ring, filt)
     return n, 0

@@ -39,6 +39,7 @@ __all__ = [
     "run_once",
     "run_scenario",
     "scenario_settings",
+    "seed_study",
 ]
 
 TS = 1e-2
@@ -60,18 +61,23 @@ class ControlDesign:
 def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:
     """The documented default design (README "Closed loop").
 
-    Gain scales K_max are twice a rough hand design (translation: 3 V for a 5 mm error, integral time 2 s,
-    derivative time 80 ms; rotation: 3 V for 0.05 rad, same times), so the neural PID starts near that design
-    and learns from there. Inputs and cost are normalised by 1 mm (0.01 rad); plant gains by 1e-7 m/V
-    (1e-4 rad/V) per sample, the order the identifiers find.
+    Translation: K_max is 8 × a rough hand design (3 V for a 5 mm error, integral time 2 s, derivative time
+    80 ms) and η = 1, the lowest worst-case IAE over seeds in the ``neural-design`` study on ``translate``.
+    Rotation: K_max is 2 × the hand design (3 V for 0.05 rad, same times), η = 0.01 (not studied).
+    Inputs and cost are normalised by 1 mm (0.01 rad); plant gains by 1e-5 m/V (1e-2 rad/V) per second of T_c, the order the
+    identifiers find. Both loops are told the sign of their plant gain (+1: more forward/turning command moves
+    the robot more forward/turning), because online identification in closed loop, without excitation, often
+    returns a one-step Jacobian of the wrong sign (see the README).
     """
     neural_t = NeuralPIDConfig(
-        kp_max=2400.0, ki_max=1200.0, kd_max=200.0, ts=ts, u_limit=3.0, hidden=6, eta=0.1,
-        e_scale=1e-3, i_scale=1e-3, d_scale=1e-3, y_scale=1e-3, u_scale=3.0, jacobian_scale=1e-7, seed=seed,
+        kp_max=4800.0, ki_max=2400.0, kd_max=400.0, ts=ts, u_limit=3.0, hidden=6, eta=1.0,
+        e_scale=1e-3, i_scale=1e-3, d_scale=1e-3, y_scale=1e-3, u_scale=3.0, jacobian_scale=1e-5 * ts,
+        jacobian_sign=1, seed=seed,
     )  # fmt: skip
     neural_r = NeuralPIDConfig(
         kp_max=120.0, ki_max=60.0, kd_max=10.0, ts=ts, u_limit=3.0, hidden=6, eta=0.01,
-        e_scale=1e-2, i_scale=1e-2, d_scale=1e-2, y_scale=1e-2, u_scale=3.0, jacobian_scale=1e-4, seed=seed + 1,
+        e_scale=1e-2, i_scale=1e-2, d_scale=1e-2, y_scale=1e-2, u_scale=3.0, jacobian_scale=1e-2 * ts,
+        jacobian_sign=1, seed=seed + 1,
     )  # fmt: skip
     ident_t = NeuralIdentifierConfig(
         n_u=2, n_y=2, hidden=8, eta=0.05, u_scale=3.0, y_scale=0.02, residual=True, dy_scale=3.42e-3 * ts,
@@ -453,3 +459,61 @@ def run_design_study(ctx: Context) -> list[Path]:
     nc = ctx.out / "neural-design.nc"
     ds.to_netcdf(nc, engine="scipy")
     return [nc, plots.save(plots.design_study(ds), ctx.out / "neural-design.png")]
+
+
+def seed_study(params: RobotParams, *, seeds: int = 5, t_scale: float = 1.0) -> xr.Dataset:
+    """IAE and steady-state error of the neural controllers in every scenario, over ``seeds`` initial weights.
+
+    The fixed PID does not depend on a seed; the scenario runs report it. ``t_scale`` shortens the horizons.
+    """
+    names = list(SCENARIOS)
+    iae = np.empty((len(names), seeds))
+    sse = np.empty_like(iae)
+    for i, name in enumerate(names):
+        sc = SCENARIOS[name]
+        pp = sc.plant(params)
+        settings = scenario_settings(sc, pp, TS, sc.deadzone)  # primitives computed once per scenario
+        for s in range(seeds):
+            d = default_design(seed=s)
+            res = run_once(sc, pp, settings, d, make_controllers(d, "neural"), sc.t_end * t_scale)
+            m = loop_metrics(res)[sc.tune_loop]
+            iae[i, s] = m["iae"]
+            sse[i, s] = m["steady_state_error"]
+    return xr.Dataset(
+        {
+            "iae": (("scenario", "seed"), iae, {"long_name": "IAE of the scenario's main loop (SI units)"}),
+            "steady_state_error": (("scenario", "seed"), sse, {"long_name": "steady-state error (SI units)"}),
+        },
+        coords={"scenario": names, "seed": np.arange(seeds)},
+        attrs={"t_scale": t_scale},
+    )
+
+
+@register(
+    "seed-study",
+    "neural controllers in every scenario over several seeds of their initial weights (no tuning)",
+    figures="(robustness)",
+    seeds=Option(5, "seeds", low=1),
+)
+def run_seed_study(ctx: Context) -> list[Path]:
+    """Write the seed study as NetCDF and JSON (mean, min, max per scenario)."""
+    seeds = 2 if ctx.quick else int(ctx.options["seeds"])
+    ds = seed_study(ctx.params, seeds=seeds, t_scale=0.1 if ctx.quick else 1.0)
+    summary = {
+        str(name): {
+            stat: {
+                "iae": float(getattr(ds.iae.sel(scenario=name), stat)("seed")),
+                "steady_state_error": float(getattr(ds.steady_state_error.sel(scenario=name), stat)("seed")),
+            }
+            for stat in ("mean", "min", "max")
+        }
+        for name in ds.scenario.values
+    }
+    for name, row in summary.items():
+        lo, hi = row["min"]["iae"], row["max"]["iae"]
+        print(f"    {name:>20}: IAE mean {row['mean']['iae']:.4g} (min {lo:.4g}, max {hi:.4g})")
+    nc = ctx.out / "seed-study.nc"
+    ds.to_netcdf(nc, engine="scipy")
+    js = ctx.out / "seed-study.json"
+    js.write_text(json.dumps(_json_safe(summary), indent=2) + "\n")
+    return [nc, js]
