@@ -64,8 +64,8 @@ def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:
     Translation: K_max is 8 × a rough hand design (3 V for a 5 mm error, integral time 2 s, derivative time
     80 ms) and η = 1, the lowest worst-case IAE over seeds in the ``neural-design`` study on ``translate``.
     Rotation: K_max is 2 × the hand design (3 V for 0.05 rad, same times), η = 0.01 (not studied).
-    Inputs and cost are normalised by 1 mm (0.01 rad); plant gains by 1e-5 m/V (1e-2 rad/V) per second of T_c, the order the
-    identifiers find. Both loops are told the sign of their plant gain (+1: more forward/turning command moves
+    Inputs and cost are normalised by 1 mm (0.01 rad); plant gains by 1e-5 m/V (1e-2 rad/V) per second of
+    T_c, the order the identifiers find. Both loops are told the sign of their plant gain (+1: more forward/turning command moves
     the robot more forward/turning), because online identification in closed loop, without excitation, often
     returns a one-step Jacobian of the wrong sign (see the README).
     """
