@@ -65,9 +65,9 @@ def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:
     80 ms) and η = 1, the lowest worst-case IAE over seeds in the ``neural-design`` study on ``translate``.
     Rotation: K_max is 2 × the hand design (3 V for 0.05 rad, same times), η = 0.01 (not studied).
     Inputs and cost are normalised by 1 mm (0.01 rad); plant gains by 1e-5 m/V (1e-2 rad/V) per second of
-    T_c, the order the identifiers find. Both loops are told the sign of their plant gain (+1: more forward/turning command moves
-    the robot more forward/turning), because online identification in closed loop, without excitation, often
-    returns a one-step Jacobian of the wrong sign (see the README).
+    T_c, the order the identifiers find. Both loops are told the sign of their plant gain (+1: a larger
+    command moves the robot further forward, or turns it further), because online identification in closed
+    loop, without excitation, often returns a one-step Jacobian of the wrong sign (see the README).
     """
     neural_t = NeuralPIDConfig(
         kp_max=4800.0, ki_max=2400.0, kd_max=400.0, ts=ts, u_limit=3.0, hidden=6, eta=1.0,
