@@ -2,6 +2,7 @@
 
     stickslip list                                 experiments and what they reproduce
     stickslip params                               RobotParams fields with their defaults
+    stickslip summary DIR                          Markdown table of the closed-loop results in DIR
     stickslip run NAME [NAME ...] --out DIR        run experiments (``all`` runs every one, each in DIR/NAME)
         --set FIELD=VALUE     override a RobotParams field (repeatable), e.g. --set mu=0.2
         --opt NAME=VALUE      experiment option (repeatable), e.g. --opt grid=41
@@ -58,6 +59,8 @@ def _build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the experiments")
     sub.add_parser("params", help="show the robot parameters (paper Table 1)")
+    summ = sub.add_parser("summary", help="Markdown table of the closed-loop results in a results folder")
+    summ.add_argument("folder", type=Path, metavar="DIR", help="folder written by 'stickslip run all'")
     run = sub.add_parser("run", help="run experiments and write their figures and data")
     run.add_argument("names", nargs="+", metavar="NAME", help="experiment names, or 'all'")
     run.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
@@ -138,6 +141,13 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _cmd_list()
         if args.command == "params":
             return _cmd_params()
+        if args.command == "summary":
+            from .report import summary_markdown
+
+            if not args.folder.is_dir():
+                raise ParameterError(f"summary: {args.folder} is not a folder")
+            print(summary_markdown(args.folder))
+            return 0
         return _cmd_run(args)
     except ParameterError as err:
         print(f"stickslip: error: {err}", file=sys.stderr)

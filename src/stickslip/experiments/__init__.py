@@ -36,7 +36,9 @@ class Option:
                 kind = "an integer" if isinstance(self.default, int) else "a number"
                 raise ParameterError(f"option {name} = {value!r} is not {kind}") from None
         if isinstance(self.default, int):
-            return check_int(f"option {name}", value, low=None if self.low is None else int(self.low))
+            low = None if self.low is None else int(self.low)
+            high = None if self.high is None else int(self.high)
+            return check_int(f"option {name}", value, low=low, high=high)
         return check_real(f"option {name}", value, low=self.low, high=self.high)
 
 

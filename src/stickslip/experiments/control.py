@@ -387,8 +387,8 @@ for _scenario in SCENARIOS.values():
     )(_make_runner(_scenario))
 
 
-GAIN_MULTIPLIERS = (1.0, 2.0, 4.0, 8.0)
-LEARNING_RATES = (0.0, 0.01, 0.1, 1.0)
+GAIN_MULTIPLIERS = (1.0, 2.0, 4.0, 8.0, 16.0, 32.0)
+LEARNING_RATES = (0.0, 0.01, 0.1, 1.0, 10.0)
 
 
 def design_study(
@@ -461,10 +461,18 @@ def run_design_study(ctx: Context) -> list[Path]:
     return [nc, plots.save(plots.design_study(ds), ctx.out / "neural-design.png")]
 
 
-def seed_study(params: RobotParams, *, seeds: int = 5, t_scale: float = 1.0) -> xr.Dataset:
+def seed_study(
+    params: RobotParams,
+    *,
+    seeds: int = 5,
+    t_scale: float = 1.0,
+    jacobian_sign: int = 1,
+    deadzone: float | None = None,
+) -> xr.Dataset:
     """IAE and steady-state error of the neural controllers in every scenario, over ``seeds`` initial weights.
 
-    The fixed PID does not depend on a seed; the scenario runs report it. ``t_scale`` shortens the horizons.
+    The fixed PID does not depend on a seed; the scenario runs report it. ``t_scale`` shortens the horizons;
+    ``jacobian_sign`` (both loops) and ``deadzone`` (mixer scenarios; None: each scenario's) allow ablations.
     """
     names = list(SCENARIOS)
     iae = np.empty((len(names), seeds))
@@ -472,9 +480,15 @@ def seed_study(params: RobotParams, *, seeds: int = 5, t_scale: float = 1.0) -> 
     for i, name in enumerate(names):
         sc = SCENARIOS[name]
         pp = sc.plant(params)
-        settings = scenario_settings(sc, pp, TS, sc.deadzone)  # primitives computed once per scenario
+        dz = sc.deadzone if deadzone is None or sc.deadzone == 0.0 else deadzone
+        settings = scenario_settings(sc, pp, TS, dz)  # primitives computed once per scenario
         for s in range(seeds):
             d = default_design(seed=s)
+            d = dataclasses.replace(
+                d,
+                neural_t=dataclasses.replace(d.neural_t, jacobian_sign=jacobian_sign),
+                neural_r=dataclasses.replace(d.neural_r, jacobian_sign=jacobian_sign),
+            )
             res = run_once(sc, pp, settings, d, make_controllers(d, "neural"), sc.t_end * t_scale)
             m = loop_metrics(res)[sc.tune_loop]
             iae[i, s] = m["iae"]
@@ -485,7 +499,11 @@ def seed_study(params: RobotParams, *, seeds: int = 5, t_scale: float = 1.0) -> 
             "steady_state_error": (("scenario", "seed"), sse, {"long_name": "steady-state error (SI units)"}),
         },
         coords={"scenario": names, "seed": np.arange(seeds)},
-        attrs={"t_scale": t_scale},
+        attrs={
+            "t_scale": t_scale,
+            "jacobian_sign": jacobian_sign,
+            "deadzone": -1.0 if deadzone is None else deadzone,
+        },
     )
 
 
@@ -494,11 +512,18 @@ def seed_study(params: RobotParams, *, seeds: int = 5, t_scale: float = 1.0) -> 
     "neural controllers in every scenario over several seeds of their initial weights (no tuning)",
     figures="(robustness)",
     seeds=Option(5, "seeds", low=1),
+    jacobian_sign=Option(1, "known plant-gain sign given to both neural PIDs (0: none, the ablation)", -1, 1),
+    deadzone=Option(-1.0, "dead-zone inverse V_min of the translation scenarios (-1: theirs, 0: off)", low=-1.0),
 )
 def run_seed_study(ctx: Context) -> list[Path]:
     """Write the seed study as NetCDF and JSON (mean, min, max per scenario)."""
     seeds = 2 if ctx.quick else int(ctx.options["seeds"])
-    ds = seed_study(ctx.params, seeds=seeds, t_scale=0.1 if ctx.quick else 1.0)
+    sign = int(ctx.options["jacobian_sign"])
+    dz = float(ctx.options["deadzone"])
+    ds = seed_study(
+        ctx.params, seeds=seeds, t_scale=0.1 if ctx.quick else 1.0, jacobian_sign=sign,
+        deadzone=None if dz < 0 else dz,
+    )  # fmt: skip
     summary = {
         str(name): {
             stat: {
