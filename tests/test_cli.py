@@ -120,3 +120,22 @@ def test_robustness_scenario_reports_iae_after_the_change(tmp_path):
     assert main(["run", "robust-friction", "--out", str(tmp_path), "--quick"]) == 0
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert "iae_after_change" in metrics["neural"]["translation"]
+
+
+def test_summary_tabulates_closed_loop_results(tmp_path, capsys):
+    assert main(["run", "translate", "track-ramp", "--out", str(tmp_path), "--quick"]) == 0
+    capsys.readouterr()
+    assert main(["summary", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert out.count("| translate | translation |") == 1 and "| track-ramp | translation |" in out
+    assert main(["summary", str(tmp_path / "nope")]) == 2
+
+
+def test_design_and_seed_studies_run_quick(tmp_path):
+    assert main(["run", "neural-design", "seed-study", "--out", str(tmp_path), "--quick"]) == 0
+    ds = xr.open_dataset(tmp_path / "neural-design" / "neural-design.nc", engine="scipy")
+    assert ds.iae.dims == ("multiplier", "eta", "seed") and np.all(np.isfinite(ds.iae.values))
+    import json
+
+    seeds = json.loads((tmp_path / "seed-study" / "seed-study.json").read_text())
+    assert "translate" in seeds and seeds["translate"]["max"]["iae"] >= seeds["translate"]["min"]["iae"]
