@@ -477,6 +477,7 @@ def seed_study(
     names = list(SCENARIOS)
     iae = np.empty((len(names), seeds))
     sse = np.empty_like(iae)
+    jpos = np.empty_like(iae)
     for i, name in enumerate(names):
         sc = SCENARIOS[name]
         pp = sc.plant(params)
@@ -493,10 +494,12 @@ def seed_study(
             m = loop_metrics(res)[sc.tune_loop]
             iae[i, s] = m["iae"]
             sse[i, s] = m["steady_state_error"]
+            jpos[i, s] = np.mean(res["J_t" if sc.tune_loop == "translation" else "J_r"] > 0.0)
     return xr.Dataset(
         {
             "iae": (("scenario", "seed"), iae, {"long_name": "IAE of the scenario's main loop (SI units)"}),
             "steady_state_error": (("scenario", "seed"), sse, {"long_name": "steady-state error (SI units)"}),
+            "jacobian_positive": (("scenario", "seed"), jpos, {"long_name": "fraction of samples with J_m > 0"}),
         },
         coords={"scenario": names, "seed": np.arange(seeds)},
         attrs={
@@ -527,8 +530,8 @@ def run_seed_study(ctx: Context) -> list[Path]:
     summary = {
         str(name): {
             stat: {
-                "iae": float(getattr(ds.iae.sel(scenario=name), stat)("seed")),
-                "steady_state_error": float(getattr(ds.steady_state_error.sel(scenario=name), stat)("seed")),
+                var: float(getattr(ds[var].sel(scenario=name), stat)("seed"))
+                for var in ("iae", "steady_state_error", "jacobian_positive")
             }
             for stat in ("mean", "min", "max")
         }
