@@ -262,7 +262,12 @@ def run_closed_loop(
         *identifier_t.kernel_args(), *identifier_r.kernel_args(),
         allocation, settings.v_limit, settings.deadzone_inverse, settings.primitive_table(), settings.dwell, log,
     )  # fmt: skip
-    meta = {"t_change": -1.0 if t_change is None else float(t_change), "final_state": s}
+    meta = {
+        "t_change": -1.0 if t_change is None else float(t_change),
+        "final_state": s,
+        "filter_ring": ring,
+        "filter_state": filt,
+    }
     result = ClosedLoopResult(
         {name: log[:done, i].copy() for i, name in enumerate(loop.LOG_COLUMNS)}, params, settings, meta
     )

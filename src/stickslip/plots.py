@@ -212,3 +212,20 @@ def design_study(ds: xr.Dataset) -> Figure:
     ax.legend(fontsize="small")
     ax.set_title("Neural translation PID: mean and range over seeds")
     return fig
+
+
+def jacobian_check(ds: xr.Dataset) -> Figure:
+    """Identifier Jacobians J_m against the plant's finite-difference Jacobians, both loops."""
+    fig = Figure(figsize=(9.0, 6.0), layout="constrained")
+    axes = fig.subplots(2, 1, sharex=True)
+    for ax, loop, unit in ((axes[0], "t", "m/V"), (axes[1], "r", "rad/V")):
+        ax.plot(ds.t, ds[f"J_fd_{loop}"], "ko-", ms=4, label="plant (finite differences)")
+        ax.plot(ds.t, ds[f"J_m_{loop}"], "C0s--", ms=4, label="identifier J_m")
+        ax.axhline(0.0, color="0.5", lw=0.6)
+        ax.set_ylabel(f"∂ȳ(k+1)/∂u(k) [{unit}]")
+        ax.grid(True, alpha=0.3)
+        ax.set_title("translation loop" if loop == "t" else "rotation loop")
+    axes[0].legend(fontsize="small")
+    axes[-1].set_xlabel("t [s]")
+    fig.suptitle(f"{ds.attrs['scenario']}: one-step Jacobians along the neural run", fontsize="medium")
+    return fig
