@@ -357,7 +357,7 @@ def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
         quick = ctx.quick
         t_end = min(scenario.t_end, 3.0) if quick else float(ctx.options["t_end"] or scenario.t_end)
         evals = 4 if quick else int(ctx.options["tune_evals"])
-        design = default_design(seed=int(ctx.options["seed"]))
+        design = default_design(seed=int(ctx.options["seed"]), ts=float(ctx.options["ts"]))
         deadzone = float(ctx.options["deadzone"])
         out = run_scenario(
             scenario, ctx.params, design=design, t_end=t_end, tune_evals=evals,
@@ -378,6 +378,7 @@ for _scenario in SCENARIOS.values():
         t_end=Option(0.0, f"horizon [s] (0: the scenario's {_scenario.t_end:g} s)", low=0.0),
         tune_evals=Option(40, "closed-loop runs for tuning the fixed PID", low=1),
         seed=Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0),
+        ts=Option(TS, "controller period T_c [s] (a whole multiple of 1e-5 s)", low=1e-4, high=1.0),
         deadzone=Option(
             -1.0,
             f"mixer dead-zone inverse V_min [V], 0 = off (-1: the scenario's {_scenario.deadzone:g})",
