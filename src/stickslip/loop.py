@@ -34,7 +34,17 @@ from .controller import pid_control, pid_learn
 from .identifier import id_observe, id_predict
 from .plant import step
 
-__all__ = ["LOG_COLUMNS", "MIXER", "PRIMITIVES", "closed_loop_kernel", "filter_output", "filtered_advance"]
+__all__ = [
+    "LOG_COLUMNS",
+    "MIXER",
+    "PRIMITIVES",
+    "closed_loop_kernel",
+    "deadzone_inverse",
+    "filter_output",
+    "filter_window",
+    "filtered_advance",
+    "saturate",
+]
 
 MIXER = 0
 PRIMITIVES = 1
@@ -106,12 +116,13 @@ def filter_window(w_e, w_d, dt, fallback, n_max):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True)
-def _saturate(v, lim):  # type: ignore[no-untyped-def]
+def saturate(v, lim):  # type: ignore[no-untyped-def]
+    """``v`` clipped to [−lim, lim]."""
     return lim if v > lim else (-lim if v < -lim else v)
 
 
 @njit(cache=True)
-def _deadzone_inverse(v, lim, v_min):  # type: ignore[no-untyped-def]
+def deadzone_inverse(v, lim, v_min):  # type: ignore[no-untyped-def]
     """Map |v| ∈ (0, lim] onto (v_min, lim], skipping the motors' dead and reversing band; 0 stays 0."""
     if v_min <= 0.0 or v == 0.0:
         return v
@@ -179,8 +190,8 @@ def closed_loop_kernel(  # type: ignore[no-untyped-def]
             return k, 6
 
         if allocation == MIXER:
-            v_e = _deadzone_inverse(_saturate(u_t + u_r, v_limit), v_limit, v_min)
-            v_d = _deadzone_inverse(_saturate(-u_t + u_r, v_limit), v_limit, v_min)
+            v_e = deadzone_inverse(saturate(u_t + u_r, v_limit), v_limit, v_min)
+            v_d = deadzone_inverse(saturate(-u_t + u_r, v_limit), v_limit, v_min)
         else:
             if held <= 0:
                 want_v = u_t / cfg_t[1]

@@ -15,7 +15,7 @@ import xarray as xr
 
 from .. import plots
 from ..actuator import motor_speed_scalar
-from ..loop import _deadzone_inverse, _saturate, filter_output, filter_window, filtered_advance
+from ..loop import deadzone_inverse, filter_output, filter_window, filtered_advance, saturate
 from ..params import RobotParams
 from ..plant import N_AUX, pack_params
 from . import Context, Option, register
@@ -64,8 +64,8 @@ def jacobian_check(
             for sign in (1.0, -1.0):
                 ut = u_t + sign * delta if loop == "t" else u_t
                 ur = u_r + sign * delta if loop == "r" else u_r
-                v_e = _deadzone_inverse(_saturate(ut + ur, lim), lim, vmin)
-                v_d = _deadzone_inverse(_saturate(-ut + ur, lim), lim, vmin)
+                v_e = deadzone_inverse(saturate(ut + ur, lim), lim, vmin)
+                v_d = deadzone_inverse(saturate(-ut + ur, lim), lim, vmin)
                 ys.append(_next_measurement(state, ring, filt, p, settings, v_e, v_d)[idx])
             out[f"J_fd_{loop}"][i] = (ys[0] - ys[1]) / (2.0 * delta)
     t = full.t[ks]
