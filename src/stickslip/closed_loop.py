@@ -122,6 +122,14 @@ class LoopSettings:
         """Plant steps per controller sample."""
         return round(self.ts / self.dt)
 
+    def new_filter(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Empty measurement-filter state (ring of running sums, [head, count, Σx, Σφ, window, adaptive,
+        fixed window]) for :func:`stickslip.loop.filtered_advance`."""
+        n_f = max(1, round(self.filter_period / self.dt))
+        n_max = max(n_f, round(self.filter_max / self.dt))
+        filt = np.array([0.0, 0.0, 0.0, 0.0, n_f, float(self.adaptive_filter), n_f], dtype=np.float64)
+        return np.zeros((n_max + 1, 2)), filt
+
     def primitive_table(self) -> NDArray[np.float64]:
         """(n, 4) table [V_e, V_d, forward / max |forward|, yaw / max |yaw|] for the compiled allocation."""
         if not self.primitives:
@@ -249,15 +257,12 @@ def run_closed_loop(
         p_after = plant.pack_params(params_after)
 
     s = plant.initial_state()
-    n_f = max(1, round(settings.filter_period / settings.dt))
-    n_max = max(n_f, round(settings.filter_max / settings.dt))
-    ring = np.zeros((n_max + 1, 2))
-    filt = np.array([0.0, 0.0, 0.0, 0.0, float(n_f)])
+    ring, filt = settings.new_filter()
     log = np.full((n, loop.N_LOG), np.nan)
     allocation = loop.MIXER if settings.allocation == "mixer" else loop.PRIMITIVES
     done, fault = loop.closed_loop_kernel(
         s, plant.pack_params(params), p_after, k_change, settings.dt, settings.steps_per_sample,
-        xd, pd, ring, filt, settings.adaptive_filter, float(n_f),
+        xd, pd, ring, filt,
         *controller_t.kernel_args(), *controller_r.kernel_args(),
         *identifier_t.kernel_args(), *identifier_r.kernel_args(),
         allocation, settings.v_limit, settings.deadzone_inverse, settings.primitive_table(), settings.dwell, log,

@@ -43,6 +43,7 @@ __all__ = [
     "filter_output",
     "filter_window",
     "filtered_advance",
+    "mix",
     "saturate",
 ]
 
@@ -76,9 +77,13 @@ def filtered_advance(s, p, w_e, w_d, n_steps, dt, aux, ring, filt):  # type: ign
     """Advance ``n_steps`` plant steps, keeping running sums of x (eq 21) and φ for the moving-average filter.
 
     ``ring`` (L, 2) holds the running sums Σx, Σφ after each of the last L steps; ``filt`` = [head, steps so
-    far, Σx, Σφ, window]. :func:`filter_output` reads the mean over the last ``window`` steps.
+    far, Σx, Σφ, window, adaptive, fixed window] (see :meth:`~stickslip.LoopSettings.new_filter`). With
+    ``adaptive`` set, the window becomes :func:`filter_window` of the speeds applied here. :func:`filter_output`
+    reads the mean over the last ``window`` steps.
     """
     n_ring = ring.shape[0]
+    if filt[5] > 0.0:
+        filt[4] = filter_window(w_e, w_d, dt, filt[6], n_ring - 1)
     for _ in range(n_steps):
         step(s, p, w_e, w_d, dt, aux)
         head = int(filt[0])
@@ -131,8 +136,17 @@ def deadzone_inverse(v, lim, v_min):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
+def mix(u_t, u_r, lim, v_min):  # type: ignore[no-untyped-def]
+    """The mixer: (V_e, V_d) = (sat(u_t + u_r), sat(−u_t + u_r)), each through the dead-zone inverse."""
+    return (
+        deadzone_inverse(saturate(u_t + u_r, lim), lim, v_min),
+        deadzone_inverse(saturate(-u_t + u_r, lim), lim, v_min),
+    )
+
+
+@njit(cache=True)
 def closed_loop_kernel(  # type: ignore[no-untyped-def]
-    s, p_before, p_after, k_change, dt, n_sub, x_d, phi_d, ring, filt, adaptive_filter, filter_steps,
+    s, p_before, p_after, k_change, dt, n_sub, x_d, phi_d, ring, filt,
     cfg_t, mem_t, gains_t, W1_t, W2_t, x_t, o1_t, o2_t, adaptive_t, scr_t3, scr_t3b, dW1_t, dW2_t,
     cfg_r, mem_r, gains_r, W1_r, W2_r, x_r, o1_r, o2_r, adaptive_r, scr_r3, scr_r3b, dW1_r, dW2_r,
     icfg_t, imem_t, hu_t, hy_t, iW1_t, iW2_t, z_t, io1_t, io2_t, id1_t, idl_t, idW1_t, idW2_t,
@@ -190,8 +204,7 @@ def closed_loop_kernel(  # type: ignore[no-untyped-def]
             return k, 6
 
         if allocation == MIXER:
-            v_e = deadzone_inverse(saturate(u_t + u_r, v_limit), v_limit, v_min)
-            v_d = deadzone_inverse(saturate(-u_t + u_r, v_limit), v_limit, v_min)
+            v_e, v_d = mix(u_t, u_r, v_limit, v_min)
         else:
             if held <= 0:
                 want_v = u_t / cfg_t[1]
@@ -240,7 +253,5 @@ def closed_loop_kernel(  # type: ignore[no-untyped-def]
 
         w_e = motor_speed_scalar(v_e)
         w_d = motor_speed_scalar(v_d)
-        if adaptive_filter:
-            filt[4] = filter_window(w_e, w_d, dt, filter_steps, ring.shape[0] - 1)
         filtered_advance(s, p, w_e, w_d, n_sub, dt, aux, ring, filt)
     return n, 0

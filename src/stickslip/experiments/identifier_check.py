@@ -15,7 +15,7 @@ import xarray as xr
 
 from .. import plots
 from ..actuator import motor_speed_scalar
-from ..loop import deadzone_inverse, filter_output, filter_window, filtered_advance, saturate
+from ..loop import filter_output, filtered_advance, mix
 from ..params import RobotParams
 from ..plant import N_AUX, pack_params
 from . import Context, Option, register
@@ -27,9 +27,6 @@ __all__ = ["jacobian_check"]
 def _next_measurement(state, ring, filt, p, settings, v_e, v_d) -> tuple[float, float]:  # type: ignore[no-untyped-def]
     s, r, f = state.copy(), ring.copy(), filt.copy()
     w_e, w_d = motor_speed_scalar(v_e), motor_speed_scalar(v_d)
-    n_f = max(1, round(settings.filter_period / settings.dt))
-    if settings.adaptive_filter:
-        f[4] = filter_window(w_e, w_d, settings.dt, float(n_f), r.shape[0] - 1)
     filtered_advance(s, p, w_e, w_d, settings.steps_per_sample, settings.dt, np.zeros(N_AUX), r, f)
     return filter_output(r, f, 0), filter_output(r, f, 1)
 
@@ -64,8 +61,7 @@ def jacobian_check(
             for sign in (1.0, -1.0):
                 ut = u_t + sign * delta if loop == "t" else u_t
                 ur = u_r + sign * delta if loop == "r" else u_r
-                v_e = deadzone_inverse(saturate(ut + ur, lim), lim, vmin)
-                v_d = deadzone_inverse(saturate(-ut + ur, lim), lim, vmin)
+                v_e, v_d = mix(ut, ur, lim, vmin)
                 ys.append(_next_measurement(state, ring, filt, p, settings, v_e, v_d)[idx])
             out[f"J_fd_{loop}"][i] = (ys[0] - ys[1]) / (2.0 * delta)
     t = full.t[ks]
