@@ -6,9 +6,10 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["summary_markdown"]
+__all__ = ["LOOP_UNITS", "summary_markdown"]
 
-_UNITS = {"translation": ("mm s", 1e3, "mm", 1e3), "rotation": ("rad s", 1.0, "rad", 1.0)}
+LOOP_UNITS = {"translation": ("mm s", 1e3, "mm", 1e3), "rotation": ("rad s", 1.0, "rad", 1.0)}
+"""Per loop: (IAE unit, IAE scale from SI, error unit, error scale from SI) used in printed summaries."""
 
 
 def _fmt(value: float | None, scale: float = 1.0) -> str:
@@ -30,7 +31,7 @@ def summary_markdown(folder: str | Path) -> str:
         run = json.loads(run_json.read_text())
         metrics = json.loads((run_json.parent / "metrics.json").read_text())
         loop = run["tuning"]["loop"]
-        _, iae_scale, err_unit, err_scale = _UNITS[loop]
+        _, iae_scale, err_unit, err_scale = LOOP_UNITS[loop]
         n = metrics.get("neural", {}).get(loop, {})
         f = metrics.get("fixed", {}).get(loop, {})
         after = "–"
@@ -43,6 +44,6 @@ def summary_markdown(folder: str | Path) -> str:
             f"{err_unit} | {_fmt(n.get('settling_time'))} / {_fmt(f.get('settling_time'))} |"
         )
     rows.append("")
-    rows.append(f"IAE in {_UNITS['translation'][0]} (translation) or {_UNITS['rotation'][0]} (rotation). "
+    rows.append(f"IAE in {LOOP_UNITS['translation'][0]} (translation) or {LOOP_UNITS['rotation'][0]} (rotation). "
                 "Hand design: the fixed PID at the tuning's start gains, on the nominal plant.")  # fmt: skip
     return "\n".join(rows)

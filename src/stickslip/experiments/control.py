@@ -24,6 +24,7 @@ from ..controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
 from ..identifier import NeuralIdentifier, NeuralIdentifierConfig
 from ..metrics import loop_metrics
 from ..params import RobotParams
+from ..report import LOOP_UNITS
 from ..siso import LoopDivergedError
 from ..tuning import tune_gains
 from ..validation import ParameterError
@@ -337,16 +338,11 @@ def _summary(out: dict[str, Any]) -> str:
     lines = []
     for ctrl, loops in out["metrics"].items():
         for loop, m in loops.items():
-            if loop == "translation":
-                lines.append(
-                    f"    {ctrl:>6} translation: IAE {m['iae'] * 1e3:.3g} mm s, steady-state error "
-                    f"{m['steady_state_error'] * 1e3:.3g} mm, settling {m['settling_time']:.3g} s"
-                )
-            else:
-                lines.append(
-                    f"    {ctrl:>6} rotation:    IAE {m['iae']:.3g} rad s, "
-                    f"steady-state error {m['steady_state_error']:.3g} rad, settling {m['settling_time']:.3g} s"
-                )
+            iae_unit, iae_scale, err_unit, err_scale = LOOP_UNITS[loop]
+            lines.append(
+                f"    {ctrl:>6} {loop + ':':<12} IAE {m['iae'] * iae_scale:.3g} {iae_unit}, steady-state error "
+                f"{m['steady_state_error'] * err_scale:.3g} {err_unit}, settling {m['settling_time']:.3g} s"
+            )
     for ctrl, err in out["errors"].items():
         lines.append(f"    {ctrl}: {err}")
     return "\n".join(lines)
