@@ -11,6 +11,7 @@ from stickslip import ParameterError, RobotParams
 
 STRICTLY_POSITIVE = ["M", "I", "l", "k", "g"]
 NON_NEGATIVE = ["d1", "h", "m_e", "m_d", "r_e", "r_d", "mu"]
+MOTORS = ["tau_m", "mismatch", "motor_gain"]
 
 
 def test_table1_defaults():
@@ -18,7 +19,23 @@ def test_table1_defaults():
     assert (p.M, p.I, p.l, p.d1, p.h) == (7.2e-3, 9.2e-7, 0.04, 0.01, 5.7e-3)
     assert (p.m_e, p.m_d, p.r_e, p.r_d) == (9e-4, 9e-4, 1.061e-3, 1.061e-3)
     assert (p.mu, p.k, p.g) == (0.36, 72_509.185, 9.807)
-    assert set(RobotParams.field_names()) == set(STRICTLY_POSITIVE + NON_NEGATIVE)
+    assert (p.tau_m, p.mismatch, p.motor_gain) == (0.0, 0.0, 1.0)  # the paper's ideal motors
+    assert set(RobotParams.field_names()) == set(STRICTLY_POSITIVE + NON_NEGATIVE + MOTORS)
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "message"),
+    [
+        ("tau_m", -0.01, "RobotParams.tau_m = -0.01 is out of range; allowed: a finite number >= 0 and <= 10"),
+        ("mismatch", 0.5, "RobotParams.mismatch = 0.5 is out of range; allowed: a finite number > -0.5 and < 0.5"),
+        ("mismatch", -0.5, "allowed: a finite number > -0.5 and < 0.5"),
+        ("motor_gain", 0.0, "RobotParams.motor_gain = 0.0 is out of range; allowed: a finite number > 0"),
+    ],
+)
+def test_motor_fields_rejected_out_of_range(name, value, message):
+    with pytest.raises(ParameterError) as err:
+        RobotParams(**{name: value})
+    assert message in str(err.value)
 
 
 def test_frozen_and_replace_revalidates():

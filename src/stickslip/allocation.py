@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from .closed_loop import Primitive
-from .experiments.motion_map import motion_map
+from .maps import motion_map
 from .params import RobotParams
 
 __all__ = ["primitives"]

@@ -13,20 +13,23 @@ from .validation import ParameterError, check_real
 
 __all__ = ["RobotParams"]
 
-# (low bound, strict?) for each field; every field must also be finite.
-_BOUNDS: dict[str, tuple[float, bool]] = {
-    "M": (0.0, True),
-    "I": (0.0, True),
-    "l": (0.0, True),
-    "d1": (0.0, False),
-    "h": (0.0, False),
-    "m_e": (0.0, False),
-    "m_d": (0.0, False),
-    "r_e": (0.0, False),
-    "r_d": (0.0, False),
-    "mu": (0.0, False),
-    "k": (0.0, True),
-    "g": (0.0, True),
+# (low bound, strict?, high bound, strict?) for each field; every field must also be finite.
+_BOUNDS: dict[str, tuple[float, bool, float | None, bool]] = {
+    "M": (0.0, True, None, False),
+    "I": (0.0, True, None, False),
+    "l": (0.0, True, None, False),
+    "d1": (0.0, False, None, False),
+    "h": (0.0, False, None, False),
+    "m_e": (0.0, False, None, False),
+    "m_d": (0.0, False, None, False),
+    "r_e": (0.0, False, None, False),
+    "r_d": (0.0, False, None, False),
+    "mu": (0.0, False, None, False),
+    "k": (0.0, True, None, False),
+    "g": (0.0, True, None, False),
+    "tau_m": (0.0, False, 10.0, False),
+    "mismatch": (-0.5, True, 0.5, True),
+    "motor_gain": (0.0, True, 10.0, False),
 }
 
 
@@ -50,6 +53,13 @@ class RobotParams:
         mu: Coulomb friction coefficient, static = kinetic [-].
         k: tangential stiffness of each leg [N/m].
         g: gravitational acceleration [m/s²].
+        tau_m: time constant of a first-order lag of each motor's speed [s]; 0 = the static map of eq 20.
+        mismatch: speed mismatch ε of motor d, ω_d = (1 + ε) Ω(V_d) [-], |ε| < 0.5; 0 = identical motors.
+        motor_gain: scale of both motors' speed (motor constant) [-]; 1 = eq 20 as fitted.
+
+    The last three describe motors that are not ideal (defaults: the paper's ideal motors). They act on
+    every input, voltages through eq 20 and motor speeds given directly alike: the commanded speed
+    ω_cmd becomes the target motor_gain · (1, 1 + ε) · ω_cmd, which the motor speed follows with lag tau_m.
     """
 
     M: float = 7.2e-3
@@ -64,11 +74,17 @@ class RobotParams:
     mu: float = 0.36
     k: float = 72_509.185
     g: float = 9.807
+    tau_m: float = 0.0
+    mismatch: float = 0.0
+    motor_gain: float = 1.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            low, strict = _BOUNDS[f.name]
-            value = check_real(f"RobotParams.{f.name}", getattr(self, f.name), low=low, low_open=strict)
+            low, low_open, high, high_open = _BOUNDS[f.name]
+            value = check_real(
+                f"RobotParams.{f.name}", getattr(self, f.name), low=low, low_open=low_open, high=high,
+                high_open=high_open,
+            )
             object.__setattr__(self, f.name, value)
 
     @classmethod

@@ -18,9 +18,14 @@ index  name      unit    meaning
 8–13   s_a…s_c   m       tangential deflection of legs a, b, c (world x, y pairs)
 14     cos_phi   –       cos φ, derived: kept equal to cos(s[2]) by every step (saves trig)
 15     sin_phi   –       sin φ, derived: kept equal to sin(s[2])
+16     omega_e   rad/s   speed of motor e (follows its commanded speed with the lag tau_m)
+17     omega_d   rad/s   speed of motor d
 =====  ========  ======  ==============================================================
 
-Inputs: motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.actuator`).
+Inputs: commanded motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.actuator`). The motors
+that are not ideal (``RobotParams.tau_m``, ``mismatch``, ``motor_gain``) act in :func:`drive`: the target speed
+is motor_gain · (1, 1 + ε) · ω_cmd, and each motor's speed follows it with the exact first-order-lag update
+ω ← ω + (1 − e^(−Δt/τ_m)) (target − ω) (τ_m = 0: ω = target, eq 20 as is). :func:`step` takes the speeds.
 Outputs: x = X cos φ + Y sin φ (eq 21) and φ; also the normal forces N_a, N_b, N_c [N].
 
 Equations: rigid body eqs 17–19 with the friction forces of the legs in the body frame; quasi-static normal
@@ -47,16 +52,21 @@ __all__ = [
     "N_RECORD",
     "N_STATE",
     "advance",
+    "body_x",
     "complete_state",
+    "drive",
     "initial_state",
     "integrate",
+    "lag_factor",
     "pack_params",
     "steady_rates_batch",
     "step",
 ]
 
-N_STATE = 16
+N_STATE = 18
 """Length of the state vector (see the module datasheet)."""
+N_STATE_MIN = 14
+"""Entries a user-given state needs: the rest (cos φ, sin φ, motor speeds) is derived or starts at 0."""
 N_AUX = 5
 """Length of the auxiliary output of :func:`step`: N_a, N_b, N_c [N], body-frame friction F_fx, F_fy [N]."""
 
@@ -65,7 +75,8 @@ _M, _I, _D1, _H, _L, _MRE, _MRD, _MU, _K, _G = range(10)
 _LEGX = 10  # x_a, x_b, x_c at 10..12
 _LEGY = 13  # y_a, y_b, y_c at 13..15
 _INV_M, _INV_I, _NB_COEF, _DIFF_COEF = range(16, 20)  # 1/M, 1/I, 2h/(√3 l), 2/l (precomputed)
-N_PARAMS = 20
+_TAU, _GAIN, _MIS = range(20, 23)  # motor lag tau_m [s], motor_gain, mismatch of motor d
+N_PARAMS = 23
 
 _SQRT3 = math.sqrt(3.0)
 
@@ -95,6 +106,9 @@ def pack_params(params: RobotParams) -> NDArray[np.float64]:
             1.0 / params.I,
             2.0 * params.h / (_SQRT3 * params.l),
             2.0 / params.l,
+            params.tau_m,
+            params.motor_gain,
+            params.mismatch,
         ],
         dtype=np.float64,
     )
@@ -109,12 +123,40 @@ def initial_state(phases: tuple[float, float] = (0.0, 0.0)) -> NDArray[np.float6
 
 
 def complete_state(state: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Copy of a state vector (the first 14 entries, or all 16) with the derived cos φ, sin φ recomputed."""
+    """Copy of a state vector (14 entries, 16, or all 18) with the derived cos φ, sin φ recomputed.
+
+    Motor speeds (entries 16–17) are kept when given, else start at 0 (motors at rest).
+    """
+    a = np.asarray(state, dtype=np.float64)
     s = np.zeros(N_STATE)
-    s[:14] = np.asarray(state, dtype=np.float64)[:14]
+    s[:14] = a[:14]
     s[14] = math.cos(s[2])
     s[15] = math.sin(s[2])
+    if a.size >= N_STATE:
+        s[16:18] = a[16:18]
     return s
+
+
+@njit(cache=True)
+def lag_factor(p, dt):  # type: ignore[no-untyped-def]
+    """Per-step factor 1 − e^(−Δt/τ_m) of the motors' first-order lag (1 for ideal motors, τ_m = 0)."""
+    tau = p[_TAU]
+    return 1.0 if tau <= 0.0 else 1.0 - math.exp(-dt / tau)
+
+
+@njit(cache=True)
+def drive(s, p, cmd_e, cmd_d, lag, dt, aux):  # type: ignore[no-untyped-def]
+    """One step at commanded motor speeds ``cmd_e``, ``cmd_d`` [rad/s]: motor speeds (state 16–17) move toward
+    motor_gain · (1, 1 + ε) · cmd with the per-step factor ``lag`` (:func:`lag_factor`), then :func:`step`."""
+    t_e = p[_GAIN] * cmd_e
+    t_d = p[_GAIN] * (1.0 + p[_MIS]) * cmd_d
+    if lag >= 1.0:
+        s[16] = t_e
+        s[17] = t_d
+    else:
+        s[16] += lag * (t_e - s[16])
+        s[17] += lag * (t_d - s[17])
+    step(s, p, s[16], s[17], dt, aux)
 
 
 @njit(cache=True)
@@ -204,59 +246,68 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
-    """Advance ``s`` in place by ``n_steps`` steps at constant motor speeds; returns the mean of x (eq 21) [m].
-
-    The mean is over the post-step states of the interval, the sampled-data measurement a controller sees.
-    """
-    acc = 0.0
-    for _ in range(n_steps):
-        step(s, p, w_e, w_d, dt, aux)
-        acc += s[0] * s[14] + s[1] * s[15]
-    return acc / n_steps if n_steps > 0 else s[0] * s[14] + s[1] * s[15]
+def body_x(s):  # type: ignore[no-untyped-def]
+    """x = X cos φ + Y sin φ (eq 21) [m] of state ``s``: the one place eq 21 is computed."""
+    return s[0] * s[14] + s[1] * s[15]
 
 
 @njit(cache=True)
-def _record(s, aux, w_e, w_d, row, out):  # type: ignore[no-untyped-def]
+def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
+    """Advance ``s`` in place by ``n_steps`` steps at constant commanded motor speeds; returns the mean of x
+    (eq 21) [m] over the post-step states of the interval, the sampled-data measurement a controller sees.
+    """
+    acc = 0.0
+    lag = lag_factor(p, dt)
+    for _ in range(n_steps):
+        drive(s, p, w_e, w_d, lag, dt, aux)
+        acc += body_x(s)
+    return acc / n_steps if n_steps > 0 else body_x(s)
+
+
+@njit(cache=True)
+def _record(s, aux, row, out):  # type: ignore[no-untyped-def]
     for j in range(8):
         out[row, j] = s[j]
     for j in range(N_AUX):
         out[row, 8 + j] = aux[j]
-    out[row, 13] = w_e
-    out[row, 14] = w_d
+    out[row, 13] = s[16]
+    out[row, 14] = s[17]
 
 
 N_RECORD = 15
-"""Columns of :func:`integrate`'s record: state 0–7, aux 0–4, ω_e, ω_d."""
+"""Columns of :func:`integrate`'s record: state 0–7, aux 0–4, motor speeds ω_e, ω_d."""
 
 
 @njit(cache=True)
 def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  # type: ignore[no-untyped-def]
-    """Run ``n_steps`` steps from ``s`` (in place) with sample-and-hold motor speeds.
+    """Run ``n_steps`` steps from ``s`` (in place) with sample-and-hold commanded motor speeds.
 
     ``omegas`` is (n_samples, 2) [rad/s]; sample j is held for ``steps_per_sample`` steps and the last one
     after the end. Row r of ``out`` ((n_steps // record_every + 1, :data:`N_RECORD`)) is the state after
-    r·record_every steps; row 0 is the initial state with its rest normal forces.
+    r·record_every steps; row 0 is the initial state with its normal forces. Ideal motors (τ_m = 0) are at
+    their commanded speed from t = 0; lagging ones start from the speeds in ``s`` (0 at rest).
     """
     aux = np.zeros(N_AUX)
     n_samples = omegas.shape[0]
+    lag = lag_factor(p, dt)
+    if lag >= 1.0:
+        s[16] = p[_GAIN] * omegas[0, 0]
+        s[17] = p[_GAIN] * (1.0 + p[_MIS]) * omegas[0, 1]
     # Initial normal forces include the motors' vertical forces at t = 0.
-    w_e = omegas[0, 0]
-    w_d = omegas[0, 1]
+    w_e = s[16]
+    w_d = s[17]
     fze = p[_MRE] * w_e * w_e * math.cos(s[6])
     fzd = p[_MRD] * w_d * w_d * math.cos(s[7])
     normal_forces(p, fze, fzd, 0.0, 0.0, aux)
-    _record(s, aux, w_e, w_d, 0, out)
+    _record(s, aux, 0, out)
     row = 1
     for n in range(n_steps):
         j = n // steps_per_sample
         if j >= n_samples:
             j = n_samples - 1
-        w_e = omegas[j, 0]
-        w_d = omegas[j, 1]
-        step(s, p, w_e, w_d, dt, aux)
+        drive(s, p, omegas[j, 0], omegas[j, 1], lag, dt, aux)
         if (n + 1) % record_every == 0:
-            _record(s, aux, w_e, w_d, row, out)
+            _record(s, aux, row, out)
             row += 1
 
 
@@ -264,28 +315,30 @@ def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  
 def steady_rates_batch(p, omegas, phases, t_settle, t_measure, dt, out):  # type: ignore[no-untyped-def]
     """Steady body-frame rates for many constant motor-speed pairs, in parallel over cases.
 
-    ``omegas``: (n, 2) [rad/s]; each case starts at rest with motor angles ``phases`` (2,), settles for
-    ``t_settle`` [s], then averages over ``t_measure[i]`` [s] with a Hann window (which suppresses the motor
-    ripple): ``out[i] = (forward speed [m/s], lateral speed [m/s], yaw rate [rad/s])`` in the body frame.
+    ``omegas``: (n, 2) commanded speeds [rad/s]; ``phases``: (n, 2) initial motor angles [rad]; each case
+    starts at rest, settles for ``t_settle`` [s], then averages over ``t_measure[i]`` [s] with a Hann window
+    (which suppresses the motor ripple): ``out[i] = (forward speed [m/s], lateral speed [m/s], yaw rate
+    [rad/s])`` in the body frame.
     """
     n_settle = int(round(t_settle / dt))
+    lag = lag_factor(p, dt)
     for i in prange(omegas.shape[0]):
         n_measure = int(round(t_measure[i] / dt))
         s = np.zeros(N_STATE)
-        s[6] = phases[0]
-        s[7] = phases[1]
+        s[6] = phases[i, 0]
+        s[7] = phases[i, 1]
         s[14] = 1.0
         aux = np.zeros(N_AUX)
         w_e = omegas[i, 0]
         w_d = omegas[i, 1]
         for _ in range(n_settle):
-            step(s, p, w_e, w_d, dt, aux)
+            drive(s, p, w_e, w_d, lag, dt, aux)
         wsum = 0.0
         u_acc = 0.0
         v_acc = 0.0
         r_acc = 0.0
         for n in range(n_measure):
-            step(s, p, w_e, w_d, dt, aux)
+            drive(s, p, w_e, w_d, lag, dt, aux)
             w = 1.0 - math.cos(2.0 * math.pi * (n + 0.5) / n_measure)
             c = s[14]
             sn = s[15]

@@ -13,7 +13,7 @@ import xarray as xr
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 
-__all__ = ["motion_map", "save", "sweep_speeds", "sweep_trajectories"]
+__all__ = ["motion_map", "phase_map", "phase_map_friction", "save", "sweep_speeds", "sweep_trajectories"]
 
 _SWEPT_LABEL = {"k": ("k", "N/m", True), "mu": ("μ", "", False)}
 
@@ -94,6 +94,52 @@ def motion_map(ds: xr.Dataset) -> Figure:
     mu = ds.attrs.get("param_mu")
     title = "Motion map: long-run mean rates" + (f", μ = {mu:g}" if mu is not None else "")
     fig.suptitle(f"{title}\n(off the diagonals the motors beat through every relative phase)", fontsize="medium")
+    return fig
+
+
+def phase_map(ds: xr.Dataset) -> Figure:
+    """Forward, lateral speed [mm/s] and yaw rate [rad/s] against the phase relation: one column per spin type
+    (equal ``++``, opposite ``+-``), one line per voltage, at the first μ of ``ds`` (dimension ``mu`` optional)."""
+    sel = ds.isel(mu=0) if "mu" in ds.dims else ds
+    spins = [s for s in ("++", "+-") if s in list(ds.spin.values)] or [str(ds.spin.values[0])]
+    fig = Figure(figsize=(5.0 * len(spins), 7.5), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(3, len(spins), sharex=True).reshape(3, len(spins)))
+    panels = [("forward_speed", 1e3, "forward [mm/s]"), ("lateral_speed", 1e3, "lateral [mm/s]"),
+              ("yaw_rate", 1.0, "yaw rate [rad/s]")]  # fmt: skip
+    names = {"++": "equal spin (++), ψ = θ_d − θ_e", "+-": "opposite spin (+−), ψ = θ_d + θ_e"}
+    for j, spin in enumerate(spins):
+        for i, (var, scale, label) in enumerate(panels):
+            ax = axes[i, j]
+            for k, v in enumerate(sel.voltage.values):
+                ax.plot(sel.relation, sel[var].sel(spin=spin, voltage=v) * scale, color=f"C{k}", lw=1.2,
+                        label=f"|V| = {v:g} V")  # fmt: skip
+            ax.axhline(0.0, color="k", lw=0.5)
+            ax.grid(True, alpha=0.3)
+            ax.set_ylabel(label)
+        axes[0, j].set_title(names.get(spin, spin))
+        axes[-1, j].set_xlabel("phase relation ψ [rad]")
+    axes[0, 0].legend(fontsize="small")
+    mu = float(sel.mu) if "mu" in sel.coords else sel.attrs.get("param_mu")
+    fig.suptitle(f"Phase map: steady rates against the motors' phase relation (μ = {mu:g})")
+    return fig
+
+
+def phase_map_friction(ds: xr.Dataset) -> Figure:
+    """Forward speed and yaw rate against the relation at the highest voltage, one line per μ (equal spin)."""
+    v = float(ds.voltage.max())
+    fig = Figure(figsize=(10.0, 3.8), layout="constrained")
+    axes = fig.subplots(1, 2, sharex=True)
+    for k, mu in enumerate(ds.mu.values):
+        sel = ds.sel(mu=mu, voltage=v, spin="++")
+        axes[0].plot(ds.relation, sel.forward_speed * 1e3, color=f"C{k}", label=f"μ = {mu:g}")
+        axes[1].plot(ds.relation, sel.yaw_rate, color=f"C{k}", label=f"μ = {mu:g}")
+    for ax, label in zip(axes, ("forward [mm/s]", "yaw rate [rad/s]"), strict=True):
+        ax.set_xlabel("ψ = θ_d − θ_e [rad]")
+        ax.set_ylabel(label)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize="small")
+    fig.suptitle(f"Phase map at ±{v:g} V, equal spin, for several floors")
     return fig
 
 

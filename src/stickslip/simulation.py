@@ -122,9 +122,10 @@ def simulate(
         s = plant.initial_state((phase_e, phase_d))
     else:
         s = np.array(state, dtype=np.float64)
-        if s.shape not in ((14,), (plant.N_STATE,)) or not np.all(np.isfinite(s)):
+        if s.shape not in ((14,), (16,), (plant.N_STATE,)) or not np.all(np.isfinite(s)):
             raise ParameterError(
-                f"state must be 14 or {plant.N_STATE} finite numbers (a result's final_state); got shape {s.shape}"
+                f"state must be 14, 16 or {plant.N_STATE} finite numbers (a result's final_state); "
+                f"got shape {s.shape}"
             )
         s = plant.complete_state(s)
 

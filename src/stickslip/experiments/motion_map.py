@@ -1,4 +1,5 @@
-"""Motion map: steady forward speed and yaw rate over the (V_e, V_d) square of the real motors (±3 V).
+"""The map experiments: steady rates over the (V_e, V_d) square of the real motors (±3 V), from
+:func:`stickslip.maps.motion_map`, and against the motors' phase relation, :func:`stickslip.maps.phase_map`.
 
 Not a figure of the paper, but the picture that tells a user what the robot can and cannot do: where it
 translates, where it turns, and where it does not move at all (the stick region below ≈ 1.45 V).
@@ -13,73 +14,10 @@ import numpy as np
 import xarray as xr
 
 from .. import plots
-from ..actuator import motor_speed
-from ..params import RobotParams
-from ..plant import pack_params, steady_rates_batch
+from ..maps import motion_map, phase_map
 from . import Context, Option, register
 
-__all__ = ["motion_map"]
-
-
-def measuring_windows(omegas: np.ndarray, t_measure: float, t_max: float) -> np.ndarray:
-    """Averaging window [s] per case: ``t_measure``, or whole beat periods (≥ 2), capped at ``t_max``."""
-    a = np.abs(omegas)
-    dw = np.abs(a[:, 0] - a[:, 1])
-    beating = (dw > 1e-9) & (a.min(axis=1) > 0.0)
-    t_beat = np.where(beating, 2.0 * np.pi / np.where(beating, dw, 1.0), 0.0)
-    m = np.maximum(2, np.ceil(t_measure / np.where(beating, t_beat, 1.0)))
-    return np.where(beating, np.minimum(m * t_beat, max(t_max, t_measure)), t_measure)
-
-
-def motion_map(
-    params: RobotParams,
-    *,
-    n: int = 31,
-    v_max: float = 3.0,
-    t_settle: float = 0.5,
-    t_measure: float = 1.0,
-    t_max: float = 20.0,
-    phases: tuple[float, float] = (0.0, 0.0),
-    dt: float = 1e-5,
-) -> xr.Dataset:
-    """Steady body-frame rates on an ``n`` × ``n`` grid of constant (V_e, V_d) in [−v_max, v_max]² [V].
-
-    Each case starts at rest, settles for ``t_settle`` [s] and is averaged with a Hann window over at least
-    ``t_measure`` [s]. Motors at different speeds drift through every relative phase, once per beat period
-    T_b = 2π / ||ω_e| − |ω_d||, and the motion changes with that phase (plant.md §2.8): for those cases the window
-    is a whole number (≥ 2) of beat periods, at most ``t_max`` [s], so the map shows the long-run mean. On the
-    two diagonals |V_e| = |V_d| the phase stays locked at ``phases``. Cases run in parallel on all cores (Numba
-    ``prange``).
-    """
-    v = np.linspace(-v_max, v_max, n)
-    ve, vd = np.meshgrid(v, v, indexing="ij")
-    volts = np.column_stack([ve.ravel(), vd.ravel()])
-    omegas = np.ascontiguousarray(motor_speed(volts))
-    windows = measuring_windows(omegas, t_measure, t_max)
-    out = np.empty((omegas.shape[0], 3))
-    steady_rates_batch(pack_params(params), omegas, np.asarray(phases, float), t_settle, windows, dt, out)
-    shape = (n, n)
-    dims = ("V_e", "V_d")
-    return xr.Dataset(
-        {
-            "forward_speed": (dims, out[:, 0].reshape(shape), {"units": "m/s", "long_name": "forward speed"}),
-            "lateral_speed": (dims, out[:, 1].reshape(shape), {"units": "m/s", "long_name": "lateral speed"}),
-            "yaw_rate": (dims, out[:, 2].reshape(shape), {"units": "rad/s", "long_name": "yaw rate"}),
-            "window": (dims, windows.reshape(shape), {"units": "s", "long_name": "averaging window"}),
-        },
-        coords={
-            "V_e": ("V_e", v, {"units": "V", "long_name": "voltage of motor e"}),
-            "V_d": ("V_d", v, {"units": "V", "long_name": "voltage of motor d"}),
-        },
-        attrs={
-            "t_settle": t_settle,
-            "t_measure": t_measure,
-            "dt": dt,
-            "averaging": "Hann-weighted mean of body-frame velocities over whole beat periods (see window)",
-            "phase_mismatch": phases[1] - phases[0],
-            **{f"param_{f}": val for f, val in dataclasses.asdict(params).items()},
-        },
-    )
+__all__: list[str] = []
 
 
 @register(
@@ -99,3 +37,40 @@ def run_motion_map(ctx: Context) -> list[Path]:
     nc = ctx.out / "motion-map.nc"
     ds.to_netcdf(nc, engine="scipy")
     return [nc, plots.save(plots.motion_map(ds), ctx.out / "motion-map.png")]
+
+
+PHASE_MAP_MU = (0.1, 0.25, 0.36, 0.5)
+"""Friction coefficients of the phase-map experiment (0.36 is Table 1)."""
+
+
+@register(
+    "phase-map",
+    "steady forward, lateral and yaw rates against the motors' phase relation, equal and opposite spin, "
+    "at several voltages and mu",
+    figures="(new)",
+    relations=Option(48, "relation grid points on [0, 2 pi)", low=4, high=720),
+)
+def run_phase_map(ctx: Context) -> list[Path]:
+    """Compute the phase map at each μ of :data:`PHASE_MAP_MU` (the user's μ first if set) and plot it."""
+    n = 12 if ctx.quick else int(ctx.options["relations"])
+    voltages = (2.6, 3.0) if ctx.quick else (2.2, 2.4, 2.6, 2.8, 3.0)
+    mus = (ctx.params.mu,) + tuple(m for m in PHASE_MAP_MU if m != ctx.params.mu)
+    if ctx.quick:
+        mus = mus[:2]
+    maps = [
+        phase_map(dataclasses.replace(ctx.params, mu=mu), voltages=voltages, n_relation=n, t_measure=0.5)
+        for mu in mus
+    ]
+    ds = xr.concat(maps, dim=xr.DataArray(np.asarray(mus), dims="mu", name="mu"), combine_attrs="drop_conflicts")
+    ds["mu"].attrs.update(units="1", long_name="Coulomb friction coefficient")
+    for r in ("++", "+-"):
+        best = ds.forward_speed.sel(spin=r)
+        print(f"    {r}: forward {float(best.min()) * 1e3:+.2f} .. {float(best.max()) * 1e3:+.2f} mm/s, "
+              f"|yaw| up to {float(abs(ds.yaw_rate.sel(spin=r)).max()):.3f} rad/s over mu = {list(mus)}")  # fmt: skip
+    nc = ctx.out / "phase-map.nc"
+    ds.to_netcdf(nc, engine="scipy")
+    return [
+        nc,
+        plots.save(plots.phase_map(ds), ctx.out / "phase-map.png"),
+        plots.save(plots.phase_map_friction(ds), ctx.out / "phase-map_friction.png"),
+    ]
