@@ -54,7 +54,7 @@ def run_phase_map(ctx: Context) -> list[Path]:
     """Compute the phase map at each μ of :data:`PHASE_MAP_MU` (the user's μ first if set) and plot it."""
     n = 12 if ctx.quick else int(ctx.options["relations"])
     voltages = (2.6, 3.0) if ctx.quick else (2.2, 2.4, 2.6, 2.8, 3.0)
-    mus = (ctx.params.mu,) + tuple(m for m in PHASE_MAP_MU if m != ctx.params.mu)
+    mus = (ctx.params.mu, *(m for m in PHASE_MAP_MU if m != ctx.params.mu))
     if ctx.quick:
         mus = mus[:2]
     maps = [
@@ -64,9 +64,10 @@ def run_phase_map(ctx: Context) -> list[Path]:
     ds = xr.concat(maps, dim=xr.DataArray(np.asarray(mus), dims="mu", name="mu"), combine_attrs="drop_conflicts")
     ds["mu"].attrs.update(units="1", long_name="Coulomb friction coefficient")
     for r in ("++", "+-"):
-        best = ds.forward_speed.sel(spin=r)
-        print(f"    {r}: forward {float(best.min()) * 1e3:+.2f} .. {float(best.max()) * 1e3:+.2f} mm/s, "
-              f"|yaw| up to {float(abs(ds.yaw_rate.sel(spin=r)).max()):.3f} rad/s over mu = {list(mus)}")  # fmt: skip
+        fwd = ds.forward_speed.sel(spin=r)
+        yaw = float(abs(ds.yaw_rate.sel(spin=r)).max())
+        print(f"    {r}: forward {float(fwd.min()) * 1e3:+.2f} .. {float(fwd.max()) * 1e3:+.2f} mm/s, "
+              f"|yaw| up to {yaw:.3f} rad/s over mu = {list(mus)}")  # fmt: skip
     nc = ctx.out / "phase-map.nc"
     ds.to_netcdf(nc, engine="scipy")
     return [
