@@ -8,7 +8,11 @@ completed by spec plant.md), :func:`steady_rates`. Control: :class:`NeuralPID` (
 
 from .actuator import motor_speed
 from .analysis import SteadyRates, period_average, ripple, steady_rates
-from .closed_loop import ClosedLoopResult, LoopSettings, Primitive, run_closed_loop
+from .allocation import Mixer, PhaseAllocator, Primitive, Primitives
+from .closed_loop import ClosedLoopResult, LoopSettings, run_closed_loop
+from .guidance import Path
+from .maps import motion_map, phase_map
+from .measurement import Encoder, MeasurementFilter
 from .controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
 from .identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
 from .metrics import loop_metrics, tracking_metrics
@@ -20,6 +24,12 @@ from .validation import ParameterError
 
 __all__ = [
     "ClosedLoopResult",
+    "Encoder",
+    "MeasurementFilter",
+    "Mixer",
+    "Path",
+    "PhaseAllocator",
+    "Primitives",
     "FixedPID",
     "FixedPIDConfig",
     "LoopDivergedError",
@@ -36,7 +46,9 @@ __all__ = [
     "SimulationResult",
     "SteadyRates",
     "loop_metrics",
+    "motion_map",
     "motor_speed",
+    "phase_map",
     "period_average",
     "ripple",
     "run_closed_loop",

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-__all__ = ["V_DEAD_ZONE", "V_FIT_MAX", "eccentric_force", "motor_speed"]
+__all__ = ["OMEGA_MAX", "V_DEAD_ZONE", "V_FIT_MAX", "eccentric_force", "motor_speed", "voltage_for_speed"]
 
 V_DEAD_ZONE = 0.2
 """Below this |V| [V] the motor does not turn (eq 20)."""
@@ -32,6 +32,43 @@ def motor_speed_scalar(v: float) -> float:
     if p < 0.0:
         p = 0.0
     return p if v > 0.0 else -p
+
+
+OMEGA_MAX = 154.76
+"""Ω(3 V) ≈ 154.76 rad/s, the fastest speed eq 20 gives within the motors' ±3 V (plant.md T2)."""
+
+
+@njit(cache=True)
+def voltage_for_speed_scalar(w: float) -> float:
+    """Inverse of eq 20 on its rising branch: the voltage [V] with Ω(V) = ``w`` [rad/s] (sign kept).
+
+    |w| ≥ Ω(3 V) gives ±3 V; w = 0 gives 0 V. Ω rises monotonically on [0.2, 3] V, so bisection (40 halvings,
+    a resolution of 3e-12 V) finds the one root. Compiled; the allocators use it every controller sample.
+    """
+    a = abs(w)
+    if a <= 0.0:
+        return 0.0
+    lo = V_DEAD_ZONE
+    hi = V_FIT_MAX
+    if a >= motor_speed_scalar(hi):
+        return hi if w > 0.0 else -hi
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if motor_speed_scalar(mid) < a:
+            lo = mid
+        else:
+            hi = mid
+    v = 0.5 * (lo + hi)
+    return v if w > 0.0 else -v
+
+
+def voltage_for_speed(w: ArrayLike) -> float | NDArray[np.float64]:
+    """Voltage(s) [V] whose eq 20 speed is ``w`` [rad/s] (inverse of :func:`motor_speed` on [0.2, 3] V)."""
+    arr = np.asarray(w, dtype=np.float64)
+    out = np.array([voltage_for_speed_scalar(float(v)) for v in arr.ravel()])
+    if arr.ndim == 0:
+        return float(out[0])
+    return out.reshape(arr.shape)
 
 
 @njit(cache=True)

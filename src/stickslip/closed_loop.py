@@ -1,103 +1,80 @@
-"""Public entry point of the robot's closed loop (paper Fig. 11): :func:`run_closed_loop` and its result."""
+"""Public entry point of the robot's closed loop (paper Fig. 11): :func:`run_closed_loop`, its settings and result.
+
+The loop is assembled from named blocks (:mod:`stickslip.loop`): the plant, the measurement filter and the
+encoder (:mod:`stickslip.measurement`), two controllers and two identifiers, the allocation
+(:mod:`stickslip.allocation`) and optionally a guidance loop that follows a path (:mod:`stickslip.guidance`).
+:class:`ClosedLoop` holds those blocks and runs them in chunks, so Ctrl-C stops a long run within a fraction
+of a second, and a run can be copied mid-way and continued (the identifier diagnostic replays a run that way).
+"""
 
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
-from pathlib import Path
+import os
+from dataclasses import dataclass, field
+from pathlib import Path as FilePath
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from . import loop, plant
+from .allocation import Mixer, PhaseAllocator, Primitives
 from .controller import FixedPID, NeuralPID
+from .guidance import Path, no_guidance
 from .identifier import NeuralIdentifier
+from .measurement import Encoder, MeasurementFilter
 from .params import RobotParams
 from .siso import LoopDivergedError
-from .validation import ParameterError, check_int, check_real
+from .validation import ParameterError, check_real
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
 
-__all__ = ["ClosedLoopResult", "LoopSettings", "Primitive", "run_closed_loop"]
+__all__ = ["ClosedLoop", "ClosedLoopResult", "LoopSettings", "run_closed_loop"]
 
-_UNITS = {
-    "t": "s", "x_d": "m", "x": "m", "phi_d": "rad", "phi": "rad", "X": "m", "Y": "m", "x_raw": "m",
-    "phi_raw": "rad", "e_t": "m", "e_r": "rad", "u_t": "V", "u_r": "V", "V_e": "V", "V_d": "V",
-    "Kp_t": "V/m", "Ki_t": "V/(m s)", "Kd_t": "V s/m", "Kp_r": "V/rad", "Ki_r": "V/(rad s)", "Kd_r": "V s/rad",
-    "J_t": "m/V", "J_r": "rad/V", "y_hat_t": "m", "y_hat_r": "rad", "sat_t": "1", "sat_r": "1",
-}  # fmt: skip
-_DESCRIPTIONS = {
-    "t": "time of the controller sample",
-    "x_d": "translation reference x_d",
-    "x": "measured x (eq 21), averaged over the last motor period",
-    "phi_d": "rotation reference phi_d",
-    "phi": "measured yaw, averaged over the last motor period",
-    "X": "world X (instantaneous)",
-    "Y": "world Y (instantaneous)",
-    "x_raw": "x of eq 21 (instantaneous)",
-    "phi_raw": "yaw (instantaneous)",
-    "e_t": "translation error x_d - x (eq 22)",
-    "e_r": "rotation error phi_d - phi (eq 23)",
-    "u_t": "translation controller output",
-    "u_r": "rotation controller output",
-    "V_e": "voltage of motor e",
-    "V_d": "voltage of motor d",
-    "J_t": "translation identifier Jacobian dx(k+1)/du_t(k)",
-    "J_r": "rotation identifier Jacobian dphi(k+1)/du_r(k)",
-    "y_hat_t": "translation identifier prediction of x(k+1)",
-    "y_hat_r": "rotation identifier prediction of phi(k+1)",
-    "sat_t": "translation controller output saturated (1) or not (0)",
-    "sat_r": "rotation controller output saturated (1) or not (0)",
-}
+Allocation = Mixer | Primitives | PhaseAllocator
+
+CHUNK_STEPS = 2_000_000
+"""Plant steps per call of the compiled loop (≈ 0.12 s of wall time): Ctrl-C is handled between calls."""
+DEFAULT_MEMORY_LIMIT = 4 * 2**30
+"""Largest log a run may allocate [bytes] unless ``STICKSLIP_MEMORY_LIMIT`` says otherwise."""
 
 
-@dataclass(frozen=True)
-class Primitive:
-    """A motion primitive: constant voltages and the steady rates they give (from the motion map).
-
-    Attributes:
-        V_e, V_d: motor voltages [V]; forward: steady forward speed [m/s]; yaw: steady yaw rate [rad/s].
-    """
-
-    V_e: float
-    V_d: float
-    forward: float
-    yaw: float
+def memory_limit() -> int:
+    """The memory limit [bytes] for one run's recorded data: ``STICKSLIP_MEMORY_LIMIT`` or 4 GiB."""
+    text = os.environ.get("STICKSLIP_MEMORY_LIMIT")
+    if not text:
+        return DEFAULT_MEMORY_LIMIT
+    try:
+        value = int(float(text))
+    except ValueError:
+        raise ParameterError(f"STICKSLIP_MEMORY_LIMIT = {text!r} is not a number of bytes") from None
+    if value <= 0:
+        raise ParameterError(f"STICKSLIP_MEMORY_LIMIT = {text!r}; allowed: a positive number of bytes")
+    return value
 
 
 @dataclass(frozen=True)
 class LoopSettings:
-    """Sampled-data settings of the closed loop.
+    """Sampled-data settings of the closed loop: the one controller period, the blocks' options.
 
     Attributes:
-        ts: controller period T_c [s], a whole multiple of ``dt``.
+        ts: controller period T_c [s], a whole multiple of ``dt``; every controller must be built for it.
         dt: plant step [s].
-        filter_period: fixed averaging window of the measured x and φ [s], used when ``adaptive_filter`` is off
-            and while no motor turns; default: one motor period at 3 V, 2π/Ω(3 V) = 40.6 ms (plant.md T13).
-        adaptive_filter: while both motors turn at one speed, average over one motor period at that speed (at
-            most ``filter_max``), which removes the ripple at every voltage (default); otherwise, and with this
-            off, average over ``filter_period``.
-        filter_max: longest adaptive window [s].
-        allocation: ``"mixer"`` (plant.md §1.6) or ``"primitives"`` (switching between ``primitives``).
+        filter: the measurement filter.
+        allocation: :class:`~stickslip.allocation.PhaseAllocator` (default), ``Mixer`` or ``Primitives``.
+        encoder: how the motors' angles are known (phase allocation).
         v_limit: motor voltage saturation [V].
-        primitives: the primitives for ``"primitives"`` allocation.
-        dwell: a chosen primitive is held at least this many controller samples.
-        deadzone_inverse: V_min [V] of the mixer's dead-zone inverse (|V| ∈ (0, 3] → (V_min, 3]); 0 = off.
     """
 
     ts: float = 1e-2
     dt: float = 1e-5
-    filter_period: float = 2.0 * math.pi / 154.76
-    adaptive_filter: bool = True
-    filter_max: float = 0.1
-    allocation: str = "mixer"
+    filter: MeasurementFilter = field(default_factory=MeasurementFilter)
+    allocation: Allocation = field(default_factory=PhaseAllocator)
+    encoder: Encoder = field(default_factory=Encoder)
     v_limit: float = 3.0
-    primitives: tuple[Primitive, ...] = ()
-    dwell: int = 1
-    deadzone_inverse: float = 0.0
 
     def __post_init__(self) -> None:
         check_real("LoopSettings.dt", self.dt, low=0.0, low_open=True)
@@ -105,46 +82,26 @@ class LoopSettings:
         ratio = self.ts / self.dt
         if not math.isclose(ratio, round(ratio), rel_tol=1e-9):
             raise ParameterError(f"LoopSettings.ts = {self.ts!r} must be a whole multiple of dt = {self.dt!r}")
-        check_real("LoopSettings.filter_period", self.filter_period, low=self.dt)
-        check_real("LoopSettings.filter_max", self.filter_max, low=self.dt)
-        check_real("LoopSettings.v_limit", self.v_limit, low=0.0, low_open=True)
-        check_int("LoopSettings.dwell", self.dwell, low=1)
-        check_real(
-            "LoopSettings.deadzone_inverse", self.deadzone_inverse, low=0.0, high=self.v_limit, high_open=True
-        )
-        if self.allocation not in ("mixer", "primitives"):
-            raise ParameterError(f"LoopSettings.allocation = {self.allocation!r}; allowed: 'mixer', 'primitives'")
-        if self.allocation == "primitives" and not self.primitives:
-            raise ParameterError("LoopSettings.allocation = 'primitives' needs a non-empty primitives table")
+        check_real("LoopSettings.v_limit", self.v_limit, low=0.0, low_open=True, high=3.0)
+        for name, kinds in (("filter", MeasurementFilter), ("allocation", (Mixer, Primitives, PhaseAllocator)),
+                            ("encoder", Encoder)):  # fmt: skip
+            if not isinstance(getattr(self, name), kinds):
+                raise ParameterError(f"LoopSettings.{name} = {getattr(self, name)!r} is not a valid {name}")
 
     @property
     def steps_per_sample(self) -> int:
         """Plant steps per controller sample."""
         return round(self.ts / self.dt)
 
-    def new_filter(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        """Empty measurement-filter state (ring of running sums, [head, count, Σx, Σφ, window, adaptive,
-        fixed window]) for :func:`stickslip.loop.filtered_advance`."""
-        n_f = max(1, round(self.filter_period / self.dt))
-        n_max = max(n_f, round(self.filter_max / self.dt))
-        filt = np.array([0.0, 0.0, 0.0, 0.0, n_f, float(self.adaptive_filter), n_f], dtype=np.float64)
-        return np.zeros((n_max + 1, 2)), filt
-
-    def primitive_table(self) -> NDArray[np.float64]:
-        """(n, 4) table [V_e, V_d, forward / max |forward|, yaw / max |yaw|] for the compiled allocation."""
-        if not self.primitives:
-            return np.zeros((1, 4))
-        table = np.array([[p.V_e, p.V_d, p.forward, p.yaw] for p in self.primitives], dtype=np.float64)
-        for col in (2, 3):
-            top = np.max(np.abs(table[:, col]))
-            if top > 0:
-                table[:, col] /= top
-        return table
+    @property
+    def allocation_name(self) -> str:
+        """``"phase"``, ``"mixer"`` or ``"primitives"``."""
+        return str(self.allocation.name)
 
 
 @dataclass(frozen=True)
 class ClosedLoopResult:
-    """Every signal of a closed-loop run at the controller rate (names and units in ``LOG_COLUMNS``/``units``).
+    """Every signal of a closed-loop run at the controller rate (names, units: :data:`stickslip.loop.SIGNALS`).
 
     Access a signal as an attribute (``result.x``, ``result.Kp_t``) or ``result["V_e"]``.
     """
@@ -171,25 +128,33 @@ class ClosedLoopResult:
     @property
     def units(self) -> dict[str, str]:
         """Unit of every signal."""
-        return dict(_UNITS)
+        return {name: unit for name, (unit, _) in loop.SIGNALS.items()}
+
+    @property
+    def path(self) -> Path | None:
+        """The path followed (guidance runs), else None."""
+        return self.meta.get("path")
 
     def to_dataset(self) -> xr.Dataset:
         """The log as an :class:`xarray.Dataset` (dimension ``t``) with units and descriptions."""
         import xarray as xr
 
         data = {
-            name: ("t", values, {"units": _UNITS[name], "long_name": _DESCRIPTIONS.get(name, name)})
+            name: ("t", values, {"units": loop.SIGNALS[name][0], "long_name": loop.SIGNALS[name][1]})
             for name, values in self.signals.items()
             if name != "t"
         }
         attrs: dict[str, Any] = {f"param_{k}": v for k, v in dataclasses.asdict(self.params).items()}
-        attrs.update({"ts": self.settings.ts, "dt": self.settings.dt, "allocation": self.settings.allocation})
+        attrs.update({"ts": self.settings.ts, "dt": self.settings.dt, "allocation": self.settings.allocation_name,
+                      "encoder": self.settings.encoder.source})  # fmt: skip
         attrs.update({k: v for k, v in self.meta.items() if isinstance(v, int | float | str)})
+        if self.path is not None:
+            attrs["path_points"] = np.asarray(self.path.vertices()).ravel()
         return xr.Dataset(data, coords={"t": ("t", self.signals["t"], {"units": "s"})}, attrs=attrs)
 
-    def to_netcdf(self, path: str | Path) -> Path:
+    def to_netcdf(self, path: str | FilePath) -> FilePath:
         """Write the log to NetCDF."""
-        path = Path(path)
+        path = FilePath(path)
         self.to_dataset().to_netcdf(path, engine="scipy")
         return path
 
@@ -206,10 +171,122 @@ def _as_reference(name: str, value: ArrayLike, n: int | None) -> NDArray[np.floa
     return a
 
 
+def _copy_block(b: Any) -> Any:
+    return type(b)(*(f.copy() if isinstance(f, np.ndarray) else f for f in b))
+
+
+class ClosedLoop:
+    """The blocks of one closed-loop run and where it has got to; :func:`run_closed_loop` is the usual entry.
+
+    Build it with :meth:`start`; :meth:`run` advances it to a sample, :meth:`copy` makes an independent copy
+    (for replays), :meth:`result` wraps the log so far.
+    """
+
+    def __init__(self, blocks: dict[str, Any], log: NDArray[np.float64], params: RobotParams,
+                 settings: LoopSettings, meta: dict[str, Any]) -> None:  # fmt: skip
+        self.blocks = blocks
+        self.log = log
+        self.k = 0
+        self.params = params
+        self.settings = settings
+        self.meta = meta
+
+    @classmethod
+    def start(
+        cls,
+        params: RobotParams,
+        x_d: NDArray[np.float64],
+        phi_d: NDArray[np.float64],
+        controllers: tuple[NeuralPID | FixedPID, NeuralPID | FixedPID],
+        identifiers: tuple[NeuralIdentifier, NeuralIdentifier],
+        settings: LoopSettings,
+        *,
+        params_after: RobotParams | None = None,
+        k_change: int | None = None,
+        path: Path | None = None,
+        phases: tuple[float, float] = (0.0, 0.0),
+    ) -> ClosedLoop:
+        """Blocks for a run of ``x_d.size`` samples from rest (motor angles ``phases`` [rad])."""
+        n = x_d.size
+        s = plant.initial_state((check_real("phases[0]", phases[0]), check_real("phases[1]", phases[1])))
+        p0 = plant.pack_params(params)
+        p1 = p0 if params_after is None else plant.pack_params(params_after)
+        blocks = {
+            "plant": loop.PlantBlock(s, p0, p1, n + 1 if k_change is None else int(k_change), settings.dt,
+                                     settings.steps_per_sample, np.zeros(plant.N_AUX)),  # fmt: skip
+            "filter": settings.filter.block(settings.dt),
+            "encoder": settings.encoder.block(s),
+            "ctl_t": controllers[0].block(),
+            "ctl_r": controllers[1].block(),
+            "id_t": identifiers[0].block(),
+            "id_r": identifiers[1].block(),
+            "alloc": settings.allocation.block(params, settings.v_limit),
+            "guidance": no_guidance() if path is None else path.block(),
+            "ref": loop.ReferenceBlock(x_d, phi_d, np.zeros(n), np.zeros(n)),
+        }
+        meta: dict[str, Any] = {"path": path, "phases": tuple(phases)}
+        return cls(blocks, np.full((n, loop.N_LOG), np.nan), params, settings, meta)
+
+    @property
+    def n(self) -> int:
+        """Samples of the whole horizon."""
+        return int(self.log.shape[0])
+
+    def run(self, k_end: int | None = None) -> int:
+        """Advance to sample ``k_end`` (default: the end) in chunks; returns the fault code (0: none)."""
+        k_end = self.n if k_end is None else min(int(k_end), self.n)
+        chunk = max(1, CHUNK_STEPS // self.settings.steps_per_sample)
+        b = self.blocks
+        while self.k < k_end:
+            k1 = min(k_end, self.k + chunk)
+            done, fault = loop.closed_loop_kernel(
+                b["plant"], b["filter"], b["encoder"], b["ctl_t"], b["ctl_r"], b["id_t"], b["id_r"], b["alloc"],
+                b["guidance"], b["ref"], self.k, k1, self.log,
+            )  # fmt: skip
+            self.k = int(done)
+            if fault:
+                return int(fault)
+        return 0
+
+    def copy(self) -> ClosedLoop:
+        """An independent copy of the blocks, the log and the position (the controllers' objects are not tied
+        to the copy)."""
+        other = ClosedLoop({k: _copy_block(v) for k, v in self.blocks.items()}, self.log.copy(), self.params,
+                           self.settings, dict(self.meta))  # fmt: skip
+        other.k = self.k
+        return other
+
+    def measured(self) -> tuple[float, float]:
+        """The filtered (x̄, φ̄) the next sample would see [m], [rad]."""
+        from .measurement import PHI, X_BODY, filter_output
+
+        f = self.blocks["filter"]
+        return float(filter_output(f, X_BODY)), float(filter_output(f, PHI))
+
+    def result(self) -> ClosedLoopResult:
+        """The log of the samples done so far."""
+        meta = dict(self.meta)
+        meta["final_state"] = self.blocks["plant"].s.copy()
+        return ClosedLoopResult(
+            {name: self.log[: self.k, i].copy() for i, name in enumerate(loop.LOG_COLUMNS)}, self.params,
+            self.settings, meta,
+        )  # fmt: skip
+
+
+def _check_period(name: str, controller: NeuralPID | FixedPID, settings: LoopSettings) -> None:
+    if not isinstance(controller, NeuralPID | FixedPID):
+        raise ParameterError(f"{name} must be a NeuralPID or FixedPID, got {type(controller).__name__}")
+    if not math.isclose(controller.ts, settings.ts, rel_tol=1e-12):
+        raise ParameterError(
+            f"{name} was built for ts = {controller.ts!r} s but the loop runs at LoopSettings.ts = "
+            f"{settings.ts!r} s; build the controller with ts = {settings.ts!r}"
+        )
+
+
 def run_closed_loop(
     params: RobotParams,
-    x_d: ArrayLike,
-    phi_d: ArrayLike,
+    x_d: ArrayLike | None,
+    phi_d: ArrayLike | None,
     controller_t: NeuralPID | FixedPID,
     controller_r: NeuralPID | FixedPID,
     identifier_t: NeuralIdentifier,
@@ -219,64 +296,74 @@ def run_closed_loop(
     t_end: float | None = None,
     params_after: RobotParams | None = None,
     t_change: float | None = None,
+    path: Path | None = None,
+    phases: tuple[float, float] = (0.0, 0.0),
 ) -> ClosedLoopResult:
     """Run the two-loop closed loop of Fig. 11 on the robot, from rest.
 
     Args:
         params: robot parameters.
-        x_d, phi_d: references [m], [rad], one value per controller sample (or constants, with ``t_end``).
-        controller_t, controller_r: translation and rotation controllers (used from, and left in, their state).
+        x_d, phi_d: references [m], [rad], one value per controller sample (or constants, with ``t_end``);
+            None (both) with a ``path``.
+        controller_t, controller_r: translation and rotation controllers (used from, and left in, their state),
+            built for ``settings.ts``.
         identifier_t, identifier_r: their identifiers (likewise).
-        settings: sampling, filter and allocation.
-        t_end: horizon [s] for constant references.
+        settings: controller period, filter, allocation (default: phase-aware), encoder.
+        t_end: horizon [s] for constant references or a path.
         params_after, t_change: switch the plant to ``params_after`` at ``t_change`` [s] (robustness runs).
+        path: follow this path with the guidance loop (the references are then the guidance's).
+        phases: initial motor angles (θ_e, θ_d) [rad].
 
     Raises:
-        ParameterError: bad settings, before any work.
+        ParameterError: bad settings or input, before any work.
         LoopDivergedError: a NaN or inf appeared; ``partial`` holds the :class:`ClosedLoopResult` up to then.
     """
     settings = LoopSettings() if settings is None else settings
-    if settings.dt > params.max_stable_dt:
-        raise ParameterError(
-            f"LoopSettings.dt = {settings.dt!r} is above the stability limit {params.max_stable_dt:.3g}"
-        )
+    if not isinstance(params, RobotParams):
+        raise ParameterError(f"params must be a RobotParams, got {type(params).__name__}")
+    for p, label in ((params, "params"), (params_after, "params_after")):
+        if p is not None and settings.dt > p.max_stable_dt:
+            raise ParameterError(
+                f"LoopSettings.dt = {settings.dt!r} s is above the stability limit {p.max_stable_dt:.3g} s of "
+                f"{label} (k = {p.k:g} N/m, M = {p.M:g} kg); allowed: dt <= {p.max_stable_dt:.3g} s"
+            )
+    _check_period("controller_t", controller_t, settings)
+    _check_period("controller_r", controller_r, settings)
     n = None if t_end is None else round(check_real("t_end", t_end, low=settings.ts) / settings.ts)
+    if path is not None:
+        if not isinstance(path, Path):
+            raise ParameterError(f"path must be a stickslip.guidance.Path, got {type(path).__name__}")
+        if n is None:
+            raise ParameterError("a path needs t_end")
+        x_d = 0.0 if x_d is None else x_d
+        phi_d = 0.0 if phi_d is None else phi_d
+    if x_d is None or phi_d is None:
+        raise ParameterError("give the references x_d and phi_d (or a path)")
     xd = _as_reference("x_d", x_d, n)
     pd = _as_reference("phi_d", phi_d, xd.size if n is None else n)
     if xd.size != pd.size:
         raise ParameterError(f"x_d has {xd.size} samples and phi_d {pd.size}; they must match")
     n = xd.size
+    need = n * loop.N_LOG * 8
+    if need > memory_limit():
+        raise ParameterError(
+            f"t_end = {n * settings.ts:g} s would log {need / 2**30:.2f} GiB at ts = {settings.ts:g} s, above the "
+            f"memory limit {memory_limit() / 2**30:.2f} GiB (STICKSLIP_MEMORY_LIMIT); use a shorter horizon"
+        )
     if (params_after is None) != (t_change is None):
         raise ParameterError("give both params_after and t_change, or neither")
-    k_change = n + 1
-    p_after = plant.pack_params(params)
-    if params_after is not None:
-        if settings.dt > params_after.max_stable_dt:
-            raise ParameterError(f"dt = {settings.dt!r} is above params_after's stability limit")
+    k_change = None
+    if t_change is not None:
         k_change = round(check_real("t_change", t_change, low=0.0) / settings.ts)
-        p_after = plant.pack_params(params_after)
 
-    s = plant.initial_state()
-    ring, filt = settings.new_filter()
-    log = np.full((n, loop.N_LOG), np.nan)
-    allocation = loop.MIXER if settings.allocation == "mixer" else loop.PRIMITIVES
-    done, fault = loop.closed_loop_kernel(
-        s, plant.pack_params(params), p_after, k_change, settings.dt, settings.steps_per_sample,
-        xd, pd, ring, filt,
-        *controller_t.kernel_args(), *controller_r.kernel_args(),
-        *identifier_t.kernel_args(), *identifier_r.kernel_args(),
-        allocation, settings.v_limit, settings.deadzone_inverse, settings.primitive_table(), settings.dwell, log,
+    run = ClosedLoop.start(
+        params, xd, pd, (controller_t, controller_r), (identifier_t, identifier_r), settings,
+        params_after=params_after, k_change=k_change, path=path, phases=phases,
     )  # fmt: skip
-    meta = {
-        "t_change": -1.0 if t_change is None else float(t_change),
-        "final_state": s,
-        "filter_ring": ring,
-        "filter_state": filt,
-    }
-    result = ClosedLoopResult(
-        {name: log[:done, i].copy() for i, name in enumerate(loop.LOG_COLUMNS)}, params, settings, meta
-    )
+    run.meta["t_change"] = -1.0 if t_change is None else float(t_change)
+    fault = run.run()
+    result = run.result()
     if fault:
         signal, block = loop.FAULTS[fault]
-        raise LoopDivergedError(done * settings.ts, signal, block, result)
+        raise LoopDivergedError(run.k * settings.ts, signal, block, result)
     return result

@@ -20,6 +20,7 @@ samples for the identifier to learn first.
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,7 +31,18 @@ from numpy.typing import NDArray
 from . import nn
 from .validation import ParameterError, check_int, check_real
 
-__all__ = ["FixedPID", "FixedPIDConfig", "NeuralPID", "NeuralPIDConfig", "PIDState"]
+__all__ = [
+    "FixedPID",
+    "FixedPIDConfig",
+    "NeuralPID",
+    "NeuralPIDConfig",
+    "PIDBlock",
+    "PIDState",
+    "pid_block_control",
+    "pid_block_learn",
+    "pid_limit",
+    "pid_saturated",
+]
 
 # Packed configuration vector of the compiled law.
 _TS, _ULIM, _ETA, _ESC, _ISC, _DSC, _KP, _KI, _KD, _YSC, _USC, _JSC, _WARM, _JSIGN = range(14)
@@ -93,6 +105,36 @@ def pid_learn(cfg, mem, W1, W2, x, o1, o2, scratch3, delta2, dW1, dW2, e_next, j
     nn.gradients(W1, W2, x, o1, o2, False, scratch3, delta2, dW1, dW2)
     nn.sgd(W1, dW1, cfg[_ETA])
     nn.sgd(W2, dW2, cfg[_ETA])
+
+
+PIDBlock = namedtuple("PIDBlock", "cfg mem gains W1 W2 x o1 o2 adaptive d3 delta2 dW1 dW2")
+"""A PID as one record for the compiled loops: packed config, the state arrays (shared with the controller,
+so the loop updates its state in place), ``adaptive`` and scratch buffers. Build it with ``controller.block()``."""
+
+
+@njit(cache=True)
+def pid_block_control(b, e):  # type: ignore[no-untyped-def]
+    """:func:`pid_control` on a :data:`PIDBlock`: one sample for error ``e``; returns the saturated u."""
+    return pid_control(b.cfg, b.mem, b.gains, b.W1, b.W2, b.x, b.o1, b.o2, b.adaptive, e)
+
+
+@njit(cache=True)
+def pid_block_learn(b, e_next, jac):  # type: ignore[no-untyped-def]
+    """:func:`pid_learn` on a :data:`PIDBlock` (no-op for a fixed PID)."""
+    if b.adaptive:
+        pid_learn(b.cfg, b.mem, b.W1, b.W2, b.x, b.o1, b.o2, b.d3, b.delta2, b.dW1, b.dW2, e_next, jac)
+
+
+@njit(cache=True)
+def pid_limit(b):  # type: ignore[no-untyped-def]
+    """The output limit u_limit of a :data:`PIDBlock` [u]."""
+    return b.cfg[_ULIM]
+
+
+@njit(cache=True)
+def pid_saturated(b):  # type: ignore[no-untyped-def]
+    """1.0 if the last output of a :data:`PIDBlock` was saturated, else 0.0."""
+    return b.mem[_SAT]
 
 
 @dataclass
@@ -251,10 +293,15 @@ class _PIDBase:
                 raise ParameterError(f"state.{name} has shape {a.shape}; this controller needs {b.shape}")
         self.state = state.copy()
 
-    def kernel_args(self) -> tuple[Any, ...]:
-        """(config, state arrays, adaptive, scratch buffers): the arguments the compiled loops take, in order."""
+    def block(self) -> PIDBlock:
+        """This controller as a :data:`PIDBlock` for the compiled loops (its arrays are the live state)."""
         s = self.state
-        return (self._cfg, s.mem, s.gains, s.W1, s.W2, s.x, s.o1, s.o2, self.adaptive, *self._scratch)
+        return PIDBlock(self._cfg, s.mem, s.gains, s.W1, s.W2, s.x, s.o1, s.o2, self.adaptive, *self._scratch)
+
+    @property
+    def ts(self) -> float:
+        """The sample period T_c [s] this controller was built for."""
+        return float(self.config.ts)
 
     @property
     def gains(self) -> tuple[float, float, float]:
@@ -264,18 +311,11 @@ class _PIDBase:
 
     def control(self, e: float) -> float:
         """One control sample for error ``e`` = y_d − y; returns u (saturated)."""
-        s = self.state
-        return float(pid_control(self._cfg, s.mem, s.gains, s.W1, s.W2, s.x, s.o1, s.o2, self.adaptive, float(e)))
+        return float(pid_block_control(self.block(), float(e)))
 
     def learn(self, e_next: float, jacobian: float) -> None:
         """Learning step after the plant answered the last u with error ``e_next`` (no-op for a fixed PID)."""
-        if not self.adaptive:
-            return
-        s = self.state
-        d3, delta2, dW1, dW2 = self._scratch
-        pid_learn(
-            self._cfg, s.mem, s.W1, s.W2, s.x, s.o1, s.o2, d3, delta2, dW1, dW2, float(e_next), float(jacobian)
-        )
+        pid_block_learn(self.block(), float(e_next), float(jacobian))
 
 
 class FixedPID(_PIDBase):

@@ -16,8 +16,8 @@ learned quantities end in ``_``; asking for a prediction before the first sample
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numba import njit
@@ -26,7 +26,16 @@ from numpy.typing import ArrayLike, NDArray
 from . import nn
 from .validation import ParameterError, check_int, check_real
 
-__all__ = ["IdentifierState", "NeuralIdentifier", "NeuralIdentifierConfig", "NotFittedError"]
+__all__ = [
+    "IdentifierBlock",
+    "IdentifierState",
+    "NeuralIdentifier",
+    "NeuralIdentifierConfig",
+    "NotFittedError",
+    "id_block_jacobian",
+    "id_block_observe",
+    "id_block_predict",
+]
 
 _ETA, _USC, _YSC, _DYSC, _RESID, _NU, _NY = range(7)
 N_CFG = 7
@@ -89,6 +98,28 @@ def id_predict(cfg, mem, hist_u, hist_y, W1, W2, z, o1, o2, u):  # type: ignore[
     mem[_JAC] = jac
     mem[_STARTED] = 1.0
     return yhat
+
+
+IdentifierBlock = namedtuple("IdentifierBlock", "cfg mem hist_u hist_y W1 W2 z o1 o2 d1 delta dW1 dW2")
+"""An identifier as one record for the compiled loops (its arrays are the live state); ``identifier.block()``."""
+
+
+@njit(cache=True)
+def id_block_observe(b, y):  # type: ignore[no-untyped-def]
+    """:func:`id_observe` on an :data:`IdentifierBlock`."""
+    id_observe(b.cfg, b.mem, b.hist_u, b.hist_y, b.W1, b.W2, b.z, b.o1, b.o2, b.d1, b.delta, b.dW1, b.dW2, y)
+
+
+@njit(cache=True)
+def id_block_predict(b, u):  # type: ignore[no-untyped-def]
+    """:func:`id_predict` on an :data:`IdentifierBlock`; returns ŷ(k+1)."""
+    return id_predict(b.cfg, b.mem, b.hist_u, b.hist_y, b.W1, b.W2, b.z, b.o1, b.o2, u)
+
+
+@njit(cache=True)
+def id_block_jacobian(b):  # type: ignore[no-untyped-def]
+    """J_m(k) = ∂ŷ(k+1)/∂u(k) of the last prediction of an :data:`IdentifierBlock` [y/u]."""
+    return b.mem[_JAC]
 
 
 @dataclass(frozen=True)
@@ -196,10 +227,10 @@ class NeuralIdentifier:
         )
         self._scratch = (np.zeros(1), np.zeros(1), np.zeros_like(W1), np.zeros_like(W2))
 
-    def kernel_args(self) -> tuple[Any, ...]:
-        """(config, state arrays, scratch buffers): the arguments the compiled loops take, in order."""
+    def block(self) -> IdentifierBlock:
+        """This identifier as an :data:`IdentifierBlock` for the compiled loops (its arrays are the live state)."""
         s = self.state
-        return (self._cfg, s.mem, s.hist_u, s.hist_y, s.W1, s.W2, s.z, s.o1, s.o2, *self._scratch)
+        return IdentifierBlock(self._cfg, s.mem, s.hist_u, s.hist_y, s.W1, s.W2, s.z, s.o1, s.o2, *self._scratch)
 
     def get_state(self) -> IdentifierState:
         """A copy of the current state."""
@@ -214,18 +245,13 @@ class NeuralIdentifier:
 
     def observe(self, y: float) -> None:
         """Take y(k): learn from the prediction ŷ(k) made last sample, then keep y(k) in the history."""
-        s = self.state
-        d1, delta, dW1, dW2 = self._scratch
-        id_observe(
-            self._cfg, s.mem, s.hist_u, s.hist_y, s.W1, s.W2, s.z, s.o1, s.o2, d1, delta, dW1, dW2, float(y)
-        )
+        id_block_observe(self.block(), float(y))
 
     def predict(self, u: float) -> float:
         """Given u(k), return ŷ(k+1); also sets :attr:`jacobian_` = ∂ŷ(k+1)/∂u(k)."""
         if self.state.mem[_NSEEN] == 0.0:
             raise NotFittedError("NeuralIdentifier.predict called before observe(y): no plant output seen yet")
-        s = self.state
-        return float(id_predict(self._cfg, s.mem, s.hist_u, s.hist_y, s.W1, s.W2, s.z, s.o1, s.o2, float(u)))
+        return float(id_block_predict(self.block(), float(u)))
 
     @property
     def jacobian_(self) -> float:

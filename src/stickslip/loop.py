@@ -1,64 +1,93 @@
-"""The robot's closed loop of the paper's Fig. 11, compiled: two PID loops, identifiers, filter, allocation.
+"""The robot's closed loop of the paper's Fig. 11, compiled, built from named blocks.
 
-Per controller sample k (period T_c; the plant integrates at Δt in between, inputs held: zero-order hold):
+Per controller sample k (period T_c = n_sub Δt; the plant integrates at Δt in between, inputs held):
 
-    x̄(k), φ̄(k)      measured outputs: x (eq 21) and φ averaged over the last motor period (plant.md T13):
-                     while both motors turn at one speed the window is that motor period, so the ripple
-                     averages out at every voltage; otherwise a fixed window (40.6 ms, the 3 V period)
-    e_t = x_d − x̄,  e_r = φ_d − φ̄                               eqs 22–23
-    identifier_t.observe(x̄), identifier_r.observe(φ̄)
-    controller_t.learn(e_t, J_t(k−1)), controller_r.learn(e_r, J_r(k−1))
-    u_t = controller_t(e_t),  u_r = controller_r(e_r)            eq 5, saturated ±3 V, anti-windup
+    x̄, φ̄, X̄, Ȳ = filter(plant)                                 measurement (stickslip.measurement)
+    x_d, φ_d    = guidance(X̄, Ȳ, φ̄, x̄)  or the reference series    outer loop (stickslip.guidance)
+    e_t = x_d − x̄,  e_r = φ_d − φ̄                                  eqs 22–23
+    identifier_t.observe(x̄);  identifier_r.observe(φ̄)              learns from ŷ(k)
+    controller_t.learn(e_t, J_t(k−1));  controller_r.learn(e_r, J_r(k−1))     eqs 10–16
+    u_t = controller_t(e_t) + δu_t(k);  u_r = controller_r(e_r) + δu_r(k)    eq 5 (δu: test perturbation)
     ŷ_t, J_t = identifier_t.predict(u_t);  ŷ_r, J_r = identifier_r.predict(u_r)
-    (V_e, V_d) = allocation(u_t, u_r)                            mixer (plant.md §1.6) or motion primitives
-    plant: T_c / Δt steps at ω = Ω(V) (eq 20)
+    V_e, V_d    = allocation(u_t, u_r, encoder)                    stickslip.allocation
+    plant: n_sub steps at commanded ω = Ω(V) (eq 20; the motors' lag and mismatch act in the plant)
+    encoder.update(plant)
 
-Allocation ``MIXER``: V_e = sat₃(u_t + u_r), V_d = sat₃(−u_t + u_r), optionally followed by a dead-zone inverse
-that maps |V| ∈ (0, 3] onto (V_min, 3] (with V_min ≈ 2.05 V, where the translation speed changes sign,
-plant.md T7), so that a small controller output moves the robot slowly forward instead of not at all or
-backwards.  Allocation ``PRIMITIVES``: each loop's
-output, as a fraction of its limit, asks for a forward speed and a yaw rate; the primitive (a constant voltage
-pair with a known steady forward speed and yaw rate, read off the motion map) nearest to that request in
-normalised rate space is applied, and held at least ``dwell`` samples.
+Every block is a named record (a namedtuple of arrays and numbers) made by its own module; its state is
+updated in place, so :func:`closed_loop_kernel` can run a horizon in chunks (Ctrl-C between chunks) and a
+run can be continued or replayed from a copy of the blocks. :data:`SIGNALS` is the one table of the logged
+signals, their units and descriptions, from which the log columns, the NetCDF attributes and the plot labels
+come.
 """
 
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
 
 from .actuator import motor_speed_scalar
-from .controller import pid_control, pid_learn
-from .identifier import id_observe, id_predict
-from .plant import step
+from .allocation import allocate, allocation_entry
+from .controller import pid_block_control, pid_block_learn, pid_limit, pid_saturated
+from .guidance import guide
+from .identifier import id_block_jacobian, id_block_observe, id_block_predict
+from .measurement import PHI, X_BODY, X_WORLD, Y_WORLD, encoder_update, filter_output, filter_push, filter_set_window
+from .plant import body_x, drive, lag_factor
 
-__all__ = [
-    "LOG_COLUMNS",
-    "MIXER",
-    "PRIMITIVES",
-    "closed_loop_kernel",
-    "deadzone_inverse",
-    "filter_output",
-    "filter_window",
-    "filtered_advance",
-    "mix",
-    "saturate",
-]
+__all__ = ["COL", "FAULTS", "LOG_COLUMNS", "SIGNALS", "PlantBlock", "ReferenceBlock", "closed_loop_kernel"]
 
-MIXER = 0
-PRIMITIVES = 1
-
-LOG_COLUMNS = (
-    "t", "x_d", "x", "phi_d", "phi", "X", "Y", "x_raw", "phi_raw", "e_t", "e_r", "u_t", "u_r", "V_e", "V_d",
-    "Kp_t", "Ki_t", "Kd_t", "Kp_r", "Ki_r", "Kd_r", "J_t", "J_r", "y_hat_t", "y_hat_r", "sat_t", "sat_r",
-)  # fmt: skip
-"""Columns of the closed-loop log, one row per controller sample (see :class:`~stickslip.closed_loop`)."""
-_COL = {name: i for i, name in enumerate(LOG_COLUMNS)}
+SIGNALS: dict[str, tuple[str, str]] = {
+    "t": ("s", "time of the controller sample"),
+    "x_d": ("m", "translation reference x_d"),
+    "x": ("m", "measured x (eq 21), averaged over the last motor period"),
+    "phi_d": ("rad", "rotation reference phi_d"),
+    "phi": ("rad", "measured yaw, averaged over the last motor period"),
+    "X": ("m", "world X (instantaneous)"),
+    "Y": ("m", "world Y (instantaneous)"),
+    "X_m": ("m", "measured world X, averaged over the last motor period"),
+    "Y_m": ("m", "measured world Y, averaged over the last motor period"),
+    "x_raw": ("m", "x of eq 21 (instantaneous)"),
+    "phi_raw": ("rad", "yaw (instantaneous)"),
+    "e_t": ("m", "translation error x_d - x (eq 22)"),
+    "e_r": ("rad", "rotation error phi_d - phi (eq 23)"),
+    "u_t": ("V", "translation controller output"),
+    "u_r": ("V", "rotation controller output"),
+    "V_e": ("V", "voltage of motor e"),
+    "V_d": ("V", "voltage of motor d"),
+    "w_e": ("rad/s", "speed of motor e at the sample"),
+    "w_d": ("rad/s", "speed of motor d at the sample"),
+    "theta_e": ("rad", "angle of motor e's eccentric at the sample"),
+    "theta_d": ("rad", "angle of motor d's eccentric at the sample"),
+    "Kp_t": ("V/m", "translation proportional gain"),
+    "Ki_t": ("V/(m s)", "translation integral gain"),
+    "Kd_t": ("V s/m", "translation derivative gain"),
+    "Kp_r": ("V/rad", "rotation proportional gain"),
+    "Ki_r": ("V/(rad s)", "rotation integral gain"),
+    "Kd_r": ("V s/rad", "rotation derivative gain"),
+    "J_t": ("m/V", "translation identifier Jacobian dx(k+1)/du_t(k)"),
+    "J_r": ("rad/V", "rotation identifier Jacobian dphi(k+1)/du_r(k)"),
+    "y_hat_t": ("m", "translation identifier prediction of x(k+1)"),
+    "y_hat_r": ("rad", "rotation identifier prediction of phi(k+1)"),
+    "sat_t": ("1", "translation controller output saturated (1) or not (0)"),
+    "sat_r": ("1", "rotation controller output saturated (1) or not (0)"),
+    "entry": ("1", "allocation entry in use: primitive or phase-map row (-1: motors off, or the mixer)"),
+}
+"""Every logged signal: name → (unit, description). One row of the log per controller sample."""
+LOG_COLUMNS = tuple(SIGNALS)
+"""Columns of the closed-loop log, in order."""
 N_LOG = len(LOG_COLUMNS)
+_Columns = namedtuple("_Columns", LOG_COLUMNS)  # type: ignore[misc]
+COL = _Columns(*range(N_LOG))
+"""Column index of each signal by name (``COL.x``), usable in compiled code."""
 
-# Where a non-finite value was found: (signal, block) codes returned by the kernel.
+PlantBlock = namedtuple("PlantBlock", "s p_before p_after k_change dt n_sub aux")
+"""The plant for the compiled loop: state ``s`` (updated in place), packed parameters before and after sample
+``k_change`` (robustness runs), step ``dt`` [s], steps per sample ``n_sub`` and an aux buffer."""
+ReferenceBlock = namedtuple("ReferenceBlock", "x_d phi_d du_t du_r")
+"""Per-sample reference series [m], [rad] (used without guidance) and additive perturbations of u_t, u_r [V]."""
+
 FAULTS = (
     ("", ""),
     ("x", "plant"),
@@ -69,189 +98,118 @@ FAULTS = (
     ("J_r", "rotation identifier"),
     ("Kp_t", "translation controller"),
     ("Kp_r", "rotation controller"),
+    ("V_e", "allocation"),
 )
+"""Where a non-finite value was found: (signal, block), by the fault code the kernel returns."""
 
 
 @njit(cache=True)
-def filtered_advance(s, p, w_e, w_d, n_steps, dt, aux, ring, filt):  # type: ignore[no-untyped-def]
-    """Advance ``n_steps`` plant steps, keeping running sums of x (eq 21) and φ for the moving-average filter.
+def _measured(f, s, j, raw):  # type: ignore[no-untyped-def]
+    v = filter_output(f, j)
+    return raw if math.isnan(v) else v
 
-    ``ring`` (L, 2) holds the running sums Σx, Σφ after each of the last L steps; ``filt`` = [head, steps so
-    far, Σx, Σφ, window, adaptive, fixed window] (see :meth:`~stickslip.LoopSettings.new_filter`). With
-    ``adaptive`` set, the window becomes :func:`filter_window` of the speeds applied here. :func:`filter_output`
-    reads the mean over the last ``window`` steps.
+
+@njit(cache=True)
+def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidance, ref, k0, k1, log):  # type: ignore[no-untyped-def]
+    """Run controller samples ``k0`` … ``k1 − 1``, filling rows of ``log`` (n, :data:`N_LOG`).
+
+    The blocks carry the whole state, so consecutive calls continue one run. Returns (next sample, fault):
+    fault 0 means samples up to ``k1`` finished; otherwise :data:`FAULTS` names the signal and block that became
+    non-finite at the returned sample, and the rows before it are valid.
     """
-    n_ring = ring.shape[0]
-    if filt[5] > 0.0:
-        filt[4] = filter_window(w_e, w_d, dt, filt[6], n_ring - 1)
-    for _ in range(n_steps):
-        step(s, p, w_e, w_d, dt, aux)
-        head = int(filt[0])
-        filt[2] += s[0] * s[14] + s[1] * s[15]
-        filt[3] += s[2]
-        ring[head, 0] = filt[2]
-        ring[head, 1] = filt[3]
-        filt[0] = (head + 1) % n_ring
-        filt[1] += 1.0
-
-
-@njit(cache=True)
-def filter_output(ring, filt, j):  # type: ignore[no-untyped-def]
-    """Mean of signal ``j`` (0: x, 1: φ) over the last ``filt[4]`` steps (all steps so far if fewer)."""
-    n_ring = ring.shape[0]
-    count = int(filt[1])
-    window = min(int(filt[4]), n_ring - 1)
-    total = filt[2 + j]
-    if count <= window:
-        return total / count
-    return (total - ring[(int(filt[0]) - 1 - window) % n_ring, j]) / window
-
-
-@njit(cache=True)
-def filter_window(w_e, w_d, dt, fallback, n_max):  # type: ignore[no-untyped-def]
-    """Filter window [steps]: one motor period when both motors turn at one speed, else ``fallback`` steps.
-
-    With unequal speeds the force pattern repeats only at the beat period, so no single motor period removes
-    the ripple; the fixed window is used then, and when no motor turns.
-    """
-    w = max(abs(w_e), abs(w_d))
-    if w <= 0.0 or abs(abs(w_e) - abs(w_d)) > 1e-9 * w:
-        return fallback
-    return min(max(1.0, round(2.0 * math.pi / (w * dt))), n_max)
-
-
-@njit(cache=True)
-def saturate(v, lim):  # type: ignore[no-untyped-def]
-    """``v`` clipped to [−lim, lim]."""
-    return lim if v > lim else (-lim if v < -lim else v)
-
-
-@njit(cache=True)
-def deadzone_inverse(v, lim, v_min):  # type: ignore[no-untyped-def]
-    """Map |v| ∈ (0, lim] onto (v_min, lim], skipping the motors' dead and reversing band; 0 stays 0."""
-    if v_min <= 0.0 or v == 0.0:
-        return v
-    a = v_min + (lim - v_min) * abs(v) / lim
-    return a if v > 0.0 else -a
-
-
-@njit(cache=True)
-def mix(u_t, u_r, lim, v_min):  # type: ignore[no-untyped-def]
-    """The mixer: (V_e, V_d) = (sat(u_t + u_r), sat(−u_t + u_r)), each through the dead-zone inverse."""
-    return (
-        deadzone_inverse(saturate(u_t + u_r, lim), lim, v_min),
-        deadzone_inverse(saturate(-u_t + u_r, lim), lim, v_min),
-    )
-
-
-@njit(cache=True)
-def closed_loop_kernel(  # type: ignore[no-untyped-def]
-    s, p_before, p_after, k_change, dt, n_sub, x_d, phi_d, ring, filt,
-    cfg_t, mem_t, gains_t, W1_t, W2_t, x_t, o1_t, o2_t, adaptive_t, scr_t3, scr_t3b, dW1_t, dW2_t,
-    cfg_r, mem_r, gains_r, W1_r, W2_r, x_r, o1_r, o2_r, adaptive_r, scr_r3, scr_r3b, dW1_r, dW2_r,
-    icfg_t, imem_t, hu_t, hy_t, iW1_t, iW2_t, z_t, io1_t, io2_t, id1_t, idl_t, idW1_t, idW2_t,
-    icfg_r, imem_r, hu_r, hy_r, iW1_r, iW2_r, z_r, io1_r, io2_r, id1_r, idl_r, idW1_r, idW2_r,
-    allocation, v_limit, v_min, prims, dwell, log,
-):  # fmt: skip
-    """Run the closed loop for ``x_d.size`` controller samples; fills ``log`` (n, N_LOG).
-
-    Returns (samples completed, fault code): fault 0 means the run finished; otherwise :data:`FAULTS` names
-    the signal and block that became non-finite at the returned sample, and rows before it are valid.
-    """
-    n = x_d.size
-    aux = np.zeros(5)
-    jac_t = 0.0
-    jac_r = 0.0
-    prim = 0
-    held = 0
-    ts = n_sub * dt
-    for k in range(n):
-        p = p_before if k < k_change else p_after
-        x_raw = s[0] * s[14] + s[1] * s[15]
+    s = plant.s
+    ts = plant.n_sub * plant.dt
+    for k in range(k0, k1):
+        p = plant.p_before if k < plant.k_change else plant.p_after
+        # Measurement.
+        x_raw = body_x(s)
         phi_raw = s[2]
-        xm = filter_output(ring, filt, 0) if filt[1] > 0 else x_raw
-        phim = filter_output(ring, filt, 1) if filt[1] > 0 else phi_raw
-        if not math.isfinite(xm):
+        x_m = _measured(filt, s, X_BODY, x_raw)
+        phi_m = _measured(filt, s, PHI, phi_raw)
+        X_m = _measured(filt, s, X_WORLD, s[0])
+        Y_m = _measured(filt, s, Y_WORLD, s[1])
+        if not math.isfinite(x_m) or not math.isfinite(X_m):
             return k, 1
-        if not math.isfinite(phim):
+        if not math.isfinite(phi_m):
             return k, 2
-        e_t = x_d[k] - xm
-        e_r = phi_d[k] - phim
-        id_observe(icfg_t, imem_t, hu_t, hy_t, iW1_t, iW2_t, z_t, io1_t, io2_t, id1_t, idl_t, idW1_t, idW2_t, xm)
-        id_observe(icfg_r, imem_r, hu_r, hy_r, iW1_r, iW2_r, z_r, io1_r, io2_r, id1_r, idl_r, idW1_r, idW2_r, phim)
+        # Guidance, errors (eqs 22-23).
+        if guidance.active:
+            x_d, phi_d = guide(guidance, X_m, Y_m, phi_m, x_m)
+        else:
+            x_d = ref.x_d[k]
+            phi_d = ref.phi_d[k]
+        e_t = x_d - x_m
+        e_r = phi_d - phi_m
+        # Identifiers learn from their last prediction; controllers from the last Jacobian (eq 16).
+        id_block_observe(id_t, x_m)
+        id_block_observe(id_r, phi_m)
         if k > 0:
-            if adaptive_t:
-                pid_learn(cfg_t, mem_t, W1_t, W2_t, x_t, o1_t, o2_t, scr_t3, scr_t3b, dW1_t, dW2_t, e_t, jac_t)
-            if adaptive_r:
-                pid_learn(cfg_r, mem_r, W1_r, W2_r, x_r, o1_r, o2_r, scr_r3, scr_r3b, dW1_r, dW2_r, e_r, jac_r)
-        u_t = pid_control(cfg_t, mem_t, gains_t, W1_t, W2_t, x_t, o1_t, o2_t, adaptive_t, e_t)
-        u_r = pid_control(cfg_r, mem_r, gains_r, W1_r, W2_r, x_r, o1_r, o2_r, adaptive_r, e_r)
+            pid_block_learn(ctl_t, e_t, id_block_jacobian(id_t))
+            pid_block_learn(ctl_r, e_r, id_block_jacobian(id_r))
+        u_t = pid_block_control(ctl_t, e_t) + ref.du_t[k]
+        u_r = pid_block_control(ctl_r, e_r) + ref.du_r[k]
         if not math.isfinite(u_t):
             return k, 3
         if not math.isfinite(u_r):
             return k, 4
-        if not math.isfinite(gains_t[0]):
+        if not math.isfinite(ctl_t.gains[0]):
             return k, 7
-        if not math.isfinite(gains_r[0]):
+        if not math.isfinite(ctl_r.gains[0]):
             return k, 8
-        yhat_t = id_predict(icfg_t, imem_t, hu_t, hy_t, iW1_t, iW2_t, z_t, io1_t, io2_t, u_t)
-        yhat_r = id_predict(icfg_r, imem_r, hu_r, hy_r, iW1_r, iW2_r, z_r, io1_r, io2_r, u_r)
-        jac_t = imem_t[1]
-        jac_r = imem_r[1]
-        if not math.isfinite(jac_t) or not math.isfinite(yhat_t):
+        yhat_t = id_block_predict(id_t, u_t)
+        yhat_r = id_block_predict(id_r, u_r)
+        if not math.isfinite(id_block_jacobian(id_t)) or not math.isfinite(yhat_t):
             return k, 5
-        if not math.isfinite(jac_r) or not math.isfinite(yhat_r):
+        if not math.isfinite(id_block_jacobian(id_r)) or not math.isfinite(yhat_r):
             return k, 6
-
-        if allocation == MIXER:
-            v_e, v_d = mix(u_t, u_r, v_limit, v_min)
-        else:
-            if held <= 0:
-                want_v = u_t / cfg_t[1]
-                want_r = u_r / cfg_r[1]
-                best = 1e300
-                for i in range(prims.shape[0]):
-                    dv = prims[i, 2] - want_v
-                    dr = prims[i, 3] - want_r
-                    cost = dv * dv + dr * dr
-                    if cost < best:
-                        best = cost
-                        prim = i
-                held = dwell
-            held -= 1
-            v_e = prims[prim, 0]
-            v_d = prims[prim, 1]
+        # Allocation to the motors.
+        v_e, v_d = allocate(alloc, u_t, u_r, pid_limit(ctl_t), pid_limit(ctl_r), enc, ts)
+        if not (math.isfinite(v_e) and math.isfinite(v_d)):
+            return k, 9
 
         row = log[k]
-        row[0] = k * ts
-        row[1] = x_d[k]
-        row[2] = xm
-        row[3] = phi_d[k]
-        row[4] = phim
-        row[5] = s[0]
-        row[6] = s[1]
-        row[7] = x_raw
-        row[8] = phi_raw
-        row[9] = e_t
-        row[10] = e_r
-        row[11] = u_t
-        row[12] = u_r
-        row[13] = v_e
-        row[14] = v_d
-        row[15] = gains_t[0]
-        row[16] = gains_t[1]
-        row[17] = gains_t[2]
-        row[18] = gains_r[0]
-        row[19] = gains_r[1]
-        row[20] = gains_r[2]
-        row[21] = jac_t
-        row[22] = jac_r
-        row[23] = yhat_t
-        row[24] = yhat_r
-        row[25] = mem_t[6]
-        row[26] = mem_r[6]
+        row[COL.t] = k * ts
+        row[COL.x_d] = x_d
+        row[COL.x] = x_m
+        row[COL.phi_d] = phi_d
+        row[COL.phi] = phi_m
+        row[COL.X] = s[0]
+        row[COL.Y] = s[1]
+        row[COL.X_m] = X_m
+        row[COL.Y_m] = Y_m
+        row[COL.x_raw] = x_raw
+        row[COL.phi_raw] = phi_raw
+        row[COL.e_t] = e_t
+        row[COL.e_r] = e_r
+        row[COL.u_t] = u_t
+        row[COL.u_r] = u_r
+        row[COL.V_e] = v_e
+        row[COL.V_d] = v_d
+        row[COL.w_e] = s[16]
+        row[COL.w_d] = s[17]
+        row[COL.theta_e] = s[6]
+        row[COL.theta_d] = s[7]
+        row[COL.Kp_t] = ctl_t.gains[0]
+        row[COL.Ki_t] = ctl_t.gains[1]
+        row[COL.Kd_t] = ctl_t.gains[2]
+        row[COL.Kp_r] = ctl_r.gains[0]
+        row[COL.Ki_r] = ctl_r.gains[1]
+        row[COL.Kd_r] = ctl_r.gains[2]
+        row[COL.J_t] = id_block_jacobian(id_t)
+        row[COL.J_r] = id_block_jacobian(id_r)
+        row[COL.y_hat_t] = yhat_t
+        row[COL.y_hat_r] = yhat_r
+        row[COL.sat_t] = pid_saturated(ctl_t)
+        row[COL.sat_r] = pid_saturated(ctl_r)
+        row[COL.entry] = allocation_entry(alloc)
 
+        # Plant: n_sub steps at the commanded speeds (zero-order hold), filtered; then the encoder.
         w_e = motor_speed_scalar(v_e)
         w_d = motor_speed_scalar(v_d)
-        filtered_advance(s, p, w_e, w_d, n_sub, dt, aux, ring, filt)
-    return n, 0
+        lag = lag_factor(p, plant.dt)
+        filter_set_window(filt, w_e, w_d, plant.dt)
+        for _ in range(plant.n_sub):
+            drive(s, p, w_e, w_d, lag, plant.dt, plant.aux)
+            filter_push(filt, s)
+        encoder_update(enc, s, w_e, w_d, ts)
+    return k1, 0

@@ -1,0 +1,202 @@
+"""Guidance: the outer loop that turns a path in the plane into the two loops' references x_d and φ_d.
+
+Line-of-sight guidance with a lookahead distance Δ (a "carrot" on the path). At each controller sample, from
+the filtered pose (X̄, Ȳ, φ̄) [m, m, rad]:
+
+1. project the position onto the path, searching forward from the segment reached so far (progress is kept,
+   so a path that crosses itself is followed in order);
+2. the carrot L is the point Δ further along the path (the end point of an open path once within Δ of it);
+3. the translation loop gets the carrot's distance along the heading, e_t = (L − P)·(cos φ̄, sin φ̄), as
+   x_d = x̄ + e_t; the rotation loop gets the bearing error e_r = wrap(atan2(L − P) − φ̄), as φ_d = φ̄ + e_r.
+   With ``reverse`` the robot may back up towards the carrot instead (bearing error folded into ±π/2): the
+   robot drives backwards as well as forwards (plant.md §1.7), so it never turns more than a quarter turn.
+4. at the end of an open path with a final heading: once within ``arrive_radius`` of the end point, φ_d is
+   the final heading and e_t the end point's distance along the heading.
+
+The robot cannot move sideways on command, so a large bearing error shrinks e_t (cos of the error) and the
+robot turns before it drives, and the loops see references that are always near the robot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+from numpy.typing import ArrayLike, NDArray
+
+from .allocation import wrap
+from .validation import ParameterError, check_real
+
+__all__ = ["GuidanceBlock", "Path", "circle", "guide", "no_guidance", "polyline_distance", "square"]
+
+GuidanceBlock = namedtuple("GuidanceBlock", "active points cum closed lookahead heading arrive reverse mem")
+"""Guidance for the compiled loop: ``active``, ``points`` (n, 2) [m], cumulative arc length ``cum`` (n) [m],
+``closed``, ``lookahead`` [m], final ``heading`` [rad] (NaN: none), ``arrive`` [m], ``reverse``,
+``mem`` = [segment reached, arrived]."""
+
+
+@dataclass(frozen=True)
+class Path:
+    """A path in the plane for the guidance loop.
+
+    Attributes:
+        points: vertices (x, y) [m], at least two distinct; the path starts at the first.
+        closed: join the last vertex back to the first (a loop followed once around).
+        heading: final heading [rad] at the end of an open path (None: keep the last segment's).
+        lookahead: carrot distance Δ [m].
+        arrive_radius: within this distance of the end the final heading is commanded [m].
+        reverse: allow driving backwards to the carrot.
+    """
+
+    points: tuple[tuple[float, float], ...]
+    closed: bool = False
+    heading: float | None = None
+    lookahead: float = 1e-3
+    arrive_radius: float = 2e-4
+    reverse: bool = True
+
+    def __post_init__(self) -> None:
+        pts = np.asarray(self.points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+            raise ParameterError(f"Path.points has shape {pts.shape}; allowed: at least two (x, y) points")
+        if not np.all(np.isfinite(pts)):
+            raise ParameterError("Path.points must be finite numbers [m]")
+        if np.sum(np.hypot(*np.diff(pts, axis=0).T)) <= 0.0:
+            raise ParameterError("Path.points are all the same point; allowed: a path of positive length")
+        check_real("Path.lookahead", self.lookahead, low=0.0, low_open=True)
+        check_real("Path.arrive_radius", self.arrive_radius, low=0.0, low_open=True)
+        if self.heading is not None:
+            check_real("Path.heading", self.heading)
+
+    def vertices(self) -> NDArray[np.float64]:
+        """(n, 2) vertices [m] with repeated points removed (and the first appended for a closed path)."""
+        pts = np.asarray(self.points, dtype=np.float64)
+        keep = np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 0.0])
+        pts = pts[keep]
+        if self.closed and np.hypot(*(pts[-1] - pts[0])) > 0.0:
+            pts = np.vstack([pts, pts[:1]])
+        return pts
+
+    @property
+    def length(self) -> float:
+        """Arc length [m]."""
+        return float(np.sum(np.hypot(*np.diff(self.vertices(), axis=0).T)))
+
+    def block(self) -> GuidanceBlock:
+        """The compiled-loop record."""
+        pts = np.ascontiguousarray(self.vertices())
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        heading = math.nan if self.heading is None else float(self.heading)
+        return GuidanceBlock(True, pts, cum, bool(self.closed), float(self.lookahead), heading,
+                             float(self.arrive_radius), bool(self.reverse), np.zeros(2))  # fmt: skip
+
+
+def no_guidance() -> GuidanceBlock:
+    """The record of a loop without guidance (references given as time series)."""
+    return GuidanceBlock(False, np.zeros((2, 2)), np.zeros(2), False, 1.0, math.nan, 1.0, False, np.zeros(2))
+
+
+def square(side: float, *, start: tuple[float, float] = (0.0, 0.0), **options: object) -> Path:
+    """A closed square of ``side`` [m], counter-clockwise from ``start``, first side along +x."""
+    check_real("side", side, low=0.0, low_open=True)
+    x0, y0 = start
+    pts = ((x0, y0), (x0 + side, y0), (x0 + side, y0 + side), (x0, y0 + side))
+    return Path(pts, closed=True, **options)  # type: ignore[arg-type]
+
+
+def circle(radius: float, *, n: int = 72, **options: object) -> Path:
+    """A closed circle of ``radius`` [m] through the origin, tangent to +x there (centre (0, radius))."""
+    check_real("radius", radius, low=0.0, low_open=True)
+    a = -0.5 * math.pi + np.arange(n) * (2.0 * math.pi / n)
+    pts = tuple((radius * math.cos(t), radius + radius * math.sin(t)) for t in a)
+    return Path(pts, closed=True, **options)  # type: ignore[arg-type]
+
+
+@njit(cache=True)
+def _project(points, i, px, py):  # type: ignore[no-untyped-def]
+    """Closest point of segment i to (px, py): (distance², fraction along the segment)."""
+    ax = points[i, 0]
+    ay = points[i, 1]
+    dx = points[i + 1, 0] - ax
+    dy = points[i + 1, 1] - ay
+    ll = dx * dx + dy * dy
+    f = ((px - ax) * dx + (py - ay) * dy) / ll if ll > 0.0 else 0.0
+    f = min(1.0, max(0.0, f))
+    qx = ax + f * dx - px
+    qy = ay + f * dy - py
+    return qx * qx + qy * qy, f
+
+
+@njit(cache=True)
+def _point_at(points, cum, s):  # type: ignore[no-untyped-def]
+    """The point at arc length ``s`` (clipped to the path)."""
+    n = points.shape[0]
+    if s <= 0.0:
+        return points[0, 0], points[0, 1]
+    if s >= cum[n - 1]:
+        return points[n - 1, 0], points[n - 1, 1]
+    j = 0
+    while cum[j + 1] < s:
+        j += 1
+    seg = cum[j + 1] - cum[j]
+    f = (s - cum[j]) / seg if seg > 0.0 else 0.0
+    return points[j, 0] + f * (points[j + 1, 0] - points[j, 0]), points[j, 1] + f * (points[j + 1, 1] - points[j, 1])
+
+
+@njit(cache=True)
+def guide(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
+    """(x_d, φ_d) for the filtered pose (``px``, ``py``, ``phi``) and body coordinate ``x_body`` (eq 21)."""
+    pts = g.points
+    n_seg = pts.shape[0] - 1
+    total = g.cum[n_seg]
+    # 1. projection, searching forward from the segment reached (two segments ahead at most).
+    start = int(g.mem[0])
+    best = 1e300
+    seg = start
+    frac = 0.0
+    for i in range(start, min(n_seg, start + 3)):
+        d2, f = _project(pts, i, px, py)
+        if d2 < best - 1e-18:
+            best = d2
+            seg = i
+            frac = f
+    g.mem[0] = seg
+    s_here = g.cum[seg] + frac * (g.cum[seg + 1] - g.cum[seg])
+    # 2. the carrot.
+    lx, ly = _point_at(pts, g.cum, min(s_here + g.lookahead, total))
+    ex = lx - px
+    ey = ly - py
+    c = math.cos(phi)
+    sn = math.sin(phi)
+    end_x = pts[n_seg, 0]
+    end_y = pts[n_seg, 1]
+    dist_end = math.hypot(end_x - px, end_y - py)
+    at_end = s_here + g.lookahead >= total
+    # 4. arrival at the end of an open path with a final heading.
+    if not g.closed and at_end and not math.isnan(g.heading) and (g.mem[1] > 0.0 or dist_end < g.arrive):
+        g.mem[1] = 1.0
+        return x_body + (end_x - px) * c + (end_y - py) * sn, phi + wrap(g.heading - phi)
+    # 3. line of sight to the carrot.
+    if math.hypot(ex, ey) <= 0.0:
+        return x_body, phi
+    e_r = wrap(math.atan2(ey, ex) - phi)
+    if g.reverse and abs(e_r) > 0.5 * math.pi:
+        e_r = wrap(e_r - math.pi)
+    return x_body + ex * c + ey * sn, phi + e_r
+
+
+def polyline_distance(path: Path, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:
+    """Distance [m] of each point (x, y) to the path (its nearest segment): the cross-track error."""
+    pts = path.vertices()
+    px = np.asarray(x, dtype=np.float64)[:, None]
+    py = np.asarray(y, dtype=np.float64)[:, None]
+    a = pts[:-1]
+    d = np.diff(pts, axis=0)
+    ll = np.sum(d * d, axis=1)
+    f = np.clip(((px - a[:, 0]) * d[:, 0] + (py - a[:, 1]) * d[:, 1]) / np.where(ll > 0, ll, 1.0), 0.0, 1.0)
+    qx = a[:, 0] + f * d[:, 0] - px
+    qy = a[:, 1] + f * d[:, 1] - py
+    return np.sqrt(np.min(qx * qx + qy * qy, axis=1))

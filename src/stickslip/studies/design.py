@@ -1,0 +1,106 @@
+"""The control design: controllers and identifiers of both loops, and how the defaults were chosen."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+from ..controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
+from ..identifier import NeuralIdentifier, NeuralIdentifierConfig
+from ..validation import ParameterError
+
+__all__ = ["TS", "ControlDesign", "default_design", "make_controllers", "make_identifiers"]
+
+TS = 1e-2
+"""Controller period T_c [s] of the scenarios (a choice; spec control.md §3 suggests 1–10 ms)."""
+
+HAND_T = (600.0, 300.0, 50.0)
+"""Hand design of the translation PID: 3 V for a 5 mm error, integral time 2 s, derivative time 83 ms."""
+HAND_R = (60.0, 30.0, 5.0)
+"""Hand design of the rotation PID: 3 V for 0.05 rad, same times."""
+
+
+@dataclass(frozen=True)
+class ControlDesign:
+    """The controllers and identifiers of both loops, and the fixed PID's gains (the tuning's start point).
+
+    Attributes:
+        neural_t, neural_r: neural self-tuning PIDs of the translation and rotation loops.
+        ident_t, ident_r: their identifiers.
+        fixed_t, fixed_r: (Kp, Ki, Kd) of the fixed PIDs [V/m, V/(m s), V s/m] and [V/rad, V/(rad s), V s/rad].
+    """
+
+    neural_t: NeuralPIDConfig
+    neural_r: NeuralPIDConfig
+    ident_t: NeuralIdentifierConfig
+    ident_r: NeuralIdentifierConfig
+    fixed_t: tuple[float, float, float]
+    fixed_r: tuple[float, float, float]
+
+    @property
+    def ts(self) -> float:
+        """The controller period T_c [s] every controller of the design is built for."""
+        return self.neural_t.ts
+
+
+def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The documented default design (README "The closed loop").
+
+    Translation: K_max is 8 × the hand design :data:`HAND_T` and η = 1, the lowest worst-case IAE over seeds in
+    the ``neural-design`` study on ``translate``. Rotation: K_max is 2 × :data:`HAND_R`, η = 0.01.
+    Inputs and cost are normalised by 1 mm (0.01 rad). ``jacobian_scale`` is the typical one-sample plant gain:
+    about 1e-5 m/V per second of T_c for translation (1e-3 m/V at 10 ms: 3.42 mm/s at 3 V gives 34 µm per sample
+    for 3 V), 1e-2 rad/V per second of T_c for rotation. Both loops are told the sign of their plant gain
+    (+1: a larger command moves the robot further forward, or turns it further), because online identification
+    in closed loop, without excitation, often returns a one-step Jacobian of the wrong sign (see the README).
+    """
+    neural_t = NeuralPIDConfig(
+        kp_max=8 * HAND_T[0], ki_max=8 * HAND_T[1], kd_max=8 * HAND_T[2], ts=ts, u_limit=3.0, hidden=6, eta=1.0,
+        e_scale=1e-3, i_scale=1e-3, d_scale=1e-3, y_scale=1e-3, u_scale=3.0, jacobian_scale=1e-5 * ts,
+        jacobian_sign=1, seed=seed,
+    )  # fmt: skip
+    neural_r = NeuralPIDConfig(
+        kp_max=2 * HAND_R[0], ki_max=2 * HAND_R[1], kd_max=2 * HAND_R[2], ts=ts, u_limit=3.0, hidden=6, eta=0.01,
+        e_scale=1e-2, i_scale=1e-2, d_scale=1e-2, y_scale=1e-2, u_scale=3.0, jacobian_scale=1e-2 * ts,
+        jacobian_sign=1, seed=seed + 1,
+    )  # fmt: skip
+    ident_t = NeuralIdentifierConfig(
+        n_u=2, n_y=2, hidden=8, eta=0.05, u_scale=3.0, y_scale=0.02, residual=True, dy_scale=3.42e-3 * ts,
+        seed=seed + 2,
+    )  # fmt: skip
+    ident_r = NeuralIdentifierConfig(
+        n_u=2, n_y=2, hidden=8, eta=0.05, u_scale=3.0, y_scale=0.2, residual=True, dy_scale=0.1 * ts,
+        seed=seed + 3,
+    )  # fmt: skip
+    return ControlDesign(neural_t, neural_r, ident_t, ident_r, HAND_T, HAND_R)
+
+
+def with_gain_scale(design: ControlDesign, multiplier: float, eta: float) -> ControlDesign:
+    """``design`` with the translation K_max = ``multiplier`` × :data:`HAND_T` and learning rate ``eta``."""
+    nt = dataclasses.replace(
+        design.neural_t, kp_max=HAND_T[0] * multiplier, ki_max=HAND_T[1] * multiplier,
+        kd_max=HAND_T[2] * multiplier, eta=eta,
+    )  # fmt: skip
+    return dataclasses.replace(design, neural_t=nt)
+
+
+def make_controllers(
+    design: ControlDesign,
+    kind: str,
+    fixed_t: tuple[float, float, float] | None = None,
+    fixed_r: tuple[float, float, float] | None = None,
+) -> tuple[NeuralPID | FixedPID, NeuralPID | FixedPID]:
+    """Fresh (translation, rotation) controllers of ``kind`` ``"neural"`` or ``"fixed"`` (gains default to the
+    design's)."""
+    if kind == "neural":
+        return NeuralPID(design.neural_t), NeuralPID(design.neural_r)
+    if kind == "fixed":
+        gt = design.fixed_t if fixed_t is None else fixed_t
+        gr = design.fixed_r if fixed_r is None else fixed_r
+        return FixedPID(FixedPIDConfig(*gt, ts=design.ts)), FixedPID(FixedPIDConfig(*gr, ts=design.ts))
+    raise ParameterError(f"controller kind = {kind!r}; allowed: 'neural', 'fixed'")
+
+
+def make_identifiers(design: ControlDesign) -> tuple[NeuralIdentifier, NeuralIdentifier]:
+    """Fresh (translation, rotation) identifiers of ``design``."""
+    return NeuralIdentifier(design.ident_t), NeuralIdentifier(design.ident_r)
