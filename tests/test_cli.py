@@ -97,17 +97,19 @@ def test_console_script_is_installed():
 def test_closed_loop_scenario_writes_metrics_json_of_the_required_shape(tmp_path):
     import json
 
-    from stickslip.metrics import METRICS
+    from stickslip.metrics import METRICS, RUN_METRICS
 
     assert main(["run", "translate", "--out", str(tmp_path), "--quick"]) == 0
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert set(metrics) == {"neural", "fixed"}
     for loops in metrics.values():
-        assert set(loops) == {"translation", "rotation"}
-        for m in loops.values():
-            assert set(METRICS) <= set(m)
-    run = json.loads((tmp_path / "run.json").read_text())
-    assert run["tuning"]["evaluations"] >= 1 and len(run["tuning"]["tuned_gains"]) == 3
+        assert set(loops) == {"translation", "rotation", "run"}
+        for loop in ("translation", "rotation"):
+            assert set(METRICS) | {"iae_after_arrival", "arrival_time", "gains_tv"} <= set(loops[loop])
+        assert set(RUN_METRICS) == set(loops["run"])
+    info = json.loads((tmp_path / "scenario.json").read_text())
+    assert info["tuning"]["evaluations"] >= 1 and len(info["tuning"]["tuned_gains"]) == 3
+    assert info["settings"]["allocation"] == "phase" and info["options"]["seed"] == 0
     for name in ("neural.nc", "fixed.nc", "translate_tracking.png", "translate_gains.png"):
         assert (tmp_path / name).stat().st_size > 0
     ds = xr.open_dataset(tmp_path / "neural.nc", engine="scipy")

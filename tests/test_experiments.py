@@ -48,7 +48,11 @@ def test_measuring_windows_cover_whole_beats():
     assert w[3] == 20.0  # capped
 
 
-def test_motion_map_uses_eq20():
-    ds = motion_map(RobotParams(), n=2, v_max=1.4, t_measure=0.2)  # below the stick threshold
-    assert np.all(np.abs(ds.forward_speed.values) < 1e-6)
-    assert motor_speed(1.4) > 0
+def test_motion_map_maps_voltages_through_eq20():
+    """Would fail if the map used the voltages as speeds (2.5 rad/s cannot move the robot) or skipped the
+    dead zone: at +-2.5 V eq 20 gives 147 rad/s and plant.md T7 2.10 mm/s; at +-1.4 V (below the stick
+    threshold) nothing moves."""
+    ds = motion_map(RobotParams(), n=2, v_max=2.5, t_measure=0.5)
+    assert float(ds.forward_speed.sel(V_e=2.5, V_d=-2.5)) == pytest.approx(2.10e-3, rel=0.15)
+    low = motion_map(RobotParams(), n=2, v_max=1.4, t_measure=0.2)
+    assert np.all(np.abs(low.forward_speed.values) < 1e-6) and motor_speed(1.4) > 100.0

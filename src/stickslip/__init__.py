@@ -7,14 +7,14 @@ completed by spec plant.md), :func:`steady_rates`. Control: :class:`NeuralPID` (
 """
 
 from .actuator import motor_speed
-from .analysis import SteadyRates, period_average, ripple, steady_rates
 from .allocation import Mixer, PhaseAllocator, Primitive, Primitives
+from .analysis import SteadyRates, period_average, ripple, steady_rates
 from .closed_loop import ClosedLoopResult, LoopSettings, run_closed_loop
+from .controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
 from .guidance import Path
+from .identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
 from .maps import motion_map, phase_map
 from .measurement import Encoder, MeasurementFilter
-from .controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
-from .identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
 from .metrics import loop_metrics, tracking_metrics
 from .params import RobotParams
 from .results import SimulationResult
@@ -25,22 +25,22 @@ from .validation import ParameterError
 __all__ = [
     "ClosedLoopResult",
     "Encoder",
-    "MeasurementFilter",
-    "Mixer",
-    "Path",
-    "PhaseAllocator",
-    "Primitives",
     "FixedPID",
     "FixedPIDConfig",
     "LoopDivergedError",
     "LoopSettings",
+    "MeasurementFilter",
+    "Mixer",
     "NeuralIdentifier",
     "NeuralIdentifierConfig",
     "NeuralPID",
     "NeuralPIDConfig",
     "NotFittedError",
     "ParameterError",
+    "Path",
+    "PhaseAllocator",
     "Primitive",
+    "Primitives",
     "RobotParams",
     "SISOResult",
     "SimulationResult",
@@ -48,8 +48,8 @@ __all__ = [
     "loop_metrics",
     "motion_map",
     "motor_speed",
-    "phase_map",
     "period_average",
+    "phase_map",
     "ripple",
     "run_closed_loop",
     "run_siso",

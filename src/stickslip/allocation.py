@@ -62,7 +62,8 @@ AllocationBlock = namedtuple("AllocationBlock", "kind v_limit v_min prims dwell 
 """One record for every allocation (the compiled loop takes one type): ``kind`` (0 mixer, 1 primitives,
 2 phase), ``v_limit`` [V], ``v_min`` dead-zone inverse [V], ``prims`` (n, 4) primitive table, ``dwell``,
 ``table`` (m, 8) phase entries [s_e, s_d, Ω*, |V|, ψ, forward/F, yaw/R, lateral/F], ``cfg`` (9) phase settings
-[max speed difference, τ̂, stop, floor, move weight, switch weight, lateral weight, top speed, spin dwell] and
+[max speed difference, τ̂, stop, floor, move weight, switch weight, lateral weight, top speed, spin dwell, dwell
+weight] and
 ``mem`` [chosen entry or primitive, samples held, spin e, spin d, target ψ, commanded ψ̇, time in this spin]."""
 _ENTRY, _HELD, _SE, _SD, _PSI_T, _RATE, _SPIN_T = range(7)
 N_MEM = 7
@@ -119,27 +120,27 @@ def wrap(a):  # type: ignore[no-untyped-def]
 @njit(cache=True)
 def phase_choose(a, want_f, want_r, th_e, th_d):  # type: ignore[no-untyped-def]
     """Index of the phase-map entry nearest to the normalised demand, with the costs of steering and of
-    switching spin (a motor keeps its direction at least the spin dwell); −1 when the demand is below the stop
-    fraction on both loops."""
+    switching spin (higher within the spin dwell after a switch, falling linearly to the switch weight); −1 when
+    the demand is below the stop fraction on both loops."""
     cfg = a.cfg
     if abs(want_f) < cfg[2] and abs(want_r) < cfg[2]:
         return -1
     best = 1e300
     pick = -1
-    started = a.mem[_SE] != 0.0
+    switch = cfg[5]
+    if a.mem[_SE] != 0.0 and a.mem[_SPIN_T] < cfg[8]:
+        switch += cfg[9] * (1.0 - a.mem[_SPIN_T] / cfg[8])
     for i in range(a.table.shape[0]):
         row = a.table[i]
         if abs(row[5]) < cfg[3] and abs(row[6]) < cfg[3]:
             continue  # the entry barely moves the robot: never chosen to answer a demand
         other_spin = row[0] != a.mem[_SE] or row[1] != a.mem[_SD]
-        if other_spin and started and a.mem[_SPIN_T] < cfg[8]:
-            continue
         d = wrap(row[4] - (th_d - row[0] * row[1] * th_e)) / math.pi
         df = row[5] - want_f
         dr = row[6] - want_r
         cost = df * df + dr * dr + cfg[6] * row[7] * row[7] + cfg[4] * d * d
         if other_spin:
-            cost += cfg[5]
+            cost += switch
         if cost < best:
             best = cost
             pick = i
@@ -214,7 +215,7 @@ def _block(kind: int, v_limit: float, *, v_min: float = 0.0, prims: NDArray[np.f
     mem[_ENTRY] = -1.0
     return AllocationBlock(
         kind, float(v_limit), float(v_min), np.zeros((1, 4)) if prims is None else prims, int(dwell),
-        np.zeros((1, 8)) if table is None else table, np.zeros(9) if cfg is None else cfg, mem,
+        np.zeros((1, 8)) if table is None else table, np.zeros(10) if cfg is None else cfg, mem,
     )  # fmt: skip
 
 
@@ -324,8 +325,10 @@ class PhaseAllocator:
         floor: map entries slower than this fraction of the reach on both rates are never chosen.
         move_weight, switch_weight, lateral_weight: costs of the choice (normalised units): steering the
             relation by π, reversing a motor, and the lateral speed the entry gives.
-        spin_dwell: a motor keeps its direction at least this long [s] (ideal motors reverse at once; quick
-            reversals would exploit that modelling idealisation, which real motors with inertia cannot).
+        spin_dwell, dwell_weight: for ``spin_dwell`` [s] after a reversal, reversing again costs up to
+            ``dwell_weight`` more (falling linearly to 0 over the dwell). Ideal motors reverse at once, and quick
+            reversals every few tens of ms would exploit that idealisation (real motors with inertia cannot):
+            chosen by the closed loop, they drove the robot at 15 mm/s, twice the steady 6.9 mm/s.
     """
 
     phase_map: xr.Dataset | None = field(default=None, compare=False)
@@ -341,6 +344,7 @@ class PhaseAllocator:
     switch_weight: float = 0.001
     lateral_weight: float = 1.0
     spin_dwell: float = 0.5
+    dwell_weight: float = 2.0
     name = "phase"
 
     def __post_init__(self) -> None:
@@ -352,7 +356,7 @@ class PhaseAllocator:
         check_real("PhaseAllocator.max_speed_difference", self.max_speed_difference, low=0.0, low_open=True)
         check_real("PhaseAllocator.stop_fraction", self.stop_fraction, low=0.0, high=1.0)
         check_real("PhaseAllocator.floor", self.floor, low=0.0, high=1.0)
-        for name in ("move_weight", "switch_weight", "lateral_weight", "spin_dwell"):
+        for name in ("move_weight", "switch_weight", "lateral_weight", "spin_dwell", "dwell_weight"):
             check_real(f"PhaseAllocator.{name}", getattr(self, name), low=0.0)
         if self.phase_map is not None:
             missing = {"forward_speed", "yaw_rate", "lateral_speed", "omega"} - set(self.phase_map.data_vars)
@@ -392,29 +396,26 @@ class PhaseAllocator:
         """The compiled-loop record for the robot ``params`` (voltages of the map clipped to ``v_limit``)."""
         ds = self.resolved_map(params)
         f_top, r_top = self.reach(params)
-        rows = []
-        for s_name in ds.spin.values:
-            se, sd = SPINS[str(s_name)]
-            for iv, volt in enumerate(ds.voltage.values):
-                if volt > v_limit + 1e-12:
-                    continue
-                omega = float(ds.omega.values[iv])
-                for ir, psi in enumerate(ds.relation.values):
-                    sel = {"spin": s_name, "voltage": volt}
-                    rows.append([
-                        se, sd, omega, volt, float(psi) % (2 * math.pi),
-                        float(ds.forward_speed.loc[sel].values[ir]) / f_top,
-                        float(ds.yaw_rate.loc[sel].values[ir]) / r_top,
-                        float(ds.lateral_speed.loc[sel].values[ir]) / f_top,
-                    ])  # fmt: skip
-        if not rows:
+        fwd, yaw, lat = (ds[v].transpose("spin", "voltage", "relation").values
+                         for v in ("forward_speed", "yaw_rate", "lateral_speed"))  # fmt: skip
+        spins = np.array([SPINS[str(name)] for name in ds.spin.values], dtype=np.float64)
+        volts = ds.voltage.values
+        keep = volts <= v_limit + 1e-12
+        if not keep.any():
             raise ParameterError(f"the phase map has no voltage within v_limit = {v_limit!r} V")
+        S, V, R = np.meshgrid(np.arange(spins.shape[0]), np.flatnonzero(keep), np.arange(ds.relation.size),
+                              indexing="ij")  # fmt: skip
+        S, V, R = S.ravel(), V.ravel(), R.ravel()
+        table = np.column_stack([
+            spins[S, 0], spins[S, 1], ds.omega.values[V], volts[V], ds.relation.values[R] % (2 * math.pi),
+            fwd[S, V, R] / f_top, yaw[S, V, R] / r_top, lat[S, V, R] / f_top,
+        ])  # fmt: skip
         tau = params.tau_m if self.tau_model is None else self.tau_model
         cfg = np.array([
             self.max_speed_difference, tau, self.stop_fraction, self.floor, self.move_weight,
-            self.switch_weight, self.lateral_weight, OMEGA_MAX, self.spin_dwell,
+            self.switch_weight, self.lateral_weight, OMEGA_MAX, max(self.spin_dwell, 1e-9), self.dwell_weight,
         ], dtype=np.float64)  # fmt: skip
-        return _block(PHASE, v_limit, table=np.array(rows, dtype=np.float64), cfg=cfg)
+        return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg)
 
 
 def _ideal(params: RobotParams) -> RobotParams:

@@ -213,7 +213,7 @@ class ClosedLoop:
         p1 = p0 if params_after is None else plant.pack_params(params_after)
         blocks = {
             "plant": loop.PlantBlock(s, p0, p1, n + 1 if k_change is None else int(k_change), settings.dt,
-                                     settings.steps_per_sample, np.zeros(plant.N_AUX)),  # fmt: skip
+                                     settings.steps_per_sample, np.zeros(plant.N_AUX)),
             "filter": settings.filter.block(settings.dt),
             "encoder": settings.encoder.block(s),
             "ctl_t": controllers[0].block(),

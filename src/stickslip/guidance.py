@@ -6,15 +6,17 @@ the filtered pose (X̄, Ȳ, φ̄) [m, m, rad]:
 1. project the position onto the path, searching forward from the segment reached so far (progress is kept,
    so a path that crosses itself is followed in order);
 2. the carrot L is the point Δ further along the path (the end point of an open path once within Δ of it);
-3. the translation loop gets the carrot's distance along the heading, e_t = (L − P)·(cos φ̄, sin φ̄), as
-   x_d = x̄ + e_t; the rotation loop gets the bearing error e_r = wrap(atan2(L − P) − φ̄), as φ_d = φ̄ + e_r.
-   With ``reverse`` the robot may back up towards the carrot instead (bearing error folded into ±π/2): the
-   robot drives backwards as well as forwards (plant.md §1.7), so it never turns more than a quarter turn.
-4. at the end of an open path with a final heading: once within ``arrive_radius`` of the end point, φ_d is
+3. the rotation loop gets the bearing error e_r = wrap(atan2(L − P) − φ̄), as φ_d = φ̄ + e_r. With
+   ``reverse`` the robot may back up towards the carrot instead (bearing error folded into ±π/2): it drives
+   backwards as well as forwards (plant.md §1.7), so it never turns more than a quarter turn;
+4. the translation loop gets e_t = the path length still to go, at most ``cap``, signed like the carrot's
+   distance along the heading (L − P)·(cos φ̄, sin φ̄), and tapered by max(0, 1 − |e_r| / ``turn_angle``): the
+   robot cannot move sideways on command, so it turns (nearly) in place before it drives. Once the carrot
+   is the end point, e_t is the end point's distance along the heading (tapered likewise);
+5. at the end of an open path with a final heading: once within ``arrive_radius`` of the end point, φ_d is
    the final heading and e_t the end point's distance along the heading.
 
-The robot cannot move sideways on command, so a large bearing error shrinks e_t (cos of the error) and the
-robot turns before it drives, and the loops see references that are always near the robot.
+The loops see references that are always near the robot (|e_t| ≤ cap, |e_r| ≤ π).
 """
 
 from __future__ import annotations
@@ -30,12 +32,13 @@ from numpy.typing import ArrayLike, NDArray
 from .allocation import wrap
 from .validation import ParameterError, check_real
 
-__all__ = ["GuidanceBlock", "Path", "circle", "guide", "no_guidance", "polyline_distance", "square"]
+__all__ = ["GuidanceBlock", "Path", "circle", "goto", "guide", "no_guidance", "polyline_distance", "square"]
 
-GuidanceBlock = namedtuple("GuidanceBlock", "active points cum closed lookahead heading arrive reverse mem")
+GuidanceBlock = namedtuple("GuidanceBlock",
+                           "active points cum closed lookahead heading arrive reverse cap turn mem")  # fmt: skip
 """Guidance for the compiled loop: ``active``, ``points`` (n, 2) [m], cumulative arc length ``cum`` (n) [m],
-``closed``, ``lookahead`` [m], final ``heading`` [rad] (NaN: none), ``arrive`` [m], ``reverse``,
-``mem`` = [segment reached, arrived]."""
+``closed``, ``lookahead`` [m], final ``heading`` [rad] (NaN: none), ``arrive`` [m], ``reverse``, ``cap`` [m],
+``turn`` [rad], ``mem`` = [segment reached, arrived]."""
 
 
 @dataclass(frozen=True)
@@ -49,6 +52,8 @@ class Path:
         lookahead: carrot distance Δ [m].
         arrive_radius: within this distance of the end the final heading is commanded [m].
         reverse: allow driving backwards to the carrot.
+        cap: largest translation error handed to the loop [m] (the path still to go, capped).
+        turn_angle: bearing error [rad] at which the translation error has tapered to 0.
     """
 
     points: tuple[tuple[float, float], ...]
@@ -57,6 +62,8 @@ class Path:
     lookahead: float = 1e-3
     arrive_radius: float = 2e-4
     reverse: bool = True
+    cap: float = 5e-3
+    turn_angle: float = 0.6
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.points, dtype=np.float64)
@@ -68,6 +75,8 @@ class Path:
             raise ParameterError("Path.points are all the same point; allowed: a path of positive length")
         check_real("Path.lookahead", self.lookahead, low=0.0, low_open=True)
         check_real("Path.arrive_radius", self.arrive_radius, low=0.0, low_open=True)
+        check_real("Path.cap", self.cap, low=0.0, low_open=True)
+        check_real("Path.turn_angle", self.turn_angle, low=0.0, low_open=True, high=math.pi)
         if self.heading is not None:
             check_real("Path.heading", self.heading)
 
@@ -91,12 +100,27 @@ class Path:
         cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
         heading = math.nan if self.heading is None else float(self.heading)
         return GuidanceBlock(True, pts, cum, bool(self.closed), float(self.lookahead), heading,
-                             float(self.arrive_radius), bool(self.reverse), np.zeros(2))  # fmt: skip
+                             float(self.arrive_radius), bool(self.reverse), float(self.cap),
+                             float(self.turn_angle), np.zeros(2))  # fmt: skip
 
 
 def no_guidance() -> GuidanceBlock:
     """The record of a loop without guidance (references given as time series)."""
-    return GuidanceBlock(False, np.zeros((2, 2)), np.zeros(2), False, 1.0, math.nan, 1.0, False, np.zeros(2))
+    return GuidanceBlock(False, np.zeros((2, 2)), np.zeros(2), False, 1.0, math.nan, 1.0, False, 1.0, 1.0,
+                         np.zeros(2))  # fmt: skip
+
+
+def goto(x: float, y: float, heading: float = 0.0, *, approach: float = 3e-3, **options: object) -> Path:
+    """A path from the origin to the goal (``x``, ``y``) [m] that arrives along the final ``heading`` [rad]: it
+    passes a point ``approach`` [m] before the goal on the line of that heading, so the last turn happens
+    there and the final straight corrects what the turn drifted."""
+    check_real("approach", approach, low=0.0)
+    gx, gy = float(x), float(y)
+    if math.hypot(gx, gy) <= 0.0:
+        raise ParameterError("goto goal = (0, 0) is the start; allowed: a goal away from (0, 0)")
+    pre = (gx - approach * math.cos(heading), gy - approach * math.sin(heading))
+    pts = ((0.0, 0.0), pre, (gx, gy)) if approach > 0.0 and math.hypot(*pre) > 0.0 else ((0.0, 0.0), (gx, gy))
+    return Path(pts, heading=float(heading), **options)  # type: ignore[arg-type]
 
 
 def square(side: float, *, start: tuple[float, float] = (0.0, 0.0), **options: object) -> Path:
@@ -143,7 +167,8 @@ def _point_at(points, cum, s):  # type: ignore[no-untyped-def]
         j += 1
     seg = cum[j + 1] - cum[j]
     f = (s - cum[j]) / seg if seg > 0.0 else 0.0
-    return points[j, 0] + f * (points[j + 1, 0] - points[j, 0]), points[j, 1] + f * (points[j + 1, 1] - points[j, 1])
+    x = points[j, 0] + f * (points[j + 1, 0] - points[j, 0])
+    return x, points[j, 1] + f * (points[j + 1, 1] - points[j, 1])
 
 
 @njit(cache=True)
@@ -179,13 +204,19 @@ def guide(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
     if not g.closed and at_end and not math.isnan(g.heading) and (g.mem[1] > 0.0 or dist_end < g.arrive):
         g.mem[1] = 1.0
         return x_body + (end_x - px) * c + (end_y - py) * sn, phi + wrap(g.heading - phi)
-    # 3. line of sight to the carrot.
+    # 3. line of sight to the carrot; 4. the translation error.
     if math.hypot(ex, ey) <= 0.0:
         return x_body, phi
     e_r = wrap(math.atan2(ey, ex) - phi)
     if g.reverse and abs(e_r) > 0.5 * math.pi:
         e_r = wrap(e_r - math.pi)
-    return x_body + ex * c + ey * sn, phi + e_r
+    along = ex * c + ey * sn
+    taper = max(0.0, 1.0 - abs(e_r) / g.turn)
+    if at_end:
+        e_t = along * taper
+    else:
+        e_t = math.copysign(min(total - s_here, g.cap), along) * taper
+    return x_body + e_t, phi + e_r
 
 
 def polyline_distance(path: Path, x: ArrayLike, y: ArrayLike) -> NDArray[np.float64]:

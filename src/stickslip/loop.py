@@ -25,7 +25,6 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numpy as np
 from numba import njit
 
 from .actuator import motor_speed_scalar
@@ -33,10 +32,28 @@ from .allocation import allocate, allocation_entry
 from .controller import pid_block_control, pid_block_learn, pid_limit, pid_saturated
 from .guidance import guide
 from .identifier import id_block_jacobian, id_block_observe, id_block_predict
-from .measurement import PHI, X_BODY, X_WORLD, Y_WORLD, encoder_update, filter_output, filter_push, filter_set_window
+from .measurement import (
+    PHI,
+    X_BODY,
+    X_WORLD,
+    Y_WORLD,
+    encoder_update,
+    filter_output,
+    filter_push,
+    filter_set_window,
+)
 from .plant import body_x, drive, lag_factor
 
-__all__ = ["COL", "FAULTS", "LOG_COLUMNS", "SIGNALS", "PlantBlock", "ReferenceBlock", "closed_loop_kernel"]
+__all__ = [
+    "COL",
+    "FAULTS",
+    "LOG_COLUMNS",
+    "SIGNALS",
+    "PlantBlock",
+    "ReferenceBlock",
+    "closed_loop_kernel",
+    "plant_advance",
+]
 
 SIGNALS: dict[str, tuple[str, str]] = {
     "t": ("s", "time of the controller sample"),
@@ -107,6 +124,20 @@ FAULTS = (
 def _measured(f, s, j, raw):  # type: ignore[no-untyped-def]
     v = filter_output(f, j)
     return raw if math.isnan(v) else v
+
+
+@njit(cache=True)
+def plant_advance(plant, p, filt, enc, v_e, v_d):  # type: ignore[no-untyped-def]
+    """One controller period of the plant at voltages ``v_e``, ``v_d`` [V] (zero-order hold): commanded speeds
+    Ω(V) (eq 20), n_sub steps through the motors and the plant, each step into the filter; then the encoder."""
+    w_e = motor_speed_scalar(v_e)
+    w_d = motor_speed_scalar(v_d)
+    lag = lag_factor(p, plant.dt)
+    filter_set_window(filt, w_e, w_d, plant.dt)
+    for _ in range(plant.n_sub):
+        drive(plant.s, p, w_e, w_d, lag, plant.dt, plant.aux)
+        filter_push(filt, plant.s)
+    encoder_update(enc, plant.s, w_e, w_d, plant.n_sub * plant.dt)
 
 
 @njit(cache=True)
@@ -203,13 +234,5 @@ def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidan
         row[COL.sat_r] = pid_saturated(ctl_r)
         row[COL.entry] = allocation_entry(alloc)
 
-        # Plant: n_sub steps at the commanded speeds (zero-order hold), filtered; then the encoder.
-        w_e = motor_speed_scalar(v_e)
-        w_d = motor_speed_scalar(v_d)
-        lag = lag_factor(p, plant.dt)
-        filter_set_window(filt, w_e, w_d, plant.dt)
-        for _ in range(plant.n_sub):
-            drive(s, p, w_e, w_d, lag, plant.dt, plant.aux)
-            filter_push(filt, s)
-        encoder_update(enc, s, w_e, w_d, ts)
+        plant_advance(plant, p, filt, enc, v_e, v_d)
     return k1, 0

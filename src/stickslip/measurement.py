@@ -157,7 +157,8 @@ class Encoder:
 
 @njit(cache=True)
 def encoder_update(enc, s, w_cmd_e, w_cmd_d, ts):  # type: ignore[no-untyped-def]
-    """After a controller period ``ts`` [s] at commanded speeds ``w_cmd_*`` [rad/s]: read or estimate the motors."""
+    """After a controller period ``ts`` [s] at commanded speeds ``w_cmd_*`` [rad/s]: read, or estimate, the
+    motors."""
     if enc.mode == 0:
         enc.mem[0] = s[6]
         enc.mem[1] = s[7]

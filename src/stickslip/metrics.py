@@ -12,7 +12,25 @@ overshoot              largest excursion past the final reference in the directi
 steady_state_error     mean |e| over the last 10 % of the horizon                    [y]
 effort                 ∫ u² dt of the loop's controller output                       [V² s]
 saturated_fraction     fraction of samples with the controller output saturated      [1]
+iae_after_arrival      ∫ |e| dt from the first sample with |e| inside the loop's band (NaN: never) [y s]
+arrival_time           first time |e| is inside the band and stays there to the end (NaN: never) [s]
+gains_tv               total variation Σ |ΔK| of Kp, Ki and Kd, each divided by its largest value
+                       (0 for fixed gains; 3 would be one full swing of every gain)   [1]
 =====================  ==============================================================================
+
+Whole-run metrics, the same for both loops (under the key ``run``):
+
+=====================  ==============================================================================
+motor_effort           ∫ (V_e² + V_d²) dt                                             [V² s]
+ripple_hold            peak-to-peak of the instantaneous x (eq 21) over the last 10 % of the horizon,
+                       after removing its linear trend: what the robot shakes at hold [m]
+ripple_hold_phi        the same for φ                                                 [rad]
+stall_time             time with an error outside its band, a motor turning (|ω| > 1 rad/s) and the
+                       robot not moving: over the 0.5 s window centred on the sample its filtered
+                       position moves < 5 µm and its yaw < 5e-4 rad (< 10 µm/s, < 1e-3 rad/s) [s]
+=====================  ==============================================================================
+
+Bands: 0.2 mm (translation) and 0.01 rad (rotation), the issue's targets.
 """
 
 from __future__ import annotations
@@ -24,11 +42,19 @@ from numpy.typing import NDArray
 from scipy.integrate import trapezoid
 
 from .closed_loop import ClosedLoopResult
+from .guidance import Path
 
-__all__ = ["METRICS", "loop_metrics", "tracking_metrics"]
+__all__ = ["BANDS", "METRICS", "RUN_METRICS", "loop_metrics", "path_metrics", "run_metrics", "stall_time",
+           "tracking_metrics"]  # fmt: skip
 
 METRICS = ("iae", "ise", "settling_time", "overshoot", "steady_state_error", "effort", "saturated_fraction")
+RUN_METRICS = ("motor_effort", "ripple_hold", "ripple_hold_phi", "stall_time")
 _LOOPS = {"translation": ("x_d", "x", "e_t", "u_t", "sat_t"), "rotation": ("phi_d", "phi", "e_r", "u_r", "sat_r")}
+_GAINS = {"translation": ("Kp_t", "Ki_t", "Kd_t"), "rotation": ("Kp_r", "Ki_r", "Kd_r")}
+BANDS = {"translation": 2e-4, "rotation": 1e-2}
+"""Error band of each loop [m], [rad]: inside it the loop has arrived (and cannot stall)."""
+STALL_WINDOW = 0.5
+"""Window [s] over which "not moving" is judged for ``stall_time``."""
 
 
 def tracking_metrics(
@@ -72,9 +98,91 @@ def tracking_metrics(
     return {name: out[name] for name in METRICS}
 
 
-def loop_metrics(result: ClosedLoopResult, t_from: float = 0.0) -> dict[str, dict[str, float]]:
-    """``{loop: {metric: value}}`` for the translation and rotation loops of ``result``."""
+def _arrival(t: NDArray[np.float64], e: NDArray[np.float64], band: float) -> tuple[float, float]:
+    """(IAE after the first sample inside the band, the time from which it stays inside), NaN when never."""
+    inside = np.abs(e) <= band
+    if not inside.any():
+        return math.nan, math.nan
+    first = int(np.argmax(inside))
+    iae_after = float(trapezoid(np.abs(e[first:]), t[first:])) if e.size - first > 1 else 0.0
+    outside = np.flatnonzero(~inside)
+    stays = 0.0 if outside.size == 0 else (float(t[outside[-1] + 1]) if outside[-1] + 1 < t.size else math.nan)
+    return iae_after, stays
+
+
+def _total_variation(k: NDArray[np.float64]) -> float:
+    top = float(np.max(np.abs(k))) if k.size else 0.0
+    return float(np.sum(np.abs(np.diff(k))) / top) if top > 0 else 0.0
+
+
+def stall_time(result: ClosedLoopResult, window: float = STALL_WINDOW) -> float:
+    """Seconds with an error outside its band, a motor turning and the robot not moving (module table)."""
+    t = result.t
+    if t.size < 2:
+        return 0.0
+    ts = float(t[1] - t[0])
+    half = max(1, round(0.5 * window / ts))
+    idx = np.arange(t.size)
+    lo = np.maximum(idx - half, 0)
+    hi = np.minimum(idx + half, t.size - 1)
+    moved = np.hypot(result.X_m[hi] - result.X_m[lo], result.Y_m[hi] - result.Y_m[lo])
+    turned = np.abs(result.phi[hi] - result.phi[lo])
+    still = (moved < 5e-6) & (turned < 5e-4)
+    running = (np.abs(result.w_e) > 1.0) | (np.abs(result.w_d) > 1.0)
+    outside = (np.abs(result.e_t) > BANDS["translation"]) | (np.abs(result.e_r) > BANDS["rotation"])
+    return float(np.sum(still & running & outside) * ts)
+
+
+def _hold_ripple(t: NDArray[np.float64], y: NDArray[np.float64]) -> float:
+    tail = max(2, y.size // 10)
+    tt, yy = t[-tail:], y[-tail:]
+    trend = np.polyval(np.polyfit(tt, yy, 1), tt)
+    return float(np.ptp(yy - trend))
+
+
+def run_metrics(result: ClosedLoopResult) -> dict[str, float]:
+    """The whole-run metrics of the second module table."""
+    t = result.t
     return {
-        loop: tracking_metrics(result.t, result[r], result[y], result[u], result[s], t_from)
-        for loop, (r, y, _e, u, s) in _LOOPS.items()
+        "motor_effort": float(trapezoid(result.V_e**2 + result.V_d**2, t)),
+        "ripple_hold": _hold_ripple(t, result.x_raw),
+        "ripple_hold_phi": _hold_ripple(t, result.phi_raw),
+        "stall_time": stall_time(result),
+    }
+
+
+def loop_metrics(result: ClosedLoopResult, t_from: float = 0.0) -> dict[str, dict[str, float]]:
+    """``{loop: {metric: value}}`` for the translation and rotation loops of ``result`` (samples t ≥ ``t_from``),
+    and ``run``: the whole-run metrics."""
+    out: dict[str, dict[str, float]] = {}
+    sel = result.t >= t_from
+    for loop, (r, y, e, u, s) in _LOOPS.items():
+        m = tracking_metrics(result.t, result[r], result[y], result[u], result[s], t_from)
+        m["iae_after_arrival"], m["arrival_time"] = _arrival(result.t[sel], result[e][sel], BANDS[loop])
+        m["gains_tv"] = float(sum(_total_variation(result[g][sel]) for g in _GAINS[loop]))
+        out[loop] = m
+    out["run"] = run_metrics(result)
+    return out
+
+
+def path_metrics(result: ClosedLoopResult, path: Path) -> dict[str, float]:
+    """Cross-track error of the filtered position to ``path`` (RMS, max) [m], the distance of the final
+    position to the path's end [m] and the first time within 0.5 mm of it, staying there [s] (NaN: never)."""
+    from .guidance import polyline_distance
+
+    d = polyline_distance(path, result.X_m, result.Y_m)
+    end = path.vertices()[-1]
+    to_end = np.hypot(result.X_m - end[0], result.Y_m - end[1])
+    far = np.flatnonzero(to_end > 5e-4)
+    if far.size == 0:
+        t_in = 0.0
+    elif far[-1] + 1 < to_end.size:
+        t_in = float(result.t[far[-1] + 1])
+    else:
+        t_in = math.nan
+    return {
+        "cross_track_rms": float(np.sqrt(np.mean(d * d))),
+        "cross_track_max": float(np.max(d)),
+        "final_distance": float(to_end[-1]),
+        "time_within_0.5mm": t_in if not path.closed else math.nan,
     }

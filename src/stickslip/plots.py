@@ -13,7 +13,22 @@ import xarray as xr
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 
-__all__ = ["motion_map", "phase_map", "phase_map_friction", "save", "sweep_speeds", "sweep_trajectories"]
+__all__ = [
+    "closed_loop_gains",
+    "closed_loop_identifier",
+    "closed_loop_plane",
+    "closed_loop_tracking",
+    "closed_loop_voltages",
+    "design_study",
+    "jacobian_check",
+    "motion_map",
+    "phase_map",
+    "phase_map_friction",
+    "save",
+    "signal_label",
+    "sweep_speeds",
+    "sweep_trajectories",
+]
 
 _SWEPT_LABEL = {"k": ("k", "N/m", True), "mu": ("μ", "", False)}
 
@@ -183,17 +198,24 @@ def closed_loop_tracking(results: dict, title: str, t_change: float | None = Non
     return fig
 
 
+def signal_label(name: str) -> str:
+    """Axis label of a closed-loop signal from the one signal table: ``name [unit]``."""
+    from .loop import SIGNALS
+
+    unit = SIGNALS[name][0]
+    return f"{name} [{unit}]" if unit != "1" else name
+
+
 def closed_loop_gains(results: dict, title: str) -> Figure:
     """Kp, Ki, Kd of both loops against time, for each controller."""
     fig = Figure(figsize=(10.0, 7.0), layout="constrained")
     axes = fig.subplots(3, 2, sharex=True)
-    units = {"t": ("V/m", "V/(m s)", "V s/m"), "r": ("V/rad", "V/(rad s)", "V s/rad")}
     for col, (loop, label) in enumerate((("t", "translation"), ("r", "rotation"))):
         for row, gain in enumerate(("Kp", "Ki", "Kd")):
             ax = axes[row, col]
             for name, r in results.items():
                 ax.plot(r.t, r[f"{gain}_{loop}"], lw=1.0, label=name, **_style(name))
-            ax.set_ylabel(f"{gain} [{units[loop][row]}]")
+            ax.set_ylabel(signal_label(f"{gain}_{loop}"))
             ax.grid(True, alpha=0.3)
         axes[0, col].set_title(f"{label} loop")
         axes[-1, col].set_xlabel("t [s]")
@@ -233,11 +255,47 @@ def closed_loop_voltages(results: dict, title: str) -> Figure:
         for ax, sig in zip(axes, ("u_t", "u_r", "V_e", "V_d"), strict=True):
             ax.plot(r.t, r[sig], lw=0.8, label=name, **_style(name))
     for ax, sig in zip(axes, ("u_t", "u_r", "V_e", "V_d"), strict=True):
-        ax.set_ylabel(f"{sig} [V]")
+        ax.set_ylabel(signal_label(sig))
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize="x-small")
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"{title}\ncontroller outputs and motor voltages", fontsize="medium")
+    return fig
+
+
+def _draw_robot(ax: object, x: float, y: float, phi: float, color: str, l: float = 0.01) -> None:  # noqa: E741
+    """The robot from above at (x, y) [m], heading φ [rad]: a leg triangle of side ``l`` [m] and a heading
+    arrow (axes in mm)."""
+    s3 = np.sqrt(3.0)
+    legs = np.array([[s3 * l / 6, l / 2], [-s3 * l / 3, 0.0], [s3 * l / 6, -l / 2], [s3 * l / 6, l / 2]])
+    c, s = np.cos(phi), np.sin(phi)
+    pts = (legs @ np.array([[c, s], [-s, c]]) + [x, y]) * 1e3
+    ax.plot(pts[:, 0], pts[:, 1], color=color, lw=0.6, alpha=0.6)  # type: ignore[attr-defined]
+    ax.annotate("", xy=(1e3 * x + 4 * c, 1e3 * y + 4 * s), xytext=(1e3 * x, 1e3 * y),  # type: ignore[attr-defined]
+                arrowprops={"arrowstyle": "->", "color": color, "lw": 1.0})  # fmt: skip
+
+
+def closed_loop_plane(results: dict, title: str, path: object | None = None, n_robots: int = 5) -> Figure:
+    """The centre's trace in the plane [mm] for each controller, the path (if any) and the robot drawn from
+    above at a few instants (its leg triangle at 1/4 scale, and a heading arrow)."""
+    fig = Figure(figsize=(7.5, 7.0), layout="constrained")
+    ax = fig.subplots()
+    if path is not None:
+        v = path.vertices() * 1e3  # type: ignore[attr-defined]
+        ax.plot(v[:, 0], v[:, 1], color="k", lw=1.0, ls="--", label="path")
+        ax.plot(v[-1, 0], v[-1, 1], "k*", ms=10)
+    for name, r in results.items():
+        st = _style(name)
+        ax.plot(r.X_m * 1e3, r.Y_m * 1e3, lw=1.3, label=f"centre ({name})", **st)
+        for k in np.linspace(0, r.n - 1, n_robots).round().astype(int):
+            _draw_robot(ax, float(r.X[k]), float(r.Y[k]), float(r.phi_raw[k]), st["color"],
+                        0.25 * r.params.l)  # fmt: skip
+    ax.set_aspect("equal")
+    ax.set_xlabel("X [mm]")
+    ax.set_ylabel("Y [mm]")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="small", loc="best")
+    fig.suptitle(f"{title}\nin the plane (robot at {n_robots} instants, legs at 1/4 scale)", fontsize="medium")
     return fig
 
 

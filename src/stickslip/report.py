@@ -24,13 +24,14 @@ def summary_markdown(folder: str | Path) -> str:
     folder = Path(folder)
     rows = [
         "| scenario | loop | IAE neural | IAE fixed (tuned) | IAE hand design | IAE after change neural / fixed "
-        "| steady-state error neural / fixed | settling neural / fixed [s] |",
-        "|---|---|---|---|---|---|---|---|",
+        "| steady-state error neural / fixed | in band from neural / fixed [s] | stall neural / fixed [s] |",
+        "|---|---|---|---|---|---|---|---|---|",
     ]
-    for run_json in sorted(folder.glob("*/run.json")):
-        run = json.loads(run_json.read_text())
-        metrics = json.loads((run_json.parent / "metrics.json").read_text())
-        loop = run["tuning"]["loop"]
+    found = sorted(folder.glob("*/scenario.json")) or sorted(folder.glob("scenario.json"))
+    for info_json in found:
+        run = json.loads(info_json.read_text())
+        metrics = json.loads((info_json.parent / "metrics.json").read_text())
+        loop = run["main_loop"]
         _, iae_scale, err_unit, err_scale = LOOP_UNITS[loop]
         n = metrics.get("neural", {}).get(loop, {})
         f = metrics.get("fixed", {}).get(loop, {})
@@ -39,11 +40,15 @@ def summary_markdown(folder: str | Path) -> str:
             after = f"{_fmt(n['iae_after_change'], iae_scale)} / {_fmt(f.get('iae_after_change'), iae_scale)}"
         rows.append(
             f"| {run['scenario']} | {loop} | {_fmt(n.get('iae'), iae_scale)} | {_fmt(f.get('iae'), iae_scale)} "
-            f"| {_fmt(run['tuning']['start_iae'], iae_scale)} | {after} "
+            f"| {_fmt(run['hand_iae'], iae_scale)} | {after} "
             f"| {_fmt(n.get('steady_state_error'), err_scale)} / {_fmt(f.get('steady_state_error'), err_scale)} "
-            f"{err_unit} | {_fmt(n.get('settling_time'))} / {_fmt(f.get('settling_time'))} |"
+            f"{err_unit} | {_fmt(n.get('arrival_time'))} / {_fmt(f.get('arrival_time'))} "
+            f"| {_fmt(metrics.get('neural', {}).get('run', {}).get('stall_time'))} / "
+            f"{_fmt(metrics.get('fixed', {}).get('run', {}).get('stall_time'))} |"
         )
     rows.append("")
-    rows.append(f"IAE in {LOOP_UNITS['translation'][0]} (translation) or {LOOP_UNITS['rotation'][0]} (rotation). "
-                "Hand design: the fixed PID at the tuning's start gains, on the nominal plant.")  # fmt: skip
+    rows.append(
+        f"IAE in {LOOP_UNITS['translation'][0]} (translation) or {LOOP_UNITS['rotation'][0]} (rotation). "
+        "Hand design: the fixed PID at the tuning's start gains, on the same plant (change included)."
+    )
     return "\n".join(rows)

@@ -20,15 +20,23 @@ __all__ = ["REGISTRY", "Context", "Experiment", "Option", "get", "register"]
 
 @dataclass(frozen=True)
 class Option:
-    """An experiment-specific setting, given on the command line as ``--opt name=value``."""
+    """An experiment-specific setting, given on the command line as ``--opt name=value``.
 
-    default: float | int
+    A number in [low, high], or with ``choices`` one of those names (``default`` is then a name too).
+    """
+
+    default: float | int | str
     help: str
     low: float | None = None
     high: float | None = None
+    choices: tuple[str, ...] = ()
 
-    def parse(self, name: str, value: Any) -> float | int:
+    def parse(self, name: str, value: Any) -> float | int | str:
         """Convert and check ``value`` (a string from the command line, or a number)."""
+        if self.choices:
+            if value not in self.choices:
+                raise ParameterError(f"option {name} = {value!r}; allowed: {', '.join(self.choices)}")
+            return str(value)
         if isinstance(value, str):
             try:
                 value = int(value) if isinstance(self.default, int) else float(value)
@@ -59,7 +67,7 @@ class Context:
     out: Path
     phase_mismatch: float = 0.0
     quick: bool = False
-    options: dict[str, float | int] = field(default_factory=dict)
+    options: dict[str, float | int | str] = field(default_factory=dict)
     overridden: tuple[str, ...] = ()
 
     @property
@@ -78,7 +86,7 @@ class Experiment:
     run: Callable[[Context], list[Path]]
     options: dict[str, Option]
 
-    def parse_options(self, given: dict[str, Any]) -> dict[str, float | int]:
+    def parse_options(self, given: dict[str, Any]) -> dict[str, float | int | str]:
         """Defaults updated by ``given``; unknown names raise :class:`ParameterError` listing the valid ones."""
         unknown = sorted(set(given) - set(self.options))
         if unknown:
