@@ -37,6 +37,7 @@ def test_run_friction_writes_netcdf_with_units_and_figures(tmp_path):
     assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)
 
 
+@pytest.mark.slow
 def test_run_all_nests_outputs(tmp_path):
     assert main(["run", "all", "--out", str(tmp_path), "--quick"]) == 0
     for name in experiments.REGISTRY:
@@ -122,6 +123,39 @@ def test_robustness_scenario_reports_iae_after_the_change(tmp_path):
     assert main(["run", "robust-friction", "--out", str(tmp_path), "--quick"]) == 0
     metrics = json.loads((tmp_path / "metrics.json").read_text())
     assert "iae_after_change" in metrics["neural"]["translation"]
+
+
+def test_two_experiments_nest_outputs(tmp_path):
+    assert main(["run", "phase-map", "motion-map", "--out", str(tmp_path), "--quick"]) == 0
+    for name in ("phase-map", "motion-map"):
+        assert list((tmp_path / name).glob("*.nc")), name
+
+
+def test_path_scenario_writes_the_plane_figure_and_path_metrics(tmp_path):
+    import json
+
+    assert main(["run", "goto", "--out", str(tmp_path), "--quick", "--opt", "x=0.005", "--opt", "y=0.0"]) == 0
+    metrics = json.loads((tmp_path / "metrics.json").read_text())
+    assert {"cross_track_rms", "final_distance"} <= set(metrics["neural"]["path"])
+    assert (tmp_path / "goto_plane.png").stat().st_size > 10_000
+    info = json.loads((tmp_path / "scenario.json").read_text())
+    assert info["path"][-1] == [0.005, 0.0] and info["options"]["x"] == 0.005
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["rotate", "--opt", "allocation=magic"], "option allocation = 'magic'; allowed: phase, mixer, primitives"),
+        (["circle", "--opt", "radius=0"], "option radius = 0.0 is out of range; allowed: a finite number >= 1e-06"),
+        (["translate", "--set", "tau_m=-1"], "RobotParams.tau_m = -1.0 is out of range; allowed: a finite number >= 0"),
+        (["translate", "--set", "mismatch=0.5"], "RobotParams.mismatch = 0.5 is out of range"),
+        (["goto", "--opt", "x=0", "--opt", "y=0"], "the goal is the start"),
+    ],
+)
+def test_closed_loop_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
+    assert main(["run", *argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and err.count("\n") == 1
 
 
 def test_summary_tabulates_closed_loop_results(tmp_path, capsys):

@@ -130,12 +130,17 @@ def phase_choose(a, want_f, want_r, th_e, th_d):  # type: ignore[no-untyped-def]
     switch = cfg[5]
     if a.mem[_SE] != 0.0 and a.mem[_SPIN_T] < cfg[8]:
         switch += cfg[9] * (1.0 - a.mem[_SPIN_T] / cfg[8])
-    for i in range(a.table.shape[0]):
+    psi_equal = (th_d - th_e) % _TWO_PI  # the relation now, for equal and for opposite spin
+    psi_opposite = (th_d + th_e) % _TWO_PI
+    for i in range(a.table.shape[0]):  # the table holds only entries above the floor
         row = a.table[i]
-        if abs(row[5]) < cfg[3] and abs(row[6]) < cfg[3]:
-            continue  # the entry barely moves the robot: never chosen to answer a demand
         other_spin = row[0] != a.mem[_SE] or row[1] != a.mem[_SD]
-        d = wrap(row[4] - (th_d - row[0] * row[1] * th_e)) / math.pi
+        d = row[4] - (psi_equal if row[0] == row[1] else psi_opposite)  # in (−2π, 2π): wrap by hand
+        if d > math.pi:
+            d -= _TWO_PI
+        elif d <= -math.pi:
+            d += _TWO_PI
+        d /= math.pi
         df = row[5] - want_f
         dr = row[6] - want_r
         cost = df * df + dr * dr + cfg[6] * row[7] * row[7] + cfg[4] * d * d
@@ -410,6 +415,8 @@ class PhaseAllocator:
             spins[S, 0], spins[S, 1], ds.omega.values[V], volts[V], ds.relation.values[R] % (2 * math.pi),
             fwd[S, V, R] / f_top, yaw[S, V, R] / r_top, lat[S, V, R] / f_top,
         ])  # fmt: skip
+        # Entries that barely move the robot are never chosen (the floor): leave them out of the table.
+        table = table[(np.abs(table[:, 5]) >= self.floor) | (np.abs(table[:, 6]) >= self.floor)]
         tau = params.tau_m if self.tau_model is None else self.tau_model
         cfg = np.array([
             self.max_speed_difference, tau, self.stop_fraction, self.floor, self.move_weight,

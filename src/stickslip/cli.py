@@ -104,6 +104,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if given and len(experiments) > 1:
         raise ParameterError("--opt applies to one experiment at a time; run that experiment on its own")
     options = {e.name: e.parse_options(given) for e in experiments}
+    for e in experiments:
+        if e.validate is not None:
+            e.validate(params, options[e.name])
     nested = len(experiments) > 1 or args.names == ["all"]
 
     failed: list[str] = []

@@ -206,8 +206,9 @@ class NeuralPIDConfig:
         eta: learning rate η (paper: 0.01).
         e_scale, i_scale, d_scale: normalisation of the inputs e [y], Σe [y s], Δe [y/s].
         y_scale: output scale of the cost E = ½ (e/y_scale)² [y]; u_scale: scale of u in ∂u/∂K [u].
-        jacobian_scale: typical plant gain [y/u]; the learning uses J̃ = J_m / jacobian_scale
-            (default y_scale / u_scale, the consistent normalisation).
+        jacobian_scale: scale of the identifier's Jacobian J_m [y/u]; the learning uses J̃ = J_m / jacobian_scale
+            (default y_scale / u_scale, the consistent normalisation). It only sets the step size together with
+            η: J_m of a closed-loop-trained identifier can be orders of magnitude below the plant's true gain.
         learn_after: the network learns only after this many samples, so that the identifier has learned
             something before its Jacobian steers the gains (0: from the first sample).
         jacobian_sign: the known sign of the plant gain ∂y/∂u (+1 or −1), or 0 (unknown: use J_m as it

@@ -62,8 +62,8 @@ class Path:
     lookahead: float = 1e-3
     arrive_radius: float = 2e-4
     reverse: bool = True
-    cap: float = 5e-3
-    turn_angle: float = 0.6
+    cap: float = 1e-3
+    turn_angle: float = 1.2
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.points, dtype=np.float64)

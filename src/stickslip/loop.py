@@ -42,7 +42,7 @@ from .measurement import (
     filter_push,
     filter_set_window,
 )
-from .plant import body_x, drive, lag_factor
+from .plant import body_x, lag_factor, motor_targets, motors_follow, step
 
 __all__ = [
     "COL",
@@ -133,10 +133,15 @@ def plant_advance(plant, p, filt, enc, v_e, v_d):  # type: ignore[no-untyped-def
     w_e = motor_speed_scalar(v_e)
     w_d = motor_speed_scalar(v_d)
     lag = lag_factor(p, plant.dt)
+    t_e, t_d = motor_targets(p, w_e, w_d)
     filter_set_window(filt, w_e, w_d, plant.dt)
-    for _ in range(plant.n_sub):
-        drive(plant.s, p, w_e, w_d, lag, plant.dt, plant.aux)
-        filter_push(filt, plant.s)
+    s = plant.s
+    motors_follow(s, t_e, t_d, lag)
+    for n in range(plant.n_sub):
+        if n > 0 and lag < 1.0:
+            motors_follow(s, t_e, t_d, lag)
+        step(s, p, s[16], s[17], plant.dt, plant.aux)
+        filter_push(filt, s)
     encoder_update(enc, plant.s, w_e, w_d, plant.n_sub * plant.dt)
 
 

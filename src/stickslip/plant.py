@@ -55,6 +55,8 @@ __all__ = [
     "body_x",
     "complete_state",
     "drive",
+    "motor_targets",
+    "motors_follow",
     "initial_state",
     "integrate",
     "lag_factor",
@@ -145,18 +147,37 @@ def lag_factor(p, dt):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def drive(s, p, cmd_e, cmd_d, lag, dt, aux):  # type: ignore[no-untyped-def]
-    """One step at commanded motor speeds ``cmd_e``, ``cmd_d`` [rad/s]: motor speeds (state 16–17) move toward
-    motor_gain · (1, 1 + ε) · cmd with the per-step factor ``lag`` (:func:`lag_factor`), then :func:`step`."""
-    t_e = p[_GAIN] * cmd_e
-    t_d = p[_GAIN] * (1.0 + p[_MIS]) * cmd_d
+def motor_targets(p, cmd_e, cmd_d):  # type: ignore[no-untyped-def]
+    """Target speeds [rad/s] of the motors for commanded speeds ``cmd_e``, ``cmd_d``: motor_gain · (1, 1 + ε) · cmd."""
+    return p[_GAIN] * cmd_e, p[_GAIN] * (1.0 + p[_MIS]) * cmd_d
+
+
+@njit(cache=True)
+def motors_follow(s, t_e, t_d, lag):  # type: ignore[no-untyped-def]
+    """One step of the motors' lag toward ``t_e``, ``t_d`` [rad/s] (ideal motors, ``lag`` = 1: set at once)."""
     if lag >= 1.0:
         s[16] = t_e
         s[17] = t_d
     else:
         s[16] += lag * (t_e - s[16])
         s[17] += lag * (t_d - s[17])
-    step(s, p, s[16], s[17], dt, aux)
+
+
+@njit(cache=True)
+def drive(s, p, t_e, t_d, lag, n_steps, dt, aux):  # type: ignore[no-untyped-def]
+    """``n_steps`` steps toward motor target speeds ``t_e``, ``t_d`` [rad/s] (:func:`motor_targets`): the motor
+    speeds (state 16–17) follow with the per-step factor ``lag`` (:func:`lag_factor`; 1: at once), then
+    :func:`step`. Hoisting the targets out of the step loop keeps the cost of ideal motors at that of the step."""
+    if lag >= 1.0:
+        s[16] = t_e
+        s[17] = t_d
+        for _ in range(n_steps):
+            step(s, p, t_e, t_d, dt, aux)
+    else:
+        for _ in range(n_steps):
+            s[16] += lag * (t_e - s[16])
+            s[17] += lag * (t_d - s[17])
+            step(s, p, s[16], s[17], dt, aux)
 
 
 @njit(cache=True)
@@ -258,8 +279,12 @@ def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
     """
     acc = 0.0
     lag = lag_factor(p, dt)
-    for _ in range(n_steps):
-        drive(s, p, w_e, w_d, lag, dt, aux)
+    t_e, t_d = motor_targets(p, w_e, w_d)
+    motors_follow(s, t_e, t_d, lag)
+    for n in range(n_steps):
+        if n > 0 and lag < 1.0:
+            motors_follow(s, t_e, t_d, lag)
+        step(s, p, s[16], s[17], dt, aux)
         acc += body_x(s)
     return acc / n_steps if n_steps > 0 else body_x(s)
 
@@ -301,12 +326,17 @@ def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  
     normal_forces(p, fze, fzd, 0.0, 0.0, aux)
     _record(s, aux, 0, out)
     row = 1
-    for n in range(n_steps):
-        j = n // steps_per_sample
-        if j >= n_samples:
-            j = n_samples - 1
-        drive(s, p, omegas[j, 0], omegas[j, 1], lag, dt, aux)
-        if (n + 1) % record_every == 0:
+    n = 0
+    while n < n_steps:
+        j = min(n // steps_per_sample, n_samples - 1)
+        t_e, t_d = motor_targets(p, omegas[j, 0], omegas[j, 1])
+        # steps until the next record or the next input sample, whichever comes first
+        stop = min(n_steps, (n // record_every + 1) * record_every)
+        if j < n_samples - 1:
+            stop = min(stop, (j + 1) * steps_per_sample)
+        drive(s, p, t_e, t_d, lag, stop - n, dt, aux)
+        n = stop
+        if n % record_every == 0:
             _record(s, aux, row, out)
             row += 1
 
@@ -329,16 +359,16 @@ def steady_rates_batch(p, omegas, phases, t_settle, t_measure, dt, out):  # type
         s[7] = phases[i, 1]
         s[14] = 1.0
         aux = np.zeros(N_AUX)
-        w_e = omegas[i, 0]
-        w_d = omegas[i, 1]
-        for _ in range(n_settle):
-            drive(s, p, w_e, w_d, lag, dt, aux)
+        t_e, t_d = motor_targets(p, omegas[i, 0], omegas[i, 1])
+        drive(s, p, t_e, t_d, lag, n_settle, dt, aux)
         wsum = 0.0
         u_acc = 0.0
         v_acc = 0.0
         r_acc = 0.0
         for n in range(n_measure):
-            drive(s, p, w_e, w_d, lag, dt, aux)
+            if lag < 1.0:
+                motors_follow(s, t_e, t_d, lag)
+            step(s, p, s[16], s[17], dt, aux)
             w = 1.0 - math.cos(2.0 * math.pi * (n + 0.5) / n_measure)
             c = s[14]
             sn = s[15]

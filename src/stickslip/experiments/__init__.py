@@ -78,13 +78,18 @@ class Context:
 
 @dataclass(frozen=True)
 class Experiment:
-    """A registered experiment: its name, a one-line summary, the paper figures it reproduces and options."""
+    """A registered experiment: its name, a one-line summary, the paper figures it reproduces and options.
+
+    ``validate(params, options)`` raises :class:`ParameterError` for inputs the experiment cannot honour; the
+    command line calls it before any work.
+    """
 
     name: str
     summary: str
     figures: str
     run: Callable[[Context], list[Path]]
     options: dict[str, Option]
+    validate: Callable[[RobotParams, dict[str, Any]], None] | None = None
 
     def parse_options(self, given: dict[str, Any]) -> dict[str, float | int | str]:
         """Defaults updated by ``given``; unknown names raise :class:`ParameterError` listing the valid ones."""
@@ -103,14 +108,18 @@ REGISTRY: dict[str, Experiment] = {}
 
 
 def register(
-    name: str, summary: str, figures: str = "", **options: Option
+    name: str,
+    summary: str,
+    figures: str = "",
+    validate: Callable[[RobotParams, dict[str, Any]], None] | None = None,
+    **options: Option,
 ) -> Callable[[Callable[[Context], list[Path]]], Callable[[Context], list[Path]]]:
     """Decorator that registers ``run(ctx) -> list[Path]`` as experiment ``name``."""
 
     def deco(func: Callable[[Context], list[Path]]) -> Callable[[Context], list[Path]]:
         if name in REGISTRY:
             raise ValueError(f"experiment {name!r} registered twice")
-        REGISTRY[name] = Experiment(name, summary, figures, func, dict(options))
+        REGISTRY[name] = Experiment(name, summary, figures, func, dict(options), validate)
         return func
 
     return deco

@@ -22,6 +22,7 @@ from ..report import LOOP_UNITS
 from ..studies.design import TS, default_design
 from ..studies.scenarios import SCENARIOS, Scenario, ScenarioOutcome, run_scenario, scenario_settings
 from ..studies.seeds import design_study, seed_study
+from ..validation import ParameterError
 from . import Context, Option, register
 
 __all__ = ["scenario_options"]
@@ -173,10 +174,28 @@ def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
     return run
 
 
+def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
+    def validate(params: Any, options: dict[str, Any]) -> None:
+        """Build what the run would build (path, loop settings, controllers' period) so bad input fails now."""
+        if scenario.path is not None:
+            scenario.path(options)
+        pp = scenario.plant(params)
+        settings = scenario_settings(scenario, pp, float(options["ts"]), allocation=str(options["allocation"]),
+                                     deadzone=float(options["deadzone"]), encoder=str(options["encoder"]))  # fmt: skip
+        if settings.dt > pp.max_stable_dt:
+            raise ParameterError(
+                f"--set k={pp.k:g} (M = {pp.M:g} kg) makes the plant step dt = {settings.dt:g} s unstable; allowed: "
+                f"a robot whose stability limit {pp.max_stable_dt:.3g} s is >= dt (plant.md §4)"
+            )
+        if settings.allocation_name == "phase":
+            settings.allocation.reach(pp)
+
+    return validate
+
+
 for _scenario in SCENARIOS.values():
-    register(_scenario.name, _scenario.summary, figures=_scenario.figures, **scenario_options(_scenario))(
-        _make_runner(_scenario)
-    )
+    register(_scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
+             **scenario_options(_scenario))(_make_runner(_scenario))  # fmt: skip
 
 
 @register(

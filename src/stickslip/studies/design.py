@@ -48,9 +48,11 @@ def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:
 
     Translation: K_max is 8 × the hand design :data:`HAND_T` and η = 1, the lowest worst-case IAE over seeds in
     the ``neural-design`` study on ``translate``. Rotation: K_max is 2 × :data:`HAND_R`, η = 0.01.
-    Inputs and cost are normalised by 1 mm (0.01 rad). ``jacobian_scale`` is the typical one-sample plant gain:
-    about 1e-5 m/V per second of T_c for translation (1e-3 m/V at 10 ms: 3.42 mm/s at 3 V gives 34 µm per sample
-    for 3 V), 1e-2 rad/V per second of T_c for rotation. Both loops are told the sign of their plant gain
+    Inputs and cost are normalised by 1 mm (0.01 rad). ``jacobian_scale`` = 1e-5 m/V × (T_c / 1 s), i.e. 1e-7 m/V
+    at T_c = 10 ms (rotation: 1e-2 rad/V × T_c / 1 s): the order of the identifiers' J_m in closed loop, not of
+    the plant's own one-sample gain, which is two orders larger (through the phase allocation a full 3 V asks
+    for 6.9 mm/s, 69 µm per 10 ms sample: 2.3e-5 m/V; through the mixer 3.42 mm/s, 1.1e-5 m/V). Both loops are
+    told the sign of their plant gain
     (+1: a larger command moves the robot further forward, or turns it further), because online identification
     in closed loop, without excitation, often returns a one-step Jacobian of the wrong sign (see the README).
     """
