@@ -55,11 +55,11 @@ __all__ = [
     "body_x",
     "complete_state",
     "drive",
-    "motor_targets",
-    "motors_follow",
     "initial_state",
     "integrate",
     "lag_factor",
+    "motor_targets",
+    "motors_follow",
     "pack_params",
     "steady_rates_batch",
     "step",
@@ -148,7 +148,8 @@ def lag_factor(p, dt):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def motor_targets(p, cmd_e, cmd_d):  # type: ignore[no-untyped-def]
-    """Target speeds [rad/s] of the motors for commanded speeds ``cmd_e``, ``cmd_d``: motor_gain · (1, 1 + ε) · cmd."""
+    """Target speeds [rad/s] of the motors for commanded speeds ``cmd_e``, ``cmd_d`` [rad/s]:
+    motor_gain · (1, 1 + ε) · cmd."""
     return p[_GAIN] * cmd_e, p[_GAIN] * (1.0 + p[_MIS]) * cmd_d
 
 

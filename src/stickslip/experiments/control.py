@@ -180,12 +180,14 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
         if scenario.path is not None:
             scenario.path(options)
         pp = scenario.plant(params)
-        settings = scenario_settings(scenario, pp, float(options["ts"]), allocation=str(options["allocation"]),
-                                     deadzone=float(options["deadzone"]), encoder=str(options["encoder"]))  # fmt: skip
+        settings = scenario_settings(
+            scenario, pp, float(options["ts"]), allocation=str(options["allocation"]),
+            deadzone=float(options["deadzone"]), encoder=str(options["encoder"]),
+        )  # fmt: skip
         if settings.dt > pp.max_stable_dt:
             raise ParameterError(
-                f"--set k={pp.k:g} (M = {pp.M:g} kg) makes the plant step dt = {settings.dt:g} s unstable; allowed: "
-                f"a robot whose stability limit {pp.max_stable_dt:.3g} s is >= dt (plant.md §4)"
+                f"--set k={pp.k:g} (M = {pp.M:g} kg) makes the plant step dt = {settings.dt:g} s unstable; "
+                f"allowed: a robot whose stability limit {pp.max_stable_dt:.3g} s is >= dt (plant.md §4)"
             )
         if settings.allocation_name == "phase":
             settings.allocation.reach(pp)
