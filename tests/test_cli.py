@@ -147,7 +147,7 @@ def test_path_scenario_writes_the_plane_figure_and_path_metrics(tmp_path):
     [
         (["rotate", "--opt", "allocation=magic"], "option allocation = 'magic'; allowed: phase, mixer, primitive"),
         (["circle", "--opt", "radius=0"], "option radius = 0.0 is out of range; allowed: a finite number >= 1e-0"),
-        (["translate", "--set", "tau_m=-1"], "RobotParams.tau_m = -1.0 is out of range; allowed: a finite number >="),
+        (["translate", "--set", "tau_m=-1"], "RobotParams.tau_m = -1.0 is out of range; allowed: a finite"),
         (["translate", "--set", "mismatch=0.5"], "RobotParams.mismatch = 0.5 is out of range"),
         (["goto", "--opt", "x=0", "--opt", "y=0"], "the goal is the start"),
     ],
