@@ -146,6 +146,8 @@ def phase_choose(a, want_f, want_r, th_e, th_d):  # type: ignore[no-untyped-def]
         cost = df * df + dr * dr + cfg[6] * row[7] * row[7] + cfg[4] * d * d
         if other_spin:
             cost += switch
+        if i == int(a.mem[_ENTRY]):
+            cost -= cfg[10]  # hysteresis: keep the entry in use unless another is better by the margin
         if cost < best:
             best = cost
             pick = i
@@ -220,7 +222,7 @@ def _block(kind: int, v_limit: float, *, v_min: float = 0.0, prims: NDArray[np.f
     mem[_ENTRY] = -1.0
     return AllocationBlock(
         kind, float(v_limit), float(v_min), np.zeros((1, 4)) if prims is None else prims, int(dwell),
-        np.zeros((1, 8)) if table is None else table, np.zeros(10) if cfg is None else cfg, mem,
+        np.zeros((1, 8)) if table is None else table, np.zeros(11) if cfg is None else cfg, mem,
     )  # fmt: skip
 
 
@@ -334,6 +336,7 @@ class PhaseAllocator:
             ``dwell_weight`` more (falling linearly to 0 over the dwell). Ideal motors reverse at once, and quick
             reversals every few tens of ms would exploit that idealisation (real motors with inertia cannot):
             chosen by the closed loop, they drove the robot at 15 mm/s, twice the steady 6.9 mm/s.
+        hold_margin: the entry in use is kept unless another is better by this much (hysteresis).
     """
 
     phase_map: xr.Dataset | None = field(default=None, compare=False)
@@ -350,6 +353,7 @@ class PhaseAllocator:
     lateral_weight: float = 1.0
     spin_dwell: float = 0.5
     dwell_weight: float = 2.0
+    hold_margin: float = 0.0
     name = "phase"
 
     def __post_init__(self) -> None:
@@ -361,7 +365,7 @@ class PhaseAllocator:
         check_real("PhaseAllocator.max_speed_difference", self.max_speed_difference, low=0.0, low_open=True)
         check_real("PhaseAllocator.stop_fraction", self.stop_fraction, low=0.0, high=1.0)
         check_real("PhaseAllocator.floor", self.floor, low=0.0, high=1.0)
-        for name in ("move_weight", "switch_weight", "lateral_weight", "spin_dwell", "dwell_weight"):
+        for name in ("move_weight", "switch_weight", "lateral_weight", "spin_dwell", "dwell_weight", "hold_margin"):
             check_real(f"PhaseAllocator.{name}", getattr(self, name), low=0.0)
         if self.phase_map is not None:
             missing = {"forward_speed", "yaw_rate", "lateral_speed", "omega"} - set(self.phase_map.data_vars)
@@ -421,6 +425,7 @@ class PhaseAllocator:
         cfg = np.array([
             self.max_speed_difference, tau, self.stop_fraction, self.floor, self.move_weight,
             self.switch_weight, self.lateral_weight, OMEGA_MAX, max(self.spin_dwell, 1e-9), self.dwell_weight,
+            self.hold_margin,
         ], dtype=np.float64)  # fmt: skip
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg)
 

@@ -26,8 +26,9 @@ ripple_hold            peak-to-peak of the instantaneous x (eq 21) over the last
                        after removing its linear trend: what the robot shakes at hold [m]
 ripple_hold_phi        the same for φ                                                 [rad]
 stall_time             time with an error outside its band, a motor turning (|ω| > 1 rad/s) and the
-                       robot not moving: over the 0.5 s window centred on the sample its filtered
-                       position moves < 5 µm and its yaw < 5e-4 rad (< 10 µm/s, < 1e-3 rad/s) [s]
+                       robot not moving: over the 0.5 s window centred on the sample (shifted to lie
+                       within the run at its ends) its filtered position moves < 5 µm and its yaw
+                       < 5e-4 rad (< 10 µm/s, < 1e-3 rad/s) [s]
 =====================  ==============================================================================
 
 Bands: 0.2 mm (translation) and 0.01 rad (rotation), the issue's targets.
@@ -121,10 +122,10 @@ def stall_time(result: ClosedLoopResult, window: float = STALL_WINDOW) -> float:
     if t.size < 2:
         return 0.0
     ts = float(t[1] - t[0])
-    half = max(1, round(0.5 * window / ts))
-    idx = np.arange(t.size)
-    lo = np.maximum(idx - half, 0)
-    hi = np.minimum(idx + half, t.size - 1)
+    width = min(t.size - 1, max(2, round(window / ts)))
+    # the window centred on each sample, shifted inwards at the ends of the run so it is always whole
+    lo = np.clip(np.arange(t.size) - width // 2, 0, t.size - 1 - width)
+    hi = lo + width
     moved = np.hypot(result.X_m[hi] - result.X_m[lo], result.Y_m[hi] - result.Y_m[lo])
     turned = np.abs(result.phi[hi] - result.phi[lo])
     still = (moved < 5e-6) & (turned < 5e-4)
