@@ -365,7 +365,8 @@ class PhaseAllocator:
         check_real("PhaseAllocator.max_speed_difference", self.max_speed_difference, low=0.0, low_open=True)
         check_real("PhaseAllocator.stop_fraction", self.stop_fraction, low=0.0, high=1.0)
         check_real("PhaseAllocator.floor", self.floor, low=0.0, high=1.0)
-        for name in ("move_weight", "switch_weight", "lateral_weight", "spin_dwell", "dwell_weight", "hold_margin"):
+        weights = ("move_weight", "switch_weight", "lateral_weight", "spin_dwell", "dwell_weight", "hold_margin")
+        for name in weights:
             check_real(f"PhaseAllocator.{name}", getattr(self, name), low=0.0)
         if self.phase_map is not None:
             missing = {"forward_speed", "yaw_rate", "lateral_speed", "omega"} - set(self.phase_map.data_vars)

@@ -51,4 +51,25 @@ def summary_markdown(folder: str | Path) -> str:
         f"IAE in {LOOP_UNITS['translation'][0]} (translation) or {LOOP_UNITS['rotation'][0]} (rotation). "
         "Hand design: the fixed PID at the tuning's start gains, on the same plant (change included)."
     )
+    paths = []
+    for info_json in found:
+        metrics = json.loads((info_json.parent / "metrics.json").read_text())
+        if "path" not in metrics.get("neural", {}):
+            continue
+        name = json.loads(info_json.read_text())["scenario"]
+        cells = []
+        for key, scale in (("cross_track_rms", 1e3), ("cross_track_max", 1e3), ("final_distance", 1e3),
+                           ("time_within_0.5mm", 1.0)):  # fmt: skip
+            n = metrics["neural"]["path"].get(key)
+            f = metrics.get("fixed", {}).get("path", {}).get(key)
+            cells.append(f"{_fmt(n, scale)} / {_fmt(f, scale)}")
+        paths.append(f"| {name} | " + " | ".join(cells) + " |")
+    if paths:
+        rows += [
+            "",
+            "| path scenario | cross-track RMS neural / fixed [mm] | cross-track max [mm] | final distance to the "
+            "end [mm] | within 0.5 mm of the end from [s] |",
+            "|---|---|---|---|---|",
+            *paths,
+        ]
     return "\n".join(rows)
