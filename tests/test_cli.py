@@ -106,7 +106,7 @@ def test_closed_loop_scenario_writes_metrics_json_of_the_required_shape(tmp_path
         assert set(loops) == {"translation", "rotation"}
         for m in loops.values():
             assert set(METRICS) <= set(m)
-    run = json.loads((tmp_path / "run.json").read_text())
+    run = json.loads((tmp_path / "scenario.json").read_text())
     assert run["tuning"]["evaluations"] >= 1 and len(run["tuning"]["tuned_gains"]) == 3
     for name in ("neural.nc", "fixed.nc", "translate_tracking.png", "translate_gains.png"):
         assert (tmp_path / name).stat().st_size > 0

@@ -190,7 +190,9 @@ class ClosedLoopResult:
     def to_netcdf(self, path: str | Path) -> Path:
         """Write the log to NetCDF."""
         path = Path(path)
-        self.to_dataset().to_netcdf(path, engine="scipy")
+        from .runs.atomic import write_netcdf
+
+        write_netcdf(self.to_dataset(), path)
         return path
 
 

@@ -19,10 +19,10 @@ _SWEPT_LABEL = {"k": ("k", "N/m", True), "mu": ("μ", "", False)}
 
 
 def save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
-    """Write ``fig`` to ``path`` (PNG) and return the path."""
-    path = Path(path)
-    fig.savefig(path, dpi=dpi, bbox_inches="tight")
-    return path
+    """Write ``fig`` to ``path`` (PNG, atomically: whole or absent) and return the path."""
+    from .runs.atomic import save_figure
+
+    return save_figure(fig, path, dpi=dpi)
 
 
 def _value_label(name: str, value: float) -> str:

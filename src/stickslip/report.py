@@ -27,7 +27,7 @@ def summary_markdown(folder: str | Path) -> str:
         "| steady-state error neural / fixed | settling neural / fixed [s] |",
         "|---|---|---|---|---|---|---|---|",
     ]
-    for run_json in sorted(folder.glob("*/run.json")):
+    for run_json in sorted(folder.glob("*/scenario.json")):
         run = json.loads(run_json.read_text())
         metrics = json.loads((run_json.parent / "metrics.json").read_text())
         loop = run["tuning"]["loop"]

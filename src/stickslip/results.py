@@ -90,7 +90,7 @@ class SimulationResult:
         return xr.Dataset(data, coords={"t": ("t", self.t, {"units": "s", "long_name": "time"})}, attrs=meta)
 
     def to_netcdf(self, path: str | Path, attrs: dict[str, Any] | None = None) -> Path:
-        """Write the trajectory to a NetCDF file at ``path`` and return the path."""
-        path = Path(path)
-        self.to_dataset(attrs).to_netcdf(path, engine="scipy")
-        return path
+        """Write the trajectory to a NetCDF file at ``path`` (atomically: whole or absent) and return the path."""
+        from .runs.atomic import write_netcdf
+
+        return write_netcdf(self.to_dataset(attrs), path)

@@ -8,7 +8,6 @@ whose gains were tuned offline on the scenario's own nominal cost (:mod:`sticksl
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,6 +24,7 @@ from ..identifier import NeuralIdentifier, NeuralIdentifierConfig
 from ..metrics import loop_metrics
 from ..params import RobotParams
 from ..report import LOOP_UNITS
+from ..runs.atomic import write_json, write_netcdf
 from ..siso import LoopDivergedError
 from ..tuning import tune_gains
 from ..validation import ParameterError
@@ -304,7 +304,7 @@ def _json_safe(obj: Any) -> Any:
 def _write(ctx: Context, scenario: Scenario, out: dict[str, Any]) -> list[Path]:
     written = []
     metrics_path = ctx.out / "metrics.json"
-    metrics_path.write_text(json.dumps(_json_safe(out["metrics"]), indent=2) + "\n")
+    write_json(metrics_path, out["metrics"])
     written.append(metrics_path)
     info = {
         "scenario": scenario.name,
@@ -316,8 +316,8 @@ def _write(ctx: Context, scenario: Scenario, out: dict[str, Any]) -> list[Path]:
         "params": dataclasses.asdict(out["params"]),
         "t_change": out["t_change"],
     }
-    info_path = ctx.out / "run.json"
-    info_path.write_text(json.dumps(_json_safe(info), indent=2) + "\n")
+    info_path = ctx.out / "scenario.json"
+    write_json(info_path, info)
     written.append(info_path)
     for name, res in out["results"].items():
         if res.n > 0:
@@ -454,7 +454,7 @@ def run_design_study(ctx: Context) -> list[Path]:
         f"{float(worst.min()) * 1e3:.2f} mm s (mean {mean * 1e3:.2f})"
     )
     nc = ctx.out / "neural-design.nc"
-    ds.to_netcdf(nc, engine="scipy")
+    write_netcdf(ds, nc, params=ctx.params)
     return [nc, plots.save(plots.design_study(ds), ctx.out / "neural-design.png")]
 
 
@@ -538,7 +538,7 @@ def run_seed_study(ctx: Context) -> list[Path]:
         lo, hi = row["min"]["iae"], row["max"]["iae"]
         print(f"    {name:>20}: IAE mean {row['mean']['iae']:.4g} (min {lo:.4g}, max {hi:.4g})")
     nc = ctx.out / "seed-study.nc"
-    ds.to_netcdf(nc, engine="scipy")
+    write_netcdf(ds, nc, params=ctx.params)
     js = ctx.out / "seed-study.json"
-    js.write_text(json.dumps(_json_safe(summary), indent=2) + "\n")
+    write_json(js, summary)
     return [nc, js]

@@ -18,6 +18,7 @@ from ..actuator import motor_speed_scalar
 from ..loop import filter_output, filtered_advance, mix
 from ..params import RobotParams
 from ..plant import N_AUX, pack_params
+from ..runs.atomic import write_netcdf
 from . import Context, Option, register
 from .control import SCENARIOS, default_design, make_controllers, run_once, scenario_settings
 
@@ -106,5 +107,5 @@ def run_identifier_check(ctx: Context) -> list[Path]:
             f"    {name}, loop {loop}: sign of J_m agrees with the plant's in {agree:.0%} of {moving.sum()} checks"
         )
     nc = ctx.out / "identifier-check.nc"
-    ds.to_netcdf(nc, engine="scipy")
+    write_netcdf(ds, nc, params=ctx.params)
     return [nc, plots.save(plots.jacobian_check(ds), ctx.out / "identifier-check.png")]

@@ -16,6 +16,7 @@ from .. import plots
 from ..actuator import motor_speed
 from ..params import RobotParams
 from ..plant import pack_params, steady_rates_batch
+from ..runs.atomic import write_netcdf
 from . import Context, Option, register
 
 __all__ = ["motion_map"]
@@ -97,5 +98,5 @@ def run_motion_map(ctx: Context) -> list[Path]:
     t_max = 1.0 if ctx.quick else float(ctx.options["t_max"])
     ds = motion_map(ctx.params, n=n, t_measure=t_measure, t_max=t_max, phases=ctx.phases)
     nc = ctx.out / "motion-map.nc"
-    ds.to_netcdf(nc, engine="scipy")
+    write_netcdf(ds, nc)
     return [nc, plots.save(plots.motion_map(ds), ctx.out / "motion-map.png")]

@@ -17,6 +17,7 @@ import xarray as xr
 from .. import plots
 from ..analysis import steady_rates
 from ..params import RobotParams
+from ..runs.atomic import write_netcdf
 from ..simulation import simulate
 from . import Context, Option, register
 
@@ -103,7 +104,7 @@ def _run_sweep(ctx: Context, name: str, values: Sequence[float], stem: str) -> l
         values = values[:: max(1, len(values) // 3)]
     ds = sweep(ctx.params, name, values, duration=duration, phases=ctx.phases)
     nc = ctx.out / f"{stem}.nc"
-    ds.to_netcdf(nc, engine="scipy")
+    write_netcdf(ds, nc)
     written = [nc]
     for drive in ds.drive.values:
         slug = str(drive).replace(" ", "").replace("/", "_").replace(".", "p")
