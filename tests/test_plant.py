@@ -222,7 +222,10 @@ def test_recording_memory_follows_record_every():
 @pytest.mark.parametrize(
     ("kwargs", "match"),
     [
-        ({"voltages": (3, -3), "t_end": 1.0, "dt": 2e-4}, r"dt = 0.0002 is out of range; allowed: .*<= 0.000178"),
+        (
+            {"voltages": (3, -3), "t_end": 1.0, "dt": 2e-4},
+            r"dt = 0.0002 s is beyond the stability limit 0.000178 s .*allowed: dt <= 0.000178",
+        ),
         ({"voltages": (3, -3), "t_end": 0.0}, r"t_end = 0.0 is out of range; allowed: a finite number > 0"),
         ({"voltages": (3, -3), "t_end": -1.0}, "t_end"),
         ({"voltages": (3, -3), "omegas": (1, 1), "t_end": 1.0}, "exactly one of voltages"),

@@ -3,28 +3,139 @@
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Sequence
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import plant
+from . import plant, progress
 from .actuator import motor_speed
+from .budget import format_bytes, memory_limit
 from .params import RobotParams
+from .plausibility import PlausibilityWarning, check_motor_speeds, check_unloaded
 from .results import SimulationResult
 from .validation import ParameterError, check_int, check_real
 
-__all__ = ["DEFAULT_DT", "DEFAULT_RECORD_INTERVAL", "simulate"]
+__all__ = [
+    "BYTES_PER_SAMPLE",
+    "CHUNK_STEPS",
+    "DEFAULT_DT",
+    "DEFAULT_RECORD_INTERVAL",
+    "check_stable",
+    "simulate",
+    "simulation_memory",
+    "stability_error",
+]
 
 DEFAULT_DT = 1e-5
 """Default plant step [s] (plant.md §4)."""
 DEFAULT_RECORD_INTERVAL = 1e-4
 """Default recording interval [s]: ``record_every = round(1e-4 / dt)`` (≥ 80 samples per motor period)."""
+CHUNK_STEPS = 2_000_000
+"""Plant steps per call of the compiled loop (≈ 0.12 s of wall time), so that Ctrl-C acts between calls."""
+BYTES_PER_SAMPLE = 8 * (plant.N_RECORD + 20)
+"""Memory per recorded sample [bytes]: the raw record, the result's 17 arrays and temporaries."""
+
+_STIFFNESS_FIELDS = ("k", "M", "I", "l")
+
+
+def _stable_bound(params: RobotParams, dt: float, name: str) -> str | None:
+    """The range of ``name`` that makes step ``dt`` stable with the other parameters as they are (None: none)."""
+    w2 = (2.0 / dt) ** 2  # largest stable squared mode frequency
+    k, M, I, l = params.k, params.M, params.I, params.l  # noqa: E741
+    trans, yaw = 3.0 * k / M, k * l * l / I
+    if name == "k":
+        return f"k <= {w2 / max(3.0 / M, l * l / I):.4g} N/m"
+    if name == "M":
+        return None if yaw > w2 else f"M >= {3.0 * k / w2:.4g} kg"
+    if name == "I":
+        return None if trans > w2 else f"I >= {k * l * l / w2:.4g} kg m^2"
+    if name == "l":
+        return None if trans > w2 else f"l <= {math.sqrt(w2 * I / k):.4g} m"
+    return f"dt <= {params.max_stable_dt:.4g} s"
+
+
+def stability_error(
+    params: RobotParams, dt: float, overridden: Sequence[str] = (), where: str = ""
+) -> str | None:
+    """None if step ``dt`` [s] is stable for ``params``; otherwise a one-line message naming the parameter.
+
+    The parameter named is the first of ``overridden`` (the ones the user set) among k, M, I, l, else ``dt``;
+    ``where`` is appended to say which case of a run it is (e.g. ``" at k = 1e6 of the sweep"``).
+    """
+    limit = params.max_stable_dt
+    if dt <= limit:
+        return None
+    names = [n for n in overridden if n in _STIFFNESS_FIELDS] or ["dt"]
+    name = names[0]
+    value = dt if name == "dt" else getattr(params, name)
+    bound = _stable_bound(params, dt, name)
+    if name == "dt":
+        return (
+            f"dt = {dt:g} s is beyond the stability limit {limit:.3g} s of these parameters "
+            f"(k = {params.k:g} N/m, M = {params.M:g} kg, I = {params.I:g} kg m^2, l = {params.l:g} m){where}; "
+            f"allowed: {bound}"
+        )
+    allowed = bound if bound is not None else f"no value of {name} with the other parameters as they are"
+    return (
+        f"{name} = {value:g} makes the plant step dt = {dt:g} s unstable (limit {limit:.3g} s){where}; "
+        f"allowed: {allowed}"
+    )
+
+
+def check_stable(params: RobotParams, dt: float, overridden: Sequence[str] = (), where: str = "") -> None:
+    """Raise :class:`ParameterError` (see :func:`stability_error`) unless step ``dt`` is stable for ``params``."""
+    msg = stability_error(params, dt, overridden, where)
+    if msg:
+        raise ParameterError(msg)
+
+
+def simulation_memory(n_steps: int, record_every: int) -> float:
+    """Memory [bytes] a run of ``n_steps`` steps recorded every ``record_every`` needs (about)."""
+    return (n_steps // record_every + 1) * BYTES_PER_SAMPLE
+
+
+def _integrate_chunked(s, p, table, steps_per_sample, n_steps, dt, record_every, out, chunk_steps):  # type: ignore[no-untyped-def]
+    """:func:`plant.integrate` over ``n_steps`` in calls of about ``chunk_steps`` steps, with identical results.
+
+    Each call starts on a recorded row (its first row re-records that row, which is restored) and on an input
+    sample boundary, so chunks are whole multiples of ``record_every`` (and of ``steps_per_sample`` for tables
+    of more than one sample).
+    """
+    n_samples = table.shape[0]
+    align = record_every if n_samples == 1 else math.lcm(record_every, steps_per_sample)
+    chunk = max(1, chunk_steps // align) * align
+    n0 = 0
+    while True:
+        n1 = min(n0 + chunk, n_steps)
+        r0 = n0 // record_every
+        rows = out[r0 : r0 + (n1 - n0) // record_every + 1]
+        saved = out[r0].copy()
+        sub = table if n_samples == 1 else table[min(n0 // steps_per_sample, n_samples - 1) :]
+        plant.integrate(s, p, sub, steps_per_sample, n1 - n0, dt, record_every, rows)
+        if n0 > 0:
+            out[r0] = saved
+        progress.advance(n1 - n0)
+        n0 = n1
+        if n0 >= n_steps:
+            return
 
 
 def _input_table(name: str, value: object) -> NDArray[np.float64]:
     """(n, 2) table of per-sample (e, d) values from a constant pair, a pair of sequences, or an (n, 2) array."""
     if isinstance(value, Sequence) and not isinstance(value, str) and len(value) == 2:
+        if isinstance(value, list) and all(
+            isinstance(v, Sequence | np.ndarray) and not isinstance(v, str) and len(v) == 2 for v in value
+        ):
+            warnings.warn(
+                f"ambiguous shape: {name} = {value!r} could be two rows (e, d) or a pair of 2-sample sequences; "
+                f"read as the pair (e, d) = ({value[0]!r}, {value[1]!r}), i.e. rows "
+                f"({value[0][0]}, {value[1][0]}), ({value[0][1]}, {value[1][1]}). Pass a tuple (e, d) for "
+                "the pair or a NumPy array of shape (n, 2) for rows",
+                PlausibilityWarning,
+                stacklevel=3,
+            )
         e = np.atleast_1d(np.asarray(value[0], dtype=np.float64))
         d = np.atleast_1d(np.asarray(value[1], dtype=np.float64))
         if e.ndim != 1 or d.ndim != 1 or e.shape != d.shape:
@@ -59,6 +170,7 @@ def simulate(
     record_every: int | None = None,
     sample_period: float | None = None,
     state: ArrayLike | None = None,
+    max_memory: float | None = None,
 ) -> SimulationResult:
     """Simulate the robot open loop (plant.md §1) with semi-implicit Euler at step ``dt``.
 
@@ -74,10 +186,19 @@ def simulate(
         sample_period: hold time [s] of each input sample, a whole multiple of ``dt``; needed for tables of more
             than one sample. After the last sample the last value is held.
         state: plant state to start from (e.g. a previous result's ``final_state``); default: at rest.
+        max_memory: memory limit [bytes] for the recorded samples (default ``$STICKSLIP_MEMORY_LIMIT`` or
+            4 GiB); a run that would need more is refused, naming ``record_every`` and ``t_end``.
 
     Returns:
         a :class:`~stickslip.results.SimulationResult` with ``t_end / dt / record_every + 1`` samples
         (the first is the initial state).
+
+    The compiled loop runs in chunks of :data:`CHUNK_STEPS` steps, so Ctrl-C (``KeyboardInterrupt``) stops a
+    long run within a fraction of a second.
+
+    Warns:
+        PlausibilityWarning: motor speeds beyond what eq 20 gives at ±3 V, some leg unloaded (N = 0) in more
+        than half of the recorded samples, or a list input whose shape is ambiguous.
 
     Raises:
         ParameterError: for any argument out of range, before any simulation work.
@@ -88,20 +209,31 @@ def simulate(
     if (voltages is None) == (omegas is None):
         raise ParameterError("give exactly one of voltages=(V_e, V_d) and omegas=(omega_e, omega_d)")
     t_end = check_real("t_end", t_end, low=0.0, low_open=True)
-    limit = params.max_stable_dt
-    dt = check_real("dt", dt, low=0.0, high=limit, low_open=True)
+    dt = check_real("dt", dt, low=0.0, low_open=True)
+    check_stable(params, dt)
     n_steps = int(round(t_end / dt))
     if n_steps < 1:
         raise ParameterError(f"t_end = {t_end!r} is shorter than one step dt = {dt!r}")
     if record_every is None:
         record_every = max(1, int(round(DEFAULT_RECORD_INTERVAL / dt)))
     record_every = check_int("record_every", record_every, low=1)
+    limit = memory_limit(max_memory)
+    need = simulation_memory(n_steps, record_every)
+    if need > limit:
+        samples = max(limit / BYTES_PER_SAMPLE - 1, 1.0)
+        raise ParameterError(
+            f"record_every = {record_every} would record {n_steps // record_every + 1:.3g} samples, about "
+            f"{format_bytes(need)} (limit {format_bytes(limit)}, max_memory or STICKSLIP_MEMORY_LIMIT); "
+            f"allowed: record_every >= {math.ceil(n_steps / samples)} or t_end <= "
+            f"{samples * record_every * dt:.4g} s"
+        )
 
     if voltages is not None:
         table = _input_table("voltages", voltages)
         table = np.ascontiguousarray(motor_speed(table))
     else:
         table = _input_table("omegas", omegas)
+    check_motor_speeds(table, "voltages (through eq 20)" if omegas is None else "omegas")
 
     if table.shape[0] > 1 and sample_period is None:
         raise ParameterError(f"sample_period is required for {table.shape[0]} input samples")
@@ -130,7 +262,10 @@ def simulate(
 
     n_rec = n_steps // record_every + 1
     out = np.empty((n_rec, plant.N_RECORD))
-    plant.integrate(s, plant.pack_params(params), table, steps_per_sample, n_steps, dt, record_every, out)
+    _integrate_chunked(
+        s, plant.pack_params(params), table, steps_per_sample, n_steps, dt, record_every, out, CHUNK_STEPS
+    )
+    check_unloaded(out[:, 8:11])
 
     t = np.arange(n_rec) * (record_every * dt)
     X, Y, phi = out[:, 0], out[:, 1], out[:, 2]
