@@ -7,22 +7,40 @@
         --set FIELD=VALUE     override a RobotParams field (repeatable), e.g. --set mu=0.2
         --opt NAME=VALUE      experiment option (repeatable), e.g. --opt grid=41
         --phase-mismatch RAD  initial angle of motor d relative to motor e (plant.md §2.9)
-        --quick               short, coarse runs (smoke test)
+        --quick               short, coarse runs (smoke test); explicit --opt values win
+        --resume              keep the complete experiments already in DIR, rerun the incomplete ones
+        --force               replace the complete results of an earlier run in DIR
 
 Bad input prints one line naming the parameter, the value and the allowed range, and exits with code 2.
+Every experiment folder gets a manifest ``run.json`` (see :mod:`stickslip.runs.store`); DIR is locked while a
+run writes into it.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import dataclasses
+import json
+import os
 import sys
 import time
 import traceback
-from collections.abc import Sequence
+import warnings
+from collections.abc import Iterator, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING, Any, TextIO
 
+from . import progress
+from .budget import format_bytes, format_seconds
 from .params import RobotParams
+from .runs import atomic
+from .runs.atomic import json_safe
+from .runs.store import MANIFEST, FolderLock, RunRecord, check_folder, clear_run, config_difference, folder_state
 from .validation import ParameterError, check_real
+
+if TYPE_CHECKING:  # pragma: no cover
+    from .experiments import Context, Estimate, Experiment
 
 __all__ = ["main"]
 
@@ -67,7 +85,9 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a parameter")
     run.add_argument("--opt", action="append", default=[], metavar="NAME=VALUE", help="experiment option")
     run.add_argument("--phase-mismatch", type=float, default=0.0, metavar="RAD", help="motor d phase [rad]")
-    run.add_argument("--quick", action="store_true", help="short, coarse runs")
+    run.add_argument("--quick", action="store_true", help="short, coarse runs (explicit --opt values win)")
+    run.add_argument("--resume", action="store_true", help="keep complete experiments in DIR, run the rest")
+    run.add_argument("--force", action="store_true", help="replace complete results of an earlier run in DIR")
     return parser
 
 
@@ -93,9 +113,120 @@ def _cmd_params() -> int:
     return 0
 
 
+def _config(exp_name: str, params: RobotParams, options: dict, quick: bool, phase: float) -> dict[str, Any]:
+    """What makes two runs of an experiment the same run (compared by ``--resume``), JSON-normalised."""
+    cfg = {
+        "experiment": exp_name,
+        "params": dataclasses.asdict(params),
+        "options": options,
+        "quick": quick,
+        "phase_mismatch": phase,
+    }
+    return json.loads(json.dumps(json_safe(cfg)))
+
+
+def _decide(targets: dict[str, Path], configs: dict[str, dict], out: Path, args: argparse.Namespace) -> set[str]:
+    """Names of the experiments to keep (complete and equal, with ``--resume``); refuse what would be lost.
+
+    Raises :class:`ParameterError` when ``--out`` holds complete results of another run and neither
+    ``--resume`` (same settings) nor ``--force`` says what to do with them.
+    """
+    keep: set[str] = set()
+    foreign: list[str] = []
+    for name, target in targets.items():
+        st = folder_state(target)
+        if st.state != "complete" or args.force:
+            continue
+        diff = config_difference(st.manifest["config"], configs[name])  # type: ignore[index]
+        if args.resume and diff is None:
+            keep.add(name)
+        elif args.resume:
+            raise ParameterError(
+                f"--resume: {target} holds a complete {st.manifest['experiment']} run with other settings "  # type: ignore[index]
+                f"({diff}); use --force to replace it, or another --out"
+            )
+        else:
+            foreign.append(str(target.relative_to(out)) if target != out else str(out / MANIFEST))
+    nested = any(t != out for t in targets.values())
+    others = [out] if nested else [p.parent for p in sorted(out.glob(f"*/{MANIFEST}"))]
+    for folder in others:
+        if folder_state(folder).state == "complete" and not args.force:
+            foreign.append(str(folder / MANIFEST))
+    if foreign:
+        what = "complete results of another run" if not args.resume else "results of a different command"
+        raise ParameterError(
+            f"--out {out} holds {what} ({', '.join(foreign[:4])}{', ...' if len(foreign) > 4 else ''}); "
+            "use --resume to keep finished experiments and run the rest, --force to replace them, or another "
+            "folder"
+        )
+    if args.force:
+        for folder in others:
+            clear_run(folder)
+    return keep
+
+
+@contextlib.contextmanager
+def _one_line_warnings(sink: list[str]) -> Iterator[None]:
+    """Print each distinct warning once, as one line on stderr, and collect it for the manifest."""
+
+    def show(message, category, filename, lineno, file=None, line=None):  # type: ignore[no-untyped-def]
+        text = f"{category.__name__}: {message}"
+        if text not in sink:
+            sink.append(text)
+            print(f"stickslip: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("always")
+        warnings.showwarning = show
+        yield
+
+
+def _run_one(
+    exp: Experiment, target: Path, ctx: Context, est: Estimate | None, config: dict, args: argparse.Namespace
+) -> str:
+    """Run one experiment into ``target`` with its manifest; returns ``"done"`` or ``"failed"``.
+
+    ``KeyboardInterrupt`` is recorded (status failed, "interrupted") and propagates.
+    """
+    clear_run(target)  # an earlier incomplete (or --force replaced) run's files and temporaries
+    record = RunRecord(target, exp.name, config, ["stickslip", *args.argv])
+    record.data["set"] = sorted(ctx.overridden)
+    record.start()
+    note = ""
+    if est is not None:
+        note = f" (estimate: {est.steps:.2g} plant steps, about {format_seconds(est.seconds)}, "
+        note += f"{format_bytes(est.memory)})"
+    print(f"[{exp.name}] running ...{note}", flush=True)
+    t0 = time.perf_counter()
+    seen: list[str] = []
+    show_bar = est is not None and est.ticks and est.seconds > 3.0
+    with atomic.recording() as written:
+        try:
+            bar = progress.bar(f"[{exp.name}]", est.steps if est else 1, enabled=show_bar)
+            with _one_line_warnings(seen), bar:
+                paths = exp.run(ctx)
+        except KeyboardInterrupt:
+            record.fail("interrupted (KeyboardInterrupt)", written, seen)
+            raise
+        except Exception:  # one bad experiment must not lose the others
+            tb = traceback.format_exc()
+            err_file = atomic.write_text(target / "error.txt", tb)
+            record.fail(tb, [*written, err_file], seen)
+            last = tb.strip().splitlines()[-1]
+            print(f"[{exp.name}] FAILED ({last}); traceback in {err_file}", file=sys.stderr)
+            return "failed"
+        record.complete([*written, *paths], seen)
+    print(f"[{exp.name}] done in {time.perf_counter() - t0:.1f} s:")
+    for p in paths:
+        print(f"    {p}")
+    return "done"
+
+
 def _cmd_run(args: argparse.Namespace) -> int:
     from .experiments import REGISTRY, Context, get
 
+    if args.force and args.resume:
+        raise ParameterError("--force and --resume: give one (replace the results, or keep the complete ones)")
     params, overridden = parse_overrides(args.set)
     phase = check_real("--phase-mismatch", args.phase_mismatch)
     names = list(REGISTRY) if args.names == ["all"] else args.names
@@ -103,39 +234,97 @@ def _cmd_run(args: argparse.Namespace) -> int:
     given = _pairs(args.opt, "--opt")
     if given and len(experiments) > 1:
         raise ParameterError("--opt applies to one experiment at a time; run that experiment on its own")
-    options = {e.name: e.parse_options(given) for e in experiments}
     nested = len(experiments) > 1 or args.names == ["all"]
+    plans = []
+    for exp in experiments:  # every input applied or refused, before any work
+        options = exp.parse_options(given, quick=args.quick)
+        est = exp.check(params, options, quick=args.quick, overridden=overridden, phase_mismatch=phase)
+        plans.append((exp, options, est))
+    check_folder(args.out)
+    targets = {exp.name: args.out / exp.name if nested else args.out for exp, _, _ in plans}
+    configs = {exp.name: _config(exp.name, params, opts, args.quick, phase) for exp, opts, _ in plans}
 
-    failed: list[str] = []
-    for exp in experiments:
-        out = args.out / exp.name if nested else args.out
-        out.mkdir(parents=True, exist_ok=True)
-        ctx = Context(params, out, phase, args.quick, options[exp.name], overridden)
-        t0 = time.perf_counter()
-        print(f"[{exp.name}] running ...", flush=True)
-        try:
-            paths = exp.run(ctx)
-        except KeyboardInterrupt:
-            print(f"[{exp.name}] interrupted; results of the experiments before it are kept", file=sys.stderr)
-            return 130
-        except Exception:  # one bad experiment must not lose the others
-            failed.append(exp.name)
-            (out / "error.txt").write_text(traceback.format_exc())
-            print(f"[{exp.name}] FAILED; traceback in {out / 'error.txt'}", file=sys.stderr)
-            continue
-        print(f"[{exp.name}] done in {time.perf_counter() - t0:.1f} s:")
-        for p in paths:
-            print(f"    {p}")
+    with FolderLock(args.out):
+        keep = _decide(targets, configs, args.out, args)
+        failed: list[str] = []
+        for exp, options, est in plans:
+            target = targets[exp.name]
+            if exp.name in keep:
+                print(f"[{exp.name}] complete in {target}, kept (--resume)", flush=True)
+                continue
+            try:
+                target.mkdir(parents=True, exist_ok=True)
+            except OSError as err:
+                failed.append(exp.name)
+                print(f"[{exp.name}] FAILED: cannot create {target} ({err.strerror})", file=sys.stderr)
+                continue
+            quick = args.quick and not exp.quick_in_options  # else --quick is already in the options
+            ctx = Context(params, target, phase, quick, options, overridden)
+            try:
+                if _run_one(exp, target, ctx, est, configs[exp.name], args) == "failed":
+                    failed.append(exp.name)
+            except KeyboardInterrupt:
+                print(
+                    f"[{exp.name}] interrupted; finished experiments are kept (--resume continues)",
+                    file=sys.stderr,
+                )
+                return 130
     if failed:
         print(f"failed: {', '.join(failed)}", file=sys.stderr)
         return 1
     return 0
 
 
+class _PipeGuard:
+    """Standard output that survives a closed pipe (``stickslip run ... | head -1``).
+
+    After the reader goes away, output is dropped (stdout is pointed at /dev/null so the interpreter's last
+    flush is quiet too) and the run goes on writing its results.
+    """
+
+    def __init__(self, stream: TextIO) -> None:
+        self.stream = stream
+        self.broken = False
+
+    def write(self, text: str) -> int:
+        if not self.broken:
+            try:
+                return self.stream.write(text)
+            except BrokenPipeError:
+                self._drop()
+        return len(text)
+
+    def flush(self) -> None:
+        if not self.broken:
+            try:
+                self.stream.flush()
+            except BrokenPipeError:
+                self._drop()
+
+    def _drop(self) -> None:
+        self.broken = True
+        with contextlib.suppress(OSError, ValueError, AttributeError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, self.stream.fileno())
+            os.close(devnull)
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.stream, name)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``stickslip`` console script; returns the exit code."""
+    """Entry point of the ``stickslip`` console script; returns the exit code.
+
+    A closed standard output (a pipe whose reader exited) is not an error: the rest of the output is dropped,
+    the experiments still run and write their results, and the exit code is the run's own (0 when all
+    succeeded).
+    """
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = _build_parser()
     args = parser.parse_args(argv)
+    args.argv = argv
+    guard = _PipeGuard(sys.stdout)
+    sys.stdout = guard  # type: ignore[assignment]
     try:
         if args.command == "list":
             return _cmd_list()
@@ -152,6 +341,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ParameterError as err:
         print(f"stickslip: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("stickslip: interrupted", file=sys.stderr)
+        return 130
+    finally:
+        with contextlib.suppress(Exception):
+            guard.flush()
+        sys.stdout = guard.stream
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -15,7 +15,7 @@ from .budget import format_bytes, memory_limit
 from .params import RobotParams
 from .plausibility import PlausibilityWarning, check_motor_speeds, check_unloaded
 from .results import SimulationResult
-from .validation import ParameterError, check_int, check_real
+from .validation import ParameterError, check_int, check_real, short
 
 __all__ = [
     "BYTES_PER_SAMPLE",
@@ -40,20 +40,24 @@ BYTES_PER_SAMPLE = 8 * (plant.N_RECORD + 20)
 _STIFFNESS_FIELDS = ("k", "M", "I", "l")
 
 
+def _g(x: float, digits: int = 4) -> str:
+    return short(float(f"{x:.{digits}g}"))
+
+
 def _stable_bound(params: RobotParams, dt: float, name: str) -> str | None:
     """The range of ``name`` that makes step ``dt`` stable with the other parameters as they are (None: none)."""
     w2 = (2.0 / dt) ** 2  # largest stable squared mode frequency
     k, M, I, l = params.k, params.M, params.I, params.l  # noqa: E741
     trans, yaw = 3.0 * k / M, k * l * l / I
     if name == "k":
-        return f"k <= {w2 / max(3.0 / M, l * l / I):.4g} N/m"
+        return f"k <= {_g(w2 / max(3.0 / M, l * l / I))} N/m"
     if name == "M":
-        return None if yaw > w2 else f"M >= {3.0 * k / w2:.4g} kg"
+        return None if yaw > w2 else f"M >= {_g(3.0 * k / w2)} kg"
     if name == "I":
-        return None if trans > w2 else f"I >= {k * l * l / w2:.4g} kg m^2"
+        return None if trans > w2 else f"I >= {_g(k * l * l / w2)} kg m^2"
     if name == "l":
-        return None if trans > w2 else f"l <= {math.sqrt(w2 * I / k):.4g} m"
-    return f"dt <= {params.max_stable_dt:.4g} s"
+        return None if trans > w2 else f"l <= {_g(math.sqrt(w2 * I / k))} m"
+    return f"dt <= {_g(params.max_stable_dt)} s"
 
 
 def stability_error(
@@ -79,8 +83,8 @@ def stability_error(
         )
     allowed = bound if bound is not None else f"no value of {name} with the other parameters as they are"
     return (
-        f"{name} = {value:g} makes the plant step dt = {dt:g} s unstable (limit {limit:.3g} s){where}; "
-        f"allowed: {allowed}"
+        f"{name} = {short(value)} makes the plant step dt = {short(dt)} s unstable (limit {_g(limit, 3)} s)"
+        f"{where}; allowed: {allowed}"
     )
 
 

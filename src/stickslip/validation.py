@@ -9,11 +9,18 @@ from __future__ import annotations
 import math
 from numbers import Real
 
-__all__ = ["ParameterError", "check_int", "check_real"]
+__all__ = ["ParameterError", "check_int", "check_real", "short"]
 
 
 class ParameterError(ValueError):
     """A parameter is outside its allowed range (the message names parameter, value and range)."""
+
+
+def short(value: float) -> str:
+    """A number as written by hand: ``1e9``, ``0.0072``, ``1.5e-05`` -> ``1.5e-5``."""
+    text = f"{value:g}"
+    mant, sep, exp = text.partition("e")
+    return f"{mant}e{int(exp)}" if sep else text
 
 
 def _range_text(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:

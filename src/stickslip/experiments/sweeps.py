@@ -8,18 +8,23 @@ X, Y and φ against time for every value of the swept parameter.
 from __future__ import annotations
 
 import dataclasses
+import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
 
 from .. import plots
 from ..analysis import steady_rates
+from ..budget import format_bytes, memory_limit
 from ..params import RobotParams
+from ..plausibility import MOTOR_SPEED, UNLOADED, allowing
 from ..runs.atomic import write_netcdf
-from ..simulation import simulate
-from . import Context, Option, register
+from ..simulation import BYTES_PER_SAMPLE, check_stable, simulate
+from ..validation import ParameterError
+from . import PLANT_DT, Context, Estimate, Option, register
 
 __all__ = ["DRIVES", "K_VALUES", "MU_VALUES", "sweep"]
 
@@ -28,6 +33,8 @@ DRIVES: dict[str, dict[str, tuple[float, float]]] = {
     "3 V": {"voltages": (3.0, -3.0)},
 }
 """Translation operating points: name -> keyword arguments of :func:`~stickslip.simulate`."""
+INTENDED = {"455.6 rad/s": (MOTOR_SPEED, UNLOADED)}
+"""Plausibility warnings silenced on purpose per drive: the paper sets 455.6 rad/s directly (beyond eq 20)."""
 
 K_VALUES = (1e2, 1e3, 1e4, 72_509.185, 1e5, 1e6)
 """Leg stiffnesses [N/m] of the k sweep (plant.md T11; 72 509 N/m is Table 1)."""
@@ -47,22 +54,36 @@ def sweep(
     phases: tuple[float, float] = (0.0, 0.0),
     drives: dict[str, dict[str, tuple[float, float]]] = DRIVES,
     t_steady: float = 0.3,
+    max_memory: float | None = None,
 ) -> xr.Dataset:
     """Simulate every (drive, value) case; returns trajectories (drive, value, t) and steady rates.
 
     ``name`` is the swept RobotParams field; ``duration`` [s] of each run; trajectories are recorded every
-    ``record_interval`` [s]; steady rates are means over whole motor periods after ``t_steady`` [s].
+    ``record_interval`` [s]; steady rates are means over whole motor periods after ``t_steady`` [s]. Every case
+    is checked against the stability limit, and the whole sweep against the memory limit ``max_memory``
+    [bytes] (default ``$STICKSLIP_MEMORY_LIMIT`` or 4 GiB), before any case runs.
     """
-    dt = 1e-5
+    dt = PLANT_DT
     record_every = max(1, round(record_interval / dt))
     n_rec = round(duration / dt) // record_every + 1
+    for value in values:
+        check_stable(dataclasses.replace(params, **{name: float(value)}), dt, where=f" at {name} = {value:g}")
+    need = sweep_memory(len(drives) * len(values), duration, record_interval)
+    limit = memory_limit(max_memory)
+    if need > limit:
+        raise ParameterError(
+            f"record_interval = {record_interval:g} s would keep about {format_bytes(need)} for "
+            f"{len(drives) * len(values)} runs of {duration:g} s (limit {format_bytes(limit)}); allowed: a longer "
+            "record_interval or a shorter duration"
+        )
     traj = {sig: np.empty((len(drives), len(values), n_rec)) for sig in ("X", "Y", "phi", "x")}
     rates = {r: np.empty((len(drives), len(values))) for r in ("speed", "lateral_rate", "yaw_rate")}
     t = np.arange(n_rec) * (record_every * dt)
     for i, drive in enumerate(drives.values()):
         for j, value in enumerate(values):
             p = dataclasses.replace(params, **{name: float(value)})
-            r = simulate(p, t_end=duration, dt=dt, phases=phases, record_every=record_every, **drive)
+            with allowing(*INTENDED.get(list(drives)[i], ())):
+                r = simulate(p, t_end=duration, dt=dt, phases=phases, record_every=record_every, **drive)
             for sig in traj:
                 traj[sig][i, j] = getattr(r, sig)
             sr = steady_rates(r, t_start=t_steady)
@@ -98,11 +119,48 @@ def sweep(
     return ds
 
 
+def sweep_memory(n_cases: int, duration: float, record_interval: float) -> float:
+    """Peak memory [bytes] of a sweep: its trajectories plus one simulation's record."""
+    record_every = max(1, round(record_interval / PLANT_DT))
+    n_rec = round(duration / PLANT_DT) // record_every + 1
+    return n_rec * (n_cases * 4 * 8 + BYTES_PER_SAMPLE)
+
+
+def _values(values: Sequence[float], quick: bool) -> Sequence[float]:
+    return values[:: max(1, len(values) // 3)] if quick else values
+
+
+def _variants(name: str, values: Sequence[float]) -> Any:
+    def variants(params: RobotParams, options: dict[str, Any], quick: bool) -> list[tuple[str, RobotParams]]:
+        return [
+            (f" at {name} = {v:g} of the sweep", dataclasses.replace(params, **{name: float(v)}))
+            for v in _values(values, quick)
+        ]
+
+    return variants
+
+
+def _estimate(values: Sequence[float]) -> Any:
+    def estimate(params: RobotParams, options: dict[str, Any], quick: bool) -> Estimate:
+        n = len(DRIVES) * len(_values(values, quick))
+        duration, interval = float(options["duration"]), float(options["record_interval"])
+        need = sweep_memory(n, duration, interval)
+        ok_interval = interval * math.ceil(need / memory_limit())
+        return Estimate(
+            n * duration / PLANT_DT, need, ticks=True,
+            shrink=f"--opt record_interval >= {ok_interval:.3g} or a shorter --opt duration",
+        )  # fmt: skip
+
+    return estimate
+
+
 def _run_sweep(ctx: Context, name: str, values: Sequence[float], stem: str) -> list[Path]:
-    duration = 0.5 if ctx.quick else float(ctx.options["duration"])
-    if ctx.quick:
-        values = values[:: max(1, len(values) // 3)]
-    ds = sweep(ctx.params, name, values, duration=duration, phases=ctx.phases)
+    duration = float(ctx.options["duration"])
+    values = _values(values, ctx.quick)
+    ds = sweep(
+        ctx.params, name, values, duration=duration, phases=ctx.phases,
+        record_interval=float(ctx.options["record_interval"]),
+    )  # fmt: skip
     nc = ctx.out / f"{stem}.nc"
     write_netcdf(ds, nc)
     written = [nc]
@@ -117,7 +175,12 @@ def _run_sweep(ctx: Context, name: str, values: Sequence[float], stem: str) -> l
     "leg-stiffness",
     "X, Y and phi against time for several leg stiffnesses k, at 455.6 rad/s and at 3 V",
     figures="Figs 5-7",
-    duration=Option(2.0, "simulated time of each run [s]", low=0.4),
+    fixes={"k": "sweeps k over 100 ... 1e6 N/m"},
+    phase_mismatch=True,
+    variants=_variants("k", K_VALUES),
+    estimate=_estimate(K_VALUES),
+    duration=Option(2.0, "simulated time of each run [s]", low=0.4, quick=0.5),
+    record_interval=Option(2e-4, "recording interval of the trajectories [s]", low=1e-5),
 )
 def run_leg_stiffness(ctx: Context) -> list[Path]:
     """The k sweep of the paper's §3-1 (Figs 5–7)."""
@@ -128,7 +191,12 @@ def run_leg_stiffness(ctx: Context) -> list[Path]:
     "friction",
     "X, Y and phi against time for several friction coefficients mu, at 455.6 rad/s and at 3 V",
     figures="Figs 8-10",
-    duration=Option(2.0, "simulated time of each run [s]", low=0.4),
+    fixes={"mu": "sweeps mu over 0.05 ... 0.9"},
+    phase_mismatch=True,
+    variants=_variants("mu", MU_VALUES),
+    estimate=_estimate(MU_VALUES),
+    duration=Option(2.0, "simulated time of each run [s]", low=0.4, quick=0.5),
+    record_interval=Option(2e-4, "recording interval of the trajectories [s]", low=1e-5),
 )
 def run_friction(ctx: Context) -> list[Path]:
     """The μ sweep of the paper's §3-1 (Figs 8–10)."""
