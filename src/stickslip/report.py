@@ -18,18 +18,42 @@ def _fmt(value: float | None, scale: float = 1.0) -> str:
     return f"{value * scale:.3g}"
 
 
-def summary_markdown(folder: str | Path) -> str:
-    """One row per closed-loop scenario found in ``folder``: the main loop's IAE, steady-state error and
-    settling time for the neural and the tuned fixed PID, the hand-design start point, and IAE after a change."""
-    folder = Path(folder)
-    rows = [
-        "| scenario | loop | IAE neural | IAE fixed (tuned) | IAE hand design | IAE after change neural / fixed "
-        "| steady-state error neural / fixed | settling neural / fixed [s] |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for run_json in sorted(folder.glob("*/scenario.json")):
-        run = json.loads(run_json.read_text())
-        metrics = json.loads((run_json.parent / "metrics.json").read_text())
+def _read_json(path: Path) -> dict:
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ValueError(f"{path.name} is missing") from None
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise ValueError(f"{path.name} is unreadable ({err})") from None
+    if not isinstance(data, dict):
+        raise ValueError(f"{path.name} is not a JSON object")
+    return data
+
+
+def _scenario_folders(folder: Path) -> list[Path]:
+    """``folder`` itself if it is one scenario's folder, else its sub-folders that hold a scenario's files."""
+    from .experiments.control import SCENARIOS
+    from .runs.store import ManifestError, read_manifest
+
+    def is_scenario(f: Path) -> bool:
+        if (f / "scenario.json").is_file():
+            return True
+        try:
+            m = read_manifest(f)
+        except ManifestError:
+            return (f / "metrics.json").is_file() or f.name in SCENARIOS
+        return m is not None and m.get("experiment") in SCENARIOS
+
+    if is_scenario(folder):
+        return [folder]
+    return [f for f in sorted(folder.iterdir()) if f.is_dir() and is_scenario(f)]
+
+
+def _row(folder: Path) -> str:
+    """The table row of one complete scenario folder; ValueError (with the reason) if it cannot be read."""
+    run = _read_json(folder / "scenario.json")
+    metrics = _read_json(folder / "metrics.json")
+    try:
         loop = run["tuning"]["loop"]
         _, iae_scale, err_unit, err_scale = LOOP_UNITS[loop]
         n = metrics.get("neural", {}).get(loop, {})
@@ -37,13 +61,60 @@ def summary_markdown(folder: str | Path) -> str:
         after = "–"
         if "iae_after_change" in n:
             after = f"{_fmt(n['iae_after_change'], iae_scale)} / {_fmt(f.get('iae_after_change'), iae_scale)}"
-        rows.append(
+        return (
             f"| {run['scenario']} | {loop} | {_fmt(n.get('iae'), iae_scale)} | {_fmt(f.get('iae'), iae_scale)} "
             f"| {_fmt(run['tuning']['start_iae'], iae_scale)} | {after} "
             f"| {_fmt(n.get('steady_state_error'), err_scale)} / {_fmt(f.get('steady_state_error'), err_scale)} "
             f"{err_unit} | {_fmt(n.get('settling_time'))} / {_fmt(f.get('settling_time'))} |"
         )
+    except (KeyError, TypeError, AttributeError) as err:
+        raise ValueError(f"scenario.json or metrics.json lacks {err}") from None
+
+
+def summary_markdown(folder: str | Path) -> str:
+    """One row per complete closed-loop scenario in ``folder`` (a ``run all`` folder or one scenario's folder):
+    the main loop's IAE, steady-state error and settling time for the neural and the tuned fixed PID, the
+    hand-design start point, and IAE after a change. Incomplete scenarios (manifest ``run.json`` not complete,
+    files not matching it, unreadable files) are listed below the table as incomplete, with the reason.
+
+    Raises:
+        ParameterError: the folder is empty, holds no closed-loop results, or none of them is complete.
+    """
+    from .runs.store import folder_state
+    from .validation import ParameterError
+
+    folder = Path(folder)
+    if not any(folder.iterdir()):
+        raise ParameterError(f"summary: {folder} is empty; allowed: a folder written by 'stickslip run'")
+    candidates = _scenario_folders(folder)
+    if not candidates:
+        raise ParameterError(
+            f"summary: {folder} holds no closed-loop results (no scenario folder with scenario.json or a "
+            "closed-loop run.json); allowed: a folder written by 'stickslip run all' or by one scenario"
+        )
+    rows = [
+        "| scenario | loop | IAE neural | IAE fixed (tuned) | IAE hand design | IAE after change neural / fixed "
+        "| steady-state error neural / fixed | settling neural / fixed [s] |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    incomplete: list[str] = []
+    for f in candidates:
+        st = folder_state(f)
+        if st.state != "complete":
+            incomplete.append(f"{f.name} ({st.reason or 'no manifest run.json'})")
+            continue
+        try:
+            rows.append(_row(f))
+        except ValueError as err:
+            incomplete.append(f"{f.name} ({err})")
+    if len(rows) == 2:
+        raise ParameterError(
+            f"summary: no complete closed-loop results in {folder}; incomplete: {'; '.join(incomplete)}"
+        )
     rows.append("")
     rows.append(f"IAE in {LOOP_UNITS['translation'][0]} (translation) or {LOOP_UNITS['rotation'][0]} (rotation). "
                 "Hand design: the fixed PID at the tuning's start gains, on the nominal plant.")  # fmt: skip
+    if incomplete:
+        rows.append("")
+        rows.append(f"Incomplete, not in the table (rerun with --resume): {'; '.join(incomplete)}.")
     return "\n".join(rows)

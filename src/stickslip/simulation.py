@@ -60,9 +60,7 @@ def _stable_bound(params: RobotParams, dt: float, name: str) -> str | None:
     return f"dt <= {_g(params.max_stable_dt)} s"
 
 
-def stability_error(
-    params: RobotParams, dt: float, overridden: Sequence[str] = (), where: str = ""
-) -> str | None:
+def stability_error(params: RobotParams, dt: float, overridden: Sequence[str] = (), where: str = "") -> str | None:
     """None if step ``dt`` [s] is stable for ``params``; otherwise a one-line message naming the parameter.
 
     The parameter named is the first of ``overridden`` (the ones the user set) among k, M, I, l, else ``dt``;
