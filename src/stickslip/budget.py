@@ -16,8 +16,9 @@ DEFAULT_MEMORY_LIMIT = 4 * 1024**3
 """Default memory limit [bytes] (4 GiB)."""
 ENV_MEMORY_LIMIT = "STICKSLIP_MEMORY_LIMIT"
 """Environment variable that sets the memory limit."""
-STEP_SECONDS = 6e-8
-"""Wall time of one compiled plant step on one core [s] (57 ns measured, benchmarks/bench_plant.py)."""
+STEP_SECONDS = 1e-7
+"""Wall time of one plant step on one core [s], for estimates: 57 ns for the bare compiled step
+(benchmarks/bench_plant.py), about 1e-7 s with recording and analysis on a shared machine."""
 
 _SUFFIX = {"": 1, "K": 1024, "M": 1024**2, "G": 1024**3, "T": 1024**4}
 

@@ -206,16 +206,25 @@ def _run_one(
             with _one_line_warnings(seen), bar:
                 paths = exp.run(ctx)
         except KeyboardInterrupt:
-            record.fail("interrupted (KeyboardInterrupt)", written, seen)
+            with contextlib.suppress(OSError):  # the manifest still says "running" then: incomplete either way
+                record.fail("interrupted (KeyboardInterrupt)", written, seen)
             raise
         except Exception:  # one bad experiment must not lose the others
             tb = traceback.format_exc()
-            err_file = atomic.write_text(target / "error.txt", tb)
-            record.fail(tb, [*written, err_file], seen)
             last = tb.strip().splitlines()[-1]
-            print(f"[{exp.name}] FAILED ({last}); traceback in {err_file}", file=sys.stderr)
+            try:
+                err_file = atomic.write_text(target / "error.txt", tb)
+                record.fail(tb, [*written, err_file], seen)
+                where = f"traceback in {err_file}"
+            except OSError as err:  # e.g. the disk is full: the manifest keeps saying "running"
+                where = f"and the failure could not be recorded ({err.strerror})"
+            print(f"[{exp.name}] FAILED ({last}); {where}", file=sys.stderr)
             return "failed"
-        record.complete([*written, *paths], seen)
+        try:
+            record.complete([*written, *paths], seen)
+        except OSError as err:
+            print(f"[{exp.name}] FAILED: its manifest could not be written ({err.strerror})", file=sys.stderr)
+            return "failed"
     print(f"[{exp.name}] done in {time.perf_counter() - t0:.1f} s:")
     for p in paths:
         print(f"    {p}")
@@ -263,6 +272,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
             try:
                 if _run_one(exp, target, ctx, est, configs[exp.name], args) == "failed":
                     failed.append(exp.name)
+            except OSError as err:  # its manifest could not even be started (e.g. a full disk)
+                failed.append(exp.name)
+                print(f"[{exp.name}] FAILED: cannot write into {target} ({err.strerror})", file=sys.stderr)
             except KeyboardInterrupt:
                 print(
                     f"[{exp.name}] interrupted; finished experiments are kept (--resume continues)",
