@@ -1,5 +1,6 @@
 """The stickslip command line: listing, running, and clear errors (exit 2, no traceback)."""
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -129,11 +130,88 @@ def test_summary_tabulates_closed_loop_results(tmp_path, capsys):
     out = capsys.readouterr().out
     assert out.count("| translate | translation |") == 1 and "| track-ramp | translation |" in out
     assert main(["summary", str(tmp_path / "nope")]) == 2
+    assert main(["summary", str(tmp_path / "translate")]) == 0  # one scenario's folder
+    assert "| translate | translation |" in capsys.readouterr().out
+    (tmp_path / "translate" / "metrics.json").write_text('{"neural": ')  # corrupt
+    (tmp_path / "track-ramp" / "run.json").write_text("{")
+    capsys.readouterr()
+    assert main(["summary", str(tmp_path)]) == 2
+    captured = capsys.readouterr()
+    assert captured.err.count("\n") == 1 and "Traceback" not in captured.err
+    assert "no complete closed-loop results" in captured.err and "translate (metrics.json has" in captured.err
+    assert "track-ramp (" in captured.err and "not valid JSON" in captured.err
+    (tmp_path / "empty").mkdir()
+    assert main(["summary", str(tmp_path / "empty")]) == 2
+    assert "is empty" in capsys.readouterr().err
+
+
+def test_summary_marks_a_running_scenario_incomplete(tmp_path, capsys):
+    assert main(["run", "translate", "rotate-low-friction", "--out", str(tmp_path), "--quick"]) == 0
+    manifest = json.loads((tmp_path / "translate" / "run.json").read_text())
+    manifest["status"] = "running"
+    (tmp_path / "translate" / "run.json").write_text(json.dumps(manifest))
+    capsys.readouterr()
+    assert main(["summary", str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "| translate |" not in out and "| rotate-low-friction | rotation |" in out
+    assert "Incomplete, not in the table (rerun with --resume): translate (status running)" in out
+    with pytest.raises(SystemExit):
+        main(["summary"])
+    assert main(["summary", str(tmp_path / "translate" / "neural.nc")]) == 2
+
+
+def test_explicit_options_win_over_quick_and_are_recorded(tmp_path):
+    out = tmp_path / "t"
+    argv = ["run", "translate", "--quick", "--opt", "t_end=5", "--opt", "tune_evals=6", "--out", str(out)]
+    assert main(argv) == 0
+    m = json.loads((out / "run.json").read_text())
+    assert m["status"] == "complete" and m["command"] == ["stickslip", *argv]
+    assert m["config"]["options"]["t_end"] == 5.0 and m["config"]["options"]["tune_evals"] == 6
+    assert m["seed"] == 0 and m["config"]["quick"] is True and m["config"]["params"]["mu"] == 0.36
+    assert 4 < json.loads((out / "scenario.json").read_text())["tuning"]["evaluations"] <= 6
+    ds = xr.open_dataset(out / "neural.nc", engine="scipy")
+    assert float(ds.t[-1]) == pytest.approx(5.0, abs=0.011)
+    assert main(["run", "motion-map", "--quick", "--opt", "grid=9", "--out", str(tmp_path / "m")]) == 0
+    mm = xr.open_dataset(tmp_path / "m" / "motion-map.nc", engine="scipy")
+    assert mm.V_e.size == 9 and mm.attrs["t_measure"] == 0.2  # the options not given keep their quick values
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (
+            ["friction", "--set", "k=1e9"],
+            "friction: k = 1e9 makes the plant step dt = 1e-5 s unstable (limit 1.52e-6 s); allowed: k <= 2.3e7",
+        ),
+        (["all", "--set", "k=1e9"], "experiment leg-stiffness sweeps k"),
+        (["motion-map", "--set", "k=1e9"], "motion-map: k = 1e9 makes the plant step dt = 1e-5 s unstable"),
+        (["leg-stiffness", "--set", "k=5000"], "--set k=5000: experiment leg-stiffness sweeps k"),
+        (["friction", "--set", "mu=0.05"], "--set mu=0.05: experiment friction sweeps mu"),
+        (["rotate-low-friction", "--set", "mu=0.5"], "rotate-low-friction runs on a mu = 0.1 surface"),
+        (["translate", "--phase-mismatch", "3.14159"], "--phase-mismatch 3.14159: experiment translate does not"),
+        (["translate", "--opt", "deadzone=-0.5"], "option deadzone = -0.5 is out of range"),
+        (["translate", "--opt", "t_end=100000"], "translate would need about 12.1 GiB of memory (limit 4 GiB"),
+        (["friction", "--opt", "duration=100000"], "allowed: --opt record_interval >= "),
+        (["friction", "--force", "--resume"], "--force and --resume: give one"),
+    ],
+)  # fmt: skip
+def test_inputs_that_cannot_be_honoured_are_refused_before_any_work(tmp_path, capsys, argv, message):
+    assert main(["run", *argv, "--out", str(tmp_path / "d")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count("\n") == 1 and "Traceback" not in err
+    assert not (tmp_path / "d").exists()
+
+
+def test_phase_mismatch_acts_where_accepted(tmp_path):
+    assert main(["run", "friction", "--quick", "--phase-mismatch", "0.5", "--out", str(tmp_path)]) == 0
+    ds = xr.open_dataset(tmp_path / "friction.nc", engine="scipy")
+    assert ds.attrs["phase_mismatch"] == 0.5 and float(abs(ds.phi).max()) > 1e-4
 
 
 def test_design_and_seed_studies_run_quick(tmp_path):
     assert main(["run", "neural-design", "seed-study", "--out", str(tmp_path), "--quick"]) == 0
     ds = xr.open_dataset(tmp_path / "neural-design" / "neural-design.nc", engine="scipy")
+    assert ds.attrs["param_mu"] == 0.36 and ds.attrs["param_k"] == 72_509.185  # every robot parameter
     assert ds.iae.dims == ("multiplier", "eta", "seed") and np.all(np.isfinite(ds.iae.values))
     import json
 
