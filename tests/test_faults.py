@@ -113,7 +113,7 @@ def kill_and_resume(tmp_path: Path, n_kills: int, seconds: float, seed: int) -> 
         out = tmp_path / f"k{i}"
         sig = signal.SIGINT if i % 2 == 0 else signal.SIGKILL
         proc = start(out, *QUICK_FRICTION)
-        time.sleep(rng.uniform(0.0, seconds))
+        time.sleep(rng.uniform(0.3, 1.0) * seconds)  # the first ~30 % is interpreter start-up
         proc.send_signal(sig)
         t0 = time.monotonic()
         proc.communicate(timeout=30)
@@ -368,3 +368,27 @@ def test_run_all_records_a_failing_experiment_and_goes_on(tmp_path, monkeypatch,
     assert (tmp_path / "b" / "run.json").read_bytes() == b_manifest
     assert store.folder_state(tmp_path / "a").state == "complete"
     assert not (tmp_path / "a" / "error.txt").exists()
+
+
+def test_an_interrupted_force_run_does_not_mix_old_and_new_results(tmp_path, monkeypatch):
+    from stickslip import experiments
+
+    def writer(tag):
+        def run(ctx):
+            return [atomic.write_text(ctx.out / "out.txt", tag)]
+
+        return run
+
+    def interrupted(ctx):
+        raise KeyboardInterrupt
+
+    fake = {n: experiments.Experiment(n, "", "", writer("old"), {}) for n in ("a", "b")}
+    monkeypatch.setattr(experiments, "REGISTRY", fake)
+    assert main(["run", "all", "--out", str(tmp_path)]) == 0
+    fake["a"] = experiments.Experiment("a", "", "", writer("new"), {})
+    fake["b"] = experiments.Experiment("b", "", "", interrupted, {})
+    assert main(["run", "all", "--out", str(tmp_path), "--force"]) == 130
+    assert (tmp_path / "a" / "out.txt").read_text() == "new"
+    assert store.folder_state(tmp_path / "a").state == "complete"
+    assert not (tmp_path / "b" / "out.txt").exists()  # the old b is gone, not passed off as part of this run
+    assert store.read_manifest(tmp_path / "b")["status"] == "failed"

@@ -159,8 +159,8 @@ def _decide(targets: dict[str, Path], configs: dict[str, dict], out: Path, args:
             "use --resume to keep finished experiments and run the rest, --force to replace them, or another "
             "folder"
         )
-    if args.force:
-        for folder in others:
+    if args.force:  # replace means replace: an interrupted forced run must not leave old and new mixed
+        for folder in [*others, *targets.values()]:
             clear_run(folder)
     return keep
 
