@@ -392,3 +392,26 @@ def test_an_interrupted_force_run_does_not_mix_old_and_new_results(tmp_path, mon
     assert store.folder_state(tmp_path / "a").state == "complete"
     assert not (tmp_path / "b" / "out.txt").exists()  # the old b is gone, not passed off as part of this run
     assert store.read_manifest(tmp_path / "b")["status"] == "failed"
+
+
+def test_an_error_caused_by_ctrl_c_counts_as_an_interrupt(tmp_path, monkeypatch, capsys):
+    """Ctrl-C during the import of a C extension surfaces as ImportError; it is an interrupt, not a failure."""
+    from stickslip import experiments
+
+    def cut_short(ctx):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as k:
+            raise ImportError("initialization failed") from k
+
+    ran = []
+    fake = {
+        "a": experiments.Experiment("a", "", "", cut_short, {}),
+        "b": experiments.Experiment("b", "", "", lambda ctx: ran.append(1) or [], {}),
+    }
+    monkeypatch.setattr(experiments, "REGISTRY", fake)
+    assert main(["run", "all", "--out", str(tmp_path)]) == 130
+    assert ran == [] and "Traceback" not in capsys.readouterr().err
+    m = store.read_manifest(tmp_path / "a")
+    assert m["status"] == "failed" and "interrupted" in m["error"]
+    assert not (tmp_path / "a" / "error.txt").exists()

@@ -113,6 +113,18 @@ def _cmd_params() -> int:
     return 0
 
 
+def _from_interrupt(err: BaseException) -> bool:
+    """Whether ``err`` was raised because of a Ctrl-C (e.g. an ImportError of a C extension cut short by it)."""
+    seen = set()
+    e: BaseException | None = err
+    while e is not None and id(e) not in seen:
+        if isinstance(e, KeyboardInterrupt):
+            return True
+        seen.add(id(e))
+        e = e.__cause__ or e.__context__
+    return False
+
+
 def _config(exp_name: str, params: RobotParams, options: dict, quick: bool, phase: float) -> dict[str, Any]:
     """What makes two runs of an experiment the same run (compared by ``--resume``), JSON-normalised."""
     cfg = {
@@ -209,7 +221,11 @@ def _run_one(
             with contextlib.suppress(OSError):  # the manifest still says "running" then: incomplete either way
                 record.fail("interrupted (KeyboardInterrupt)", written, seen)
             raise
-        except Exception:  # one bad experiment must not lose the others
+        except Exception as exc:  # one bad experiment must not lose the others
+            if _from_interrupt(exc):
+                with contextlib.suppress(OSError):
+                    record.fail("interrupted (KeyboardInterrupt)", written, seen)
+                raise KeyboardInterrupt from exc
             tb = traceback.format_exc()
             last = tb.strip().splitlines()[-1]
             try:
@@ -354,6 +370,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"stickslip: error: {err}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        print("stickslip: interrupted", file=sys.stderr)
+        return 130
+    except Exception as err:
+        if not _from_interrupt(err):
+            raise
         print("stickslip: interrupted", file=sys.stderr)
         return 130
     finally:
