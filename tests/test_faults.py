@@ -96,35 +96,58 @@ def assert_complete(out: Path, files: set[str] = FRICTION_FILES) -> None:
 
 
 @pytest.fixture(scope="module")
-def full_run_seconds(tmp_path_factory) -> float:
-    """Wall time of one complete ``run friction --quick`` (also warms the compiled-code cache)."""
+def full_run_seconds(tmp_path_factory) -> tuple[float, float]:
+    """Seconds from start to the manifest, and from the manifest to the end, of one ``run friction --quick``
+    (the first run also warms the compiled-code cache)."""
     out = tmp_path_factory.mktemp("warm")
     t0 = time.perf_counter()
-    res = run(out, *QUICK_FRICTION)
-    assert res.returncode == 0, res.stderr
+    proc = start(out, *QUICK_FRICTION)
+    while not (out / store.MANIFEST).exists() and proc.poll() is None:
+        time.sleep(0.005)
+    t1 = time.perf_counter()
+    _, err = proc.communicate(timeout=300)
+    assert proc.returncode == 0, err
     assert_complete(out)
-    return time.perf_counter() - t0
+    return t1 - t0, time.perf_counter() - t1
 
 
-def kill_and_resume(tmp_path: Path, n_kills: int, seconds: float, seed: int) -> dict[str, int]:
+def wait_for_manifest(out: Path, proc: subprocess.Popen) -> None:
+    deadline = time.monotonic() + 60
+    while not (out / store.MANIFEST).exists():
+        assert proc.poll() is None and time.monotonic() < deadline
+        time.sleep(0.005)
+
+
+def kill_and_resume(tmp_path: Path, n_kills: int, phases: tuple[float, float], seed: int) -> dict[str, int]:
+    """Kill ``n_kills`` runs (SIGINT and SIGKILL in turn) at random points, check each folder, resume it.
+
+    One kill in eight lands during interpreter start-up, the others at a uniform time while the run computes
+    and writes (after its manifest appeared).
+    """
     rng = random.Random(seed)
-    counts = {"kills": 0, "incomplete": 0, "complete": 0, "truncated": 0}
+    startup, running = phases
+    counts = {"kills": 0, "incomplete": 0, "complete": 0, "empty": 0, "truncated": 0}
     for i in range(n_kills):
         out = tmp_path / f"k{i}"
         sig = signal.SIGINT if i % 2 == 0 else signal.SIGKILL
         proc = start(out, *QUICK_FRICTION)
-        time.sleep(rng.uniform(0.3, 1.0) * seconds)  # the first ~30 % is interpreter start-up
+        if i % 8 == 7:
+            time.sleep(rng.uniform(0.0, startup))
+        else:
+            wait_for_manifest(out, proc)
+            time.sleep(rng.uniform(0.0, running))
         proc.send_signal(sig)
         t0 = time.monotonic()
-        proc.communicate(timeout=30)
+        _, err = proc.communicate(timeout=30)
         if sig == signal.SIGINT:
             assert time.monotonic() - t0 < 5.0  # a generous bound; benchmarks/interrupt_latency.py measures it
-            assert proc.returncode in (0, 130, -signal.SIGINT), proc.returncode
+            assert proc.returncode in (0, 130, -signal.SIGINT), (proc.returncode, err)
+            assert "Traceback" not in err or proc.returncode == -signal.SIGINT, err  # -2: still starting up
         counts["kills"] += 1
         rep = audit(out)
         counts["truncated"] += len(rep["truncated"])
         assert rep["truncated"] == [] and rep["unlisted"] == [], rep
-        counts["incomplete" if rep["incomplete"] else "complete"] += bool(rep["incomplete"] or rep["complete"])
+        counts["incomplete" if rep["incomplete"] else "complete" if rep["complete"] else "empty"] += 1
         res = run(out, *QUICK_FRICTION, "--resume")  # the dead process's lock must not block
         assert res.returncode == 0, res.stderr
         assert_complete(out)
@@ -133,7 +156,7 @@ def kill_and_resume(tmp_path: Path, n_kills: int, seconds: float, seed: int) -> 
 
 def test_random_sigint_and_sigkill_leave_whole_files_and_resume_completes(tmp_path, full_run_seconds):
     counts = kill_and_resume(tmp_path, 6, full_run_seconds, seed=7)
-    assert counts["kills"] == 6 and counts["truncated"] == 0
+    assert counts["kills"] == 6 and counts["truncated"] == 0 and counts["incomplete"] >= 1
 
 
 @pytest.mark.slow
@@ -141,7 +164,7 @@ def test_fifty_two_random_kills(tmp_path, full_run_seconds):
     counts = kill_and_resume(tmp_path, 52, full_run_seconds, seed=2026)
     print(f"\n{counts}")
     assert counts["kills"] == 52 and counts["truncated"] == 0
-    assert counts["incomplete"] > 10  # the kills did land inside runs
+    assert counts["incomplete"] > 26  # most kills did land inside runs
 
 
 def test_resume_keeps_finished_experiments_and_redoes_the_rest(tmp_path, full_run_seconds):
