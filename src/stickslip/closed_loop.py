@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 from dataclasses import dataclass, field
 from pathlib import Path as FilePath
 from typing import TYPE_CHECKING, Any
@@ -21,6 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from . import loop, plant
 from .allocation import Mixer, PhaseAllocator, Primitives
+from .budget import format_bytes, memory_limit
 from .controller import FixedPID, NeuralPID
 from .guidance import Path, no_guidance
 from .identifier import NeuralIdentifier
@@ -38,24 +38,6 @@ Allocation = Mixer | Primitives | PhaseAllocator
 
 CHUNK_STEPS = 2_000_000
 """Plant steps per call of the compiled loop (≈ 0.12 s of wall time): Ctrl-C is handled between calls."""
-DEFAULT_MEMORY_LIMIT = 4 * 2**30
-"""Largest log a run may allocate [bytes] unless ``STICKSLIP_MEMORY_LIMIT`` says otherwise."""
-
-
-def memory_limit() -> int:
-    """The memory limit [bytes] for one run's recorded data: ``STICKSLIP_MEMORY_LIMIT`` or 4 GiB."""
-    text = os.environ.get("STICKSLIP_MEMORY_LIMIT")
-    if not text:
-        return DEFAULT_MEMORY_LIMIT
-    try:
-        value = int(float(text))
-    except ValueError:
-        raise ParameterError(f"STICKSLIP_MEMORY_LIMIT = {text!r} is not a number of bytes") from None
-    if value <= 0:
-        raise ParameterError(f"STICKSLIP_MEMORY_LIMIT = {text!r}; allowed: a positive number of bytes")
-    return value
-
-
 @dataclass(frozen=True)
 class LoopSettings:
     """Sampled-data settings of the closed loop: the one controller period, the blocks' options.
@@ -155,7 +137,9 @@ class ClosedLoopResult:
     def to_netcdf(self, path: str | FilePath) -> FilePath:
         """Write the log to NetCDF."""
         path = FilePath(path)
-        self.to_dataset().to_netcdf(path, engine="scipy")
+        from .runs.atomic import write_netcdf
+
+        write_netcdf(self.to_dataset(), path)
         return path
 
 
@@ -298,6 +282,7 @@ def run_closed_loop(
     t_change: float | None = None,
     path: Path | None = None,
     phases: tuple[float, float] = (0.0, 0.0),
+    max_memory: float | None = None,
 ) -> ClosedLoopResult:
     """Run the two-loop closed loop of Fig. 11 on the robot, from rest.
 
@@ -313,6 +298,7 @@ def run_closed_loop(
         params_after, t_change: switch the plant to ``params_after`` at ``t_change`` [s] (robustness runs).
         path: follow this path with the guidance loop (the references are then the guidance's).
         phases: initial motor angles (θ_e, θ_d) [rad].
+        max_memory: refuse a run whose log would exceed this [bytes] (default 4 GiB or STICKSLIP_MEMORY_LIMIT).
 
     Raises:
         ParameterError: bad settings or input, before any work.
@@ -345,10 +331,12 @@ def run_closed_loop(
         raise ParameterError(f"x_d has {xd.size} samples and phi_d {pd.size}; they must match")
     n = xd.size
     need = n * loop.N_LOG * 8
-    if need > memory_limit():
+    limit = memory_limit(max_memory)
+    if need > limit:
         raise ParameterError(
-            f"t_end = {n * settings.ts:g} s would log {need / 2**30:.2f} GiB at ts = {settings.ts:g} s, above the "
-            f"memory limit {memory_limit() / 2**30:.2f} GiB (STICKSLIP_MEMORY_LIMIT); use a shorter horizon"
+            f"t_end = {n * settings.ts:g} s would log {format_bytes(need)} at ts = {settings.ts:g} s, above the "
+            f"memory limit {format_bytes(limit)} (STICKSLIP_MEMORY_LIMIT or max_memory); allowed: "
+            f"t_end <= {limit / (loop.N_LOG * 8) * settings.ts:.4g} s"
         )
     if (params_after is None) != (t_change is None):
         raise ParameterError("give both params_after and t_change, or neither")

@@ -23,13 +23,14 @@ import math
 
 import numpy as np
 import xarray as xr
+from numba import njit, prange
 from numpy.typing import NDArray
 
 from .actuator import motor_speed
 from .params import RobotParams
-from .plant import pack_params, steady_rates_batch
+from .plant import N_AUX, N_STATE, lag_factor, motor_targets, motors_follow, pack_params, step
 
-__all__ = ["SPINS", "measuring_windows", "motion_map", "phase_map", "relation"]
+__all__ = ["SPINS", "batch_rates", "map_steps", "measuring_windows", "motion_map", "phase_map", "relation"]
 
 SPINS: dict[str, tuple[int, int]] = {"++": (1, 1), "--": (-1, -1), "+-": (1, -1), "-+": (-1, 1)}
 """Spin directions (sign of ω_e, sign of ω_d) by name: equal spin ``++``/``--``, opposite spin ``+-``/``-+``
@@ -41,18 +42,78 @@ def relation(theta_e: float, theta_d: float, sign_e: int, sign_d: int) -> float:
     return (theta_d - sign_e * sign_d * theta_e) % (2.0 * math.pi)
 
 
-def _batch(params: RobotParams, omegas: NDArray[np.float64], phases: NDArray[np.float64], t_settle: float,
-           windows: NDArray[np.float64], dt: float) -> NDArray[np.float64]:  # fmt: skip
-    if dt > params.max_stable_dt:
-        from .validation import ParameterError
+CHUNK_STEPS = 4_000_000
+"""Plant steps (summed over the cases) per call of the compiled batch, so that Ctrl-C acts between calls."""
 
-        raise ParameterError(f"dt = {dt!r} s is above the stability limit {params.max_stable_dt:.3g} s of params")
-    out = np.empty((omegas.shape[0], 3))
-    steady_rates_batch(
-        pack_params(params), np.ascontiguousarray(omegas), np.ascontiguousarray(phases), t_settle,
-        np.ascontiguousarray(windows), dt, out,
-    )  # fmt: skip
-    return out
+
+@njit(cache=True, parallel=True)
+def _rates_span(p, omegas, n_settle, n_measure, k0, k1, dt, states, acc):  # type: ignore[no-untyped-def]
+    """Advance every case from step ``k0`` to ``k1`` (of its n_settle + n_measure[i]), in parallel over cases.
+
+    ``states`` (n, N_STATE) and ``acc`` (n, 4: Hann weight sum, forward, lateral, yaw accumulators) carry each
+    case between calls; the arithmetic per case is the same sequence as one uninterrupted loop. The motors'
+    lag, mismatch and gain act as in :func:`stickslip.plant.drive`.
+    """
+    lag = lag_factor(p, dt)
+    for i in prange(omegas.shape[0]):
+        s = states[i]
+        aux = np.zeros(N_AUX)
+        t_e, t_d = motor_targets(p, omegas[i, 0], omegas[i, 1])
+        nm = n_measure[i]
+        end = min(k1, n_settle + nm)
+        for k in range(k0, end):
+            motors_follow(s, t_e, t_d, lag)
+            step(s, p, s[16], s[17], dt, aux)
+            if k >= n_settle:
+                n = k - n_settle
+                w = 1.0 - math.cos(2.0 * math.pi * (n + 0.5) / nm)
+                c = s[14]
+                sn = s[15]
+                acc[i, 1] += w * (s[3] * c + s[4] * sn)
+                acc[i, 2] += w * (-s[3] * sn + s[4] * c)
+                acc[i, 3] += w * s[5]
+                acc[i, 0] += w
+
+
+def batch_rates(params: RobotParams, omegas: NDArray[np.float64], phases: NDArray[np.float64], t_settle: float,
+                windows: NDArray[np.float64], dt: float = 1e-5,
+                chunk_steps: int = CHUNK_STEPS) -> NDArray[np.float64]:  # fmt: skip
+    """Steady body-frame rates (n, 3) [m/s, m/s, rad/s] for constant commanded motor speeds ``omegas`` (n, 2)
+    [rad/s], each case from rest with motor angles ``phases`` (n, 2) [rad].
+
+    Each case settles for ``t_settle`` [s] and is averaged with a Hann window (which suppresses the motor
+    ripple) over ``windows[i]`` [s]. The compiled batch runs in slices of about ``chunk_steps`` steps in all
+    (Ctrl-C acts between them); the numbers equal those of one uninterrupted loop.
+    """
+    from . import progress
+    from .simulation import check_stable
+
+    check_stable(params, dt)
+    n_cases = omegas.shape[0]
+    n_settle = int(round(t_settle / dt))
+    n_measure = np.round(np.asarray(windows, dtype=np.float64) / dt).astype(np.int64)
+    states = np.zeros((n_cases, N_STATE))
+    states[:, 6], states[:, 7], states[:, 14] = phases[:, 0], phases[:, 1], 1.0
+    acc = np.zeros((n_cases, 4))
+    total = n_settle + int(n_measure.max(initial=0))
+    span = max(1000, chunk_steps // max(n_cases, 1))
+    p = pack_params(params)
+    om = np.ascontiguousarray(omegas, dtype=np.float64)
+    for k0 in range(0, total, span):
+        k1 = min(k0 + span, total)
+        _rates_span(p, om, n_settle, n_measure, k0, k1, dt, states, acc)
+        active = np.minimum(n_settle + n_measure, k1) - np.minimum(n_settle + n_measure, k0)
+        progress.advance(float(active.sum()))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return acc[:, 1:] / acc[:, :1]
+
+
+def map_steps(n: int, t_settle: float, t_measure: float, t_max: float, v_max: float = 3.0) -> float:
+    """Plant steps of an ``n`` × ``n`` motion map (summed over cases)."""
+    v = np.linspace(-v_max, v_max, n)
+    ve, vd = np.meshgrid(v, v, indexing="ij")
+    omegas = motor_speed(np.column_stack([ve.ravel(), vd.ravel()]))
+    return float(np.sum(t_settle + measuring_windows(omegas, t_measure, t_max)) / 1e-5)
 
 
 def measuring_windows(omegas: NDArray[np.float64], t_measure: float, t_max: float) -> NDArray[np.float64]:
@@ -93,7 +154,8 @@ def motion_map(
     volts = np.column_stack([ve.ravel(), vd.ravel()])
     omegas = np.ascontiguousarray(motor_speed(volts))
     windows = measuring_windows(omegas, t_measure, t_max)
-    out = _batch(params, omegas, np.tile(np.asarray(phases, float), (omegas.shape[0], 1)), t_settle, windows, dt)
+    out = batch_rates(params, omegas, np.tile(np.asarray(phases, float), (omegas.shape[0], 1)), t_settle, windows,
+                      dt)  # fmt: skip
     shape = (n, n)
     dims = ("V_e", "V_d")
     return xr.Dataset(
@@ -167,7 +229,7 @@ def phase_map(
     S, V, R = np.meshgrid(np.arange(len(spins)), np.arange(volts.size), np.arange(psi.size), indexing="ij")
     omegas = np.column_stack([sg[S.ravel(), 0] * w[V.ravel()], sg[S.ravel(), 1] * w[V.ravel()]])
     phases = np.column_stack([np.zeros(S.size), psi[R.ravel()]])
-    out = _batch(ideal, omegas, phases, t_settle, np.full(S.size, t_measure), dt)
+    out = batch_rates(ideal, omegas, phases, t_settle, np.full(S.size, t_measure), dt)
     shape = (len(spins), volts.size, psi.size)
     dims = ("spin", "voltage", "relation")
     return xr.Dataset(

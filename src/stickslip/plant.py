@@ -42,7 +42,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 from numpy.typing import NDArray
 
 from .params import RobotParams
@@ -61,7 +61,6 @@ __all__ = [
     "motor_targets",
     "motors_follow",
     "pack_params",
-    "steady_rates_batch",
     "step",
 ]
 
@@ -340,43 +339,3 @@ def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  
         if n % record_every == 0:
             _record(s, aux, row, out)
             row += 1
-
-
-@njit(cache=True, parallel=True)
-def steady_rates_batch(p, omegas, phases, t_settle, t_measure, dt, out):  # type: ignore[no-untyped-def]
-    """Steady body-frame rates for many constant motor-speed pairs, in parallel over cases.
-
-    ``omegas``: (n, 2) commanded speeds [rad/s]; ``phases``: (n, 2) initial motor angles [rad]; each case
-    starts at rest, settles for ``t_settle`` [s], then averages over ``t_measure[i]`` [s] with a Hann window
-    (which suppresses the motor ripple): ``out[i] = (forward speed [m/s], lateral speed [m/s], yaw rate
-    [rad/s])`` in the body frame.
-    """
-    n_settle = int(round(t_settle / dt))
-    lag = lag_factor(p, dt)
-    for i in prange(omegas.shape[0]):
-        n_measure = int(round(t_measure[i] / dt))
-        s = np.zeros(N_STATE)
-        s[6] = phases[i, 0]
-        s[7] = phases[i, 1]
-        s[14] = 1.0
-        aux = np.zeros(N_AUX)
-        t_e, t_d = motor_targets(p, omegas[i, 0], omegas[i, 1])
-        drive(s, p, t_e, t_d, lag, n_settle, dt, aux)
-        wsum = 0.0
-        u_acc = 0.0
-        v_acc = 0.0
-        r_acc = 0.0
-        for n in range(n_measure):
-            if lag < 1.0:
-                motors_follow(s, t_e, t_d, lag)
-            step(s, p, s[16], s[17], dt, aux)
-            w = 1.0 - math.cos(2.0 * math.pi * (n + 0.5) / n_measure)
-            c = s[14]
-            sn = s[15]
-            u_acc += w * (s[3] * c + s[4] * sn)
-            v_acc += w * (-s[3] * sn + s[4] * c)
-            r_acc += w * s[5]
-            wsum += w
-        out[i, 0] = u_acc / wsum
-        out[i, 1] = v_acc / wsum
-        out[i, 2] = r_acc / wsum

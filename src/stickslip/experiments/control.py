@@ -9,33 +9,23 @@ robot), the two logs as NetCDF, and figures.
 from __future__ import annotations
 
 import dataclasses
-import json
-import math
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 from .. import plots
 from ..closed_loop import LoopSettings
+from ..loop import N_LOG
 from ..metrics import BANDS
 from ..report import LOOP_UNITS
+from ..runs.atomic import write_json, write_netcdf
 from ..studies.design import TS, default_design
 from ..studies.scenarios import SCENARIOS, Scenario, ScenarioOutcome, run_scenario, scenario_settings
 from ..studies.seeds import design_study, seed_study
 from ..validation import ParameterError
-from . import Context, Option, register
+from . import PLANT_DT, Context, Estimate, Option, register
 
 __all__ = ["scenario_options"]
-
-
-def _json_safe(obj: Any) -> Any:
-    if isinstance(obj, dict):
-        return {k: _json_safe(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_json_safe(v) for v in obj]
-    if isinstance(obj, float) and not math.isfinite(obj):
-        return None
-    return obj
 
 
 def _settings_record(settings: LoopSettings) -> dict[str, Any]:
@@ -57,9 +47,7 @@ def _settings_record(settings: LoopSettings) -> dict[str, Any]:
 def _write(ctx: Context, out: ScenarioOutcome, options: dict[str, Any]) -> list[Path]:
     sc = out.scenario
     written = []
-    metrics_path = ctx.out / "metrics.json"
-    metrics_path.write_text(json.dumps(_json_safe(out.metrics), indent=2) + "\n")
-    written.append(metrics_path)
+    written.append(write_json(ctx.out / "metrics.json", out.metrics))
     info = {
         "scenario": sc.name,
         "summary": sc.summary,
@@ -74,9 +62,7 @@ def _write(ctx: Context, out: ScenarioOutcome, options: dict[str, Any]) -> list[
         "path": None if out.path is None else out.path.vertices().tolist(),
         "bands": BANDS,
     }
-    info_path = ctx.out / "scenario.json"
-    info_path.write_text(json.dumps(_json_safe(info), indent=2) + "\n")
-    written.append(info_path)
+    written.append(write_json(ctx.out / "scenario.json", info))
     for name, res in out.results.items():
         if res.n > 0:
             written.append(res.to_netcdf(ctx.out / f"{name}.nc"))
@@ -135,8 +121,9 @@ _PATH_OPTIONS: dict[str, dict[str, Option]] = {
 def scenario_options(scenario: Scenario) -> dict[str, Option]:
     """The ``--opt`` options of ``scenario``'s command."""
     opts = {
-        "t_end": Option(0.0, f"horizon [s] (0: the scenario's {scenario.t_end:g} s)", low=0.0),
-        "tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1),
+        "t_end": Option(0.0, f"horizon [s] (0: the scenario's {scenario.t_end:g} s)", low=0.0,
+                        quick=min(3.0, scenario.t_end)),
+        "tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, quick=4),
         "seed": Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0),
         "ts": Option(TS, "controller period T_c [s] (a whole multiple of 1e-5 s)", low=1e-4, high=1.0),
         "allocation": Option(scenario.allocation, "allocation to the motors",
@@ -154,11 +141,9 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
 
 def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
     def run(ctx: Context) -> list[Path]:
-        o = ctx.options
+        o = ctx.options  # --quick is in the options' quick values (explicit --opt wins)
         t_end = float(o["t_end"]) or scenario.t_end
-        if ctx.quick:
-            t_end = min(t_end, 3.0)
-        evals = 4 if ctx.quick else int(o["tune_evals"])
+        evals = int(o["tune_evals"])
         design = default_design(seed=int(o["seed"]), ts=float(o["ts"]))
         plant_params = scenario.plant(ctx.params)
         settings = scenario_settings(
@@ -195,20 +180,61 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
     return validate
 
 
+_LOG_BYTES = 8 * N_LOG
+"""Bytes per controller sample of one closed-loop log."""
+_PRIMITIVE_STEPS = 13 * 13 * (0.5 + 8.0) / PLANT_DT
+"""Plant steps of the motion map behind the motion primitives (upper bound)."""
+_FIX_REASONS = {"mu": "runs on a mu = 0.1 surface"}
+
+
+def _scenario_estimate(scenario: Scenario) -> Callable[[Any, dict[str, Any], bool], Estimate]:
+    def estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
+        t_end = float(options["t_end"]) or scenario.t_end
+        samples = t_end / float(options["ts"])
+        runs = (int(options["tune_evals"]) if scenario.tune_loop else 0) + 3
+        steps = runs * t_end / PLANT_DT
+        if options.get("allocation") == "primitives":
+            steps += _PRIMITIVE_STEPS
+        per_second = 6 * _LOG_BYTES / float(options["ts"])  # kernel log + signal copies, for 3 runs held
+        return Estimate(
+            steps, samples * 6 * _LOG_BYTES,
+            shrink=f"a shorter --opt t_end (each simulated second keeps {per_second / 1e6:.2g} MB) or a longer "
+            "--opt ts",
+        )  # fmt: skip
+
+    return estimate
+
+
 for _scenario in SCENARIOS.values():
-    register(_scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
-             **scenario_options(_scenario))(_make_runner(_scenario))  # fmt: skip
+    register(
+        _scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
+        fixes={f: _FIX_REASONS.get(f, "fixes it") for f in _scenario.fixes}, quick_in_options=True,
+        estimate=_scenario_estimate(_scenario), **scenario_options(_scenario),
+    )(_make_runner(_scenario))  # fmt: skip
+
+
+def _design_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
+    t_end = 3.0 if quick else 20.0
+    return Estimate(30 * int(options["seeds"]) * t_end / PLANT_DT, 4 * _LOG_BYTES * t_end / 1e-2)
+
+
+def _seed_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
+    scale = 0.1 if quick else 1.0
+    t_total = sum(s.t_end for s in SCENARIOS.values()) * scale
+    return Estimate(int(options["seeds"]) * t_total / PLANT_DT + 2 * _PRIMITIVE_STEPS, 4 * _LOG_BYTES * 120 / 1e-2)
 
 
 @register(
     "neural-design",
     "design study of the neural translation PID: IAE on translate over K_max and learning rate, 5 seeds",
     figures="(design)",
-    seeds=Option(5, "seeds per setting", low=1),
+    quick_fixes=("seeds",),
+    estimate=_design_estimate,
+    seeds=Option(5, "seeds per setting", low=1, quick=1),
 )
 def run_design_study(ctx: Context) -> list[Path]:
     """Write the design study (how the default K_max and η were chosen)."""
-    seeds = 1 if ctx.quick else int(ctx.options["seeds"])
+    seeds = int(ctx.options["seeds"])
     t_end = 3.0 if ctx.quick else 20.0
     ds = design_study(ctx.params, seeds=seeds, t_end=t_end)
     worst = ds.iae.max("seed")
@@ -219,8 +245,7 @@ def run_design_study(ctx: Context) -> list[Path]:
         f"    lowest worst-case IAE over seeds: multiplier {m_best:g}, eta {eta_best:g}: "
         f"{float(worst.min()) * 1e3:.2f} mm s (mean {mean * 1e3:.2f})"
     )
-    nc = ctx.out / "neural-design.nc"
-    ds.to_netcdf(nc, engine="scipy")
+    nc = write_netcdf(ds, ctx.out / "neural-design.nc", params=ctx.params)
     return [nc, plots.save(plots.design_study(ds), ctx.out / "neural-design.png")]
 
 
@@ -228,14 +253,16 @@ def run_design_study(ctx: Context) -> list[Path]:
     "seed-study",
     "neural controllers in every scenario over several seeds of their initial weights (no tuning)",
     figures="(robustness)",
-    seeds=Option(5, "seeds", low=1),
+    quick_fixes=("seeds",),
+    estimate=_seed_estimate,
+    seeds=Option(5, "seeds", low=1, quick=2),
     jacobian_sign=Option(1, "known plant-gain sign given to both neural PIDs (0: none, the ablation)", -1, 1),
     allocation=Option("", "allocation of every scenario ('': each scenario's own)",
                       choices=("", "phase", "mixer", "primitives")),
 )
 def run_seed_study(ctx: Context) -> list[Path]:
     """Write the seed study as NetCDF and JSON (mean, min, max per scenario)."""
-    seeds = 2 if ctx.quick else int(ctx.options["seeds"])
+    seeds = int(ctx.options["seeds"])
     sign = int(ctx.options["jacobian_sign"])
     alloc = str(ctx.options["allocation"]) or None
     ds = seed_study(ctx.params, seeds=seeds, t_scale=0.1 if ctx.quick else 1.0, jacobian_sign=sign,
@@ -253,8 +280,5 @@ def run_seed_study(ctx: Context) -> list[Path]:
     for name, row in summary.items():
         lo, hi = row["min"]["iae"], row["max"]["iae"]
         print(f"    {name:>20}: IAE mean {row['mean']['iae']:.4g} (min {lo:.4g}, max {hi:.4g})")
-    nc = ctx.out / "seed-study.nc"
-    ds.to_netcdf(nc, engine="scipy")
-    js = ctx.out / "seed-study.json"
-    js.write_text(json.dumps(_json_safe(summary), indent=2) + "\n")
-    return [nc, js]
+    nc = write_netcdf(ds, ctx.out / "seed-study.nc", params=ctx.params)
+    return [nc, write_json(ctx.out / "seed-study.json", summary)]

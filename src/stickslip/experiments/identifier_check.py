@@ -18,10 +18,12 @@ import xarray as xr
 
 from .. import plots
 from ..params import RobotParams
+from ..runs.atomic import write_netcdf
 from ..studies.design import default_design, make_controllers
 from ..studies.scenarios import SCENARIOS, scenario_settings, start_loop
+from ..studies.scenarios import SCENARIOS as _SC
 from ..validation import ParameterError
-from . import Context, Option, register
+from . import PLANT_DT, Context, Estimate, Option, register
 
 __all__ = ["CHECK_SCENARIOS", "jacobian_check", "steps_for"]
 
@@ -91,18 +93,32 @@ def jacobian_check(
     )  # fmt: skip
 
 
+def _check_estimate(params: RobotParams, options: dict, quick: bool) -> Estimate:
+    t_end = _SC[CHECK_SCENARIOS[int(options["scenario_index"])]].t_end
+    return Estimate((3 * int(options["checks"]) + 1) * t_end / PLANT_DT / 10, 4 * 8 * 40 * t_end / 1e-2)
+
+
+def _check_fixes(options: dict) -> dict[str, str]:
+    if CHECK_SCENARIOS[int(options["scenario_index"])] == "rotate-low-friction":
+        return {"mu": "replays rotate-low-friction, which runs on a mu = 0.1 surface"}
+    return {}
+
+
 @register(
     "identifier-check",
     "identifier Jacobians J_m against the plant's true one-step Jacobian (finite differences) along a run",
     figures="(diagnostic)",
+    quick_in_options=True,
+    fixes=_check_fixes,
+    estimate=_check_estimate,
     scenario_index=Option(0, "0: translate, 1: track-ramp, 2: track-sine, 3: rotate-low-friction", 0, 3),
-    checks=Option(20, "checkpoints along the run", low=2),
+    checks=Option(20, "checkpoints along the run", low=2, quick=3),
     allocation=Option("phase", "allocation of the replayed run", choices=("phase", "mixer", "primitives")),
 )
 def run_identifier_check(ctx: Context) -> list[Path]:
     """Write the Jacobian check as NetCDF and a figure, and print how often the signs agree."""
     name = CHECK_SCENARIOS[int(ctx.options["scenario_index"])]
-    n = 3 if ctx.quick else int(ctx.options["checks"])
+    n = int(ctx.options["checks"])
     ds = jacobian_check(ctx.params, name, n_checks=n, allocation=str(ctx.options["allocation"]))
     for loop in ("t", "r"):
         fd, jm = ds[f"J_fd_{loop}"].values, ds[f"J_m_{loop}"].values
@@ -111,6 +127,5 @@ def run_identifier_check(ctx: Context) -> list[Path]:
         positive = float(np.mean(fd[moving] > 0)) if moving.any() else float("nan")
         print(f"    {name}, loop {loop}: plant's J > 0 in {positive:.0%} of {moving.sum()} checks; sign of J_m "
               f"agrees in {agree:.0%}")  # fmt: skip
-    nc = ctx.out / "identifier-check.nc"
-    ds.to_netcdf(nc, engine="scipy")
+    nc = write_netcdf(ds, ctx.out / "identifier-check.nc", params=ctx.params)
     return [nc, plots.save(plots.jacobian_check(ds), ctx.out / "identifier-check.png")]
