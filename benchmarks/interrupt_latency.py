@@ -22,7 +22,9 @@ EXE = Path(sys.executable).with_name("stickslip")
 CASES = {
     "friction, 2000 s per case": ["friction", "--opt", "duration=2000", "--opt", "record_interval=0.01"],
     "motion-map, t_measure = 1e5 s": ["motion-map", "--opt", "t_measure=100000", "--opt", "t_max=100000"],
+    "translate, t_end = 1e4 s": ["translate", "--opt", "t_end=10000", "--opt", "tune_evals=1"],
 }
+WAIT = {"translate, t_end = 1e4 s": 8.0}  # the phase map is computed (about 3 s) before the run starts
 
 
 def measure(args: list[str], wait: float = 4.0) -> tuple[float, int, str]:
@@ -43,7 +45,7 @@ def measure(args: list[str], wait: float = 4.0) -> tuple[float, int, str]:
 if __name__ == "__main__":
     os.environ.setdefault("NUMBA_NUM_THREADS", "2")
     for name, args in CASES.items():
-        times = [measure(args) for _ in range(3)]
+        times = [measure(args, WAIT.get(name, 4.0)) for _ in range(3)]
         worst = max(t for t, _, _ in times)
         print(f"{name:32s} SIGINT -> exit: worst {worst:.3f} s of 3, exit codes {[c for _, c, _ in times]}, "
               f"manifest {[s for _, _, s in times]}")  # fmt: skip
