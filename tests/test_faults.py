@@ -438,3 +438,26 @@ def test_an_error_caused_by_ctrl_c_counts_as_an_interrupt(tmp_path, monkeypatch,
     m = store.read_manifest(tmp_path / "a")
     assert m["status"] == "failed" and "interrupted" in m["error"]
     assert not (tmp_path / "a" / "error.txt").exists()
+
+
+def test_a_ctrl_c_that_a_library_swallows_still_stops_the_run(tmp_path, monkeypatch, capsys):
+    """Matplotlib can swallow a KeyboardInterrupt raised in a C callback and fail later with a ValueError."""
+    from stickslip import experiments
+
+    def swallowing(ctx):
+        try:
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(1.0)
+        except KeyboardInterrupt:
+            pass  # swallowed
+        raise ValueError("Invalid bounding box")
+
+    ran = []
+    fake = {
+        "a": experiments.Experiment("a", "", "", swallowing, {}),
+        "b": experiments.Experiment("b", "", "", lambda ctx: ran.append(1) or [], {}),
+    }
+    monkeypatch.setattr(experiments, "REGISTRY", fake)
+    assert main(["run", "all", "--out", str(tmp_path)]) == 130
+    assert ran == [] and store.read_manifest(tmp_path / "a")["error"].startswith("interrupted")
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored

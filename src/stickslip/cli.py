@@ -23,6 +23,7 @@ import contextlib
 import dataclasses
 import json
 import os
+import signal
 import sys
 import time
 import traceback
@@ -113,8 +114,35 @@ def _cmd_params() -> int:
     return 0
 
 
+_interrupt = {"seen": False}
+
+
+def _on_sigint(signum: int, frame: object) -> None:
+    """SIGINT handler: remember it (a library may swallow the KeyboardInterrupt), then raise it."""
+    _interrupt["seen"] = True
+    raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _noticing_ctrl_c() -> Iterator[None]:
+    """Install :func:`_on_sigint` for the block (main thread only), restoring the previous handler."""
+    _interrupt["seen"] = False
+    try:
+        previous = signal.signal(signal.SIGINT, _on_sigint)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+
+
 def _from_interrupt(err: BaseException) -> bool:
-    """Whether ``err`` was raised because of a Ctrl-C (e.g. an ImportError of a C extension cut short by it)."""
+    """Whether ``err`` was raised because of a Ctrl-C: caused by a KeyboardInterrupt (e.g. an ImportError of a C
+    extension cut short), or raised after one arrived and was swallowed (e.g. inside a C callback)."""
+    if _interrupt["seen"]:
+        return True
     seen = set()
     e: BaseException | None = err
     while e is not None and id(e) not in seen:
@@ -269,7 +297,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     targets = {exp.name: args.out / exp.name if nested else args.out for exp, _, _ in plans}
     configs = {exp.name: _config(exp.name, params, opts, args.quick, phase) for exp, opts, _ in plans}
 
-    with FolderLock(args.out):
+    with FolderLock(args.out), _noticing_ctrl_c():
         keep = _decide(targets, configs, args.out, args)
         failed: list[str] = []
         for exp, options, est in plans:
@@ -288,6 +316,8 @@ def _cmd_run(args: argparse.Namespace) -> int:
             try:
                 if _run_one(exp, target, ctx, est, configs[exp.name], args) == "failed":
                     failed.append(exp.name)
+                if _interrupt["seen"]:  # a Ctrl-C that a library swallowed still stops the run
+                    raise KeyboardInterrupt
             except OSError as err:  # its manifest could not even be started (e.g. a full disk)
                 failed.append(exp.name)
                 print(f"[{exp.name}] FAILED: cannot write into {target} ({err.strerror})", file=sys.stderr)
@@ -347,6 +377,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     the experiments still run and write their results, and the exit code is the run's own (0 when all
     succeeded).
     """
+    console = argv is None  # the console script (not a call from Python)
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = _build_parser()
     args = parser.parse_args(argv)
@@ -381,6 +412,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         with contextlib.suppress(Exception):
             guard.flush()
         sys.stdout = guard.stream
+        if console:  # the work is done and written: a late Ctrl-C must not print tracebacks at shutdown
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 if __name__ == "__main__":  # pragma: no cover
