@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from . import loop, plant
+from . import loop, plant, progress
 from .allocation import Mixer, PhaseAllocator, Primitives
 from .budget import format_bytes, memory_limit
 from .controller import FixedPID, NeuralPID
@@ -227,6 +227,7 @@ class ClosedLoop:
                 b["plant"], b["filter"], b["encoder"], b["ctl_t"], b["ctl_r"], b["id_t"], b["id_r"], b["alloc"],
                 b["guidance"], b["ref"], self.k, k1, self.log,
             )  # fmt: skip
+            progress.advance(float((int(done) - self.k) * self.settings.steps_per_sample))
             self.k = int(done)
             if fault:
                 return int(fault)

@@ -14,7 +14,7 @@ from typing import TextIO
 
 from .budget import format_seconds
 
-__all__ = ["Bar", "advance", "bar"]
+__all__ = ["Bar", "advance", "bar", "clear"]
 
 _active: list[Bar] = []
 
@@ -54,6 +54,12 @@ class Bar:
         with contextlib.suppress(OSError, ValueError):
             self.stream.write("\r" + " " * (len(self.label) + 60) + "\r")
             self.stream.flush()
+
+
+def clear() -> None:
+    """Erase the active bar's line (before printing to the same terminal); the next advance redraws it."""
+    if _active:
+        _active[-1].close()
 
 
 def advance(steps: float) -> None:

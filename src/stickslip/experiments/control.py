@@ -13,7 +13,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .. import plots
+from .. import plots, progress
 from ..closed_loop import LoopSettings
 from ..loop import N_LOG
 from ..metrics import BANDS
@@ -152,6 +152,7 @@ def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
         )  # fmt: skip
         out = run_scenario(scenario, ctx.params, design=design, t_end=t_end, tune_evals=evals, settings=settings,
                            options=o)  # fmt: skip
+        progress.clear()
         print(_summary(out))
         return _write(ctx, out, dict(o))
 
@@ -197,7 +198,7 @@ def _scenario_estimate(scenario: Scenario) -> Callable[[Any, dict[str, Any], boo
             steps += _PRIMITIVE_STEPS
         per_second = 6 * _LOG_BYTES / float(options["ts"])  # kernel log + signal copies, for 3 runs held
         return Estimate(
-            steps, samples * 6 * _LOG_BYTES,
+            steps, samples * 6 * _LOG_BYTES, ticks=True,
             shrink=f"a shorter --opt t_end (each simulated second keeps {per_second / 1e6:.2g} MB) or a longer "
             "--opt ts",
         )  # fmt: skip
@@ -215,13 +216,14 @@ for _scenario in SCENARIOS.values():
 
 def _design_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
     t_end = 3.0 if quick else 20.0
-    return Estimate(30 * int(options["seeds"]) * t_end / PLANT_DT, 4 * _LOG_BYTES * t_end / 1e-2)
+    return Estimate(30 * int(options["seeds"]) * t_end / PLANT_DT, 4 * _LOG_BYTES * t_end / 1e-2, ticks=True)
 
 
 def _seed_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
     scale = 0.1 if quick else 1.0
     t_total = sum(s.t_end for s in SCENARIOS.values()) * scale
-    return Estimate(int(options["seeds"]) * t_total / PLANT_DT + 2 * _PRIMITIVE_STEPS, 4 * _LOG_BYTES * 120 / 1e-2)
+    return Estimate(int(options["seeds"]) * t_total / PLANT_DT + 2 * _PRIMITIVE_STEPS, 4 * _LOG_BYTES * 120 / 1e-2,
+                    ticks=True)  # fmt: skip
 
 
 @register(
