@@ -151,6 +151,8 @@ def test_path_scenario_writes_the_plane_figure_and_path_metrics(tmp_path):
         (["translate", "--set", "tau_m=-1"], "RobotParams.tau_m = -1.0 is out of range; allowed: a finite"),
         (["translate", "--set", "mismatch=0.5"], "RobotParams.mismatch = 0.5 is out of range"),
         (["goto", "--opt", "x=0", "--opt", "y=0"], "the goal is the start"),
+        (["translate", "--opt", "deadzone=1.5"], "option deadzone = 1.5 acts only with the mixer"),
+        (["rotate", "--opt", "encoder=commanded", "--opt", "allocation=mixer"], "acts only with the phase"),
     ],
 )
 def test_closed_loop_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):

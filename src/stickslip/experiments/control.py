@@ -163,6 +163,17 @@ def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
 def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
     def validate(params: Any, options: dict[str, Any]) -> None:
         """Build what the run would build (path, loop settings, controllers' period) so bad input fails now."""
+        alloc = str(options["allocation"])
+        if float(options["deadzone"]) != scenario.deadzone and alloc != "mixer":
+            raise ParameterError(
+                f"option deadzone = {options['deadzone']!r} acts only with the mixer; allowed: --opt "
+                f"allocation=mixer, or no --opt deadzone (allocation here: {alloc})"
+            )
+        if str(options["encoder"]) != "angles" and alloc != "phase":
+            raise ParameterError(
+                f"option encoder = {options['encoder']!r} acts only with the phase allocation; allowed: --opt "
+                f"allocation=phase, or no --opt encoder (allocation here: {alloc})"
+            )
         if scenario.path is not None:
             scenario.path(options)
         pp = scenario.plant(params)
