@@ -90,13 +90,13 @@ def test_phase_allocator_picks_the_map_entry_of_the_demand():
     blk = PhaseAllocator().block(P, 3.0)
     t = blk.table
     # full forward with no yaw: a fast entry whose yaw is small
-    i = phase_choose(blk, 1.0, 0.0, 0.0, 0.0)
+    i = phase_choose(blk, 1.0, 0.0, math.nan, 0.0, 0.0)
     assert t[i, 5] > 0.75 and abs(t[i, 6]) < 0.2
     # full positive yaw: equal spin near the relation pi (plant.md §1.7: 0.146 rad/s at (3, 3) V, Δ = π)
-    j = phase_choose(blk, 0.0, 1.0, 0.0, 0.0)
+    j = phase_choose(blk, 0.0, 1.0, math.nan, 0.0, 0.0)
     assert t[j, 6] > 0.95 and abs(t[j, 4] - math.pi) < 0.5 and t[j, 0] == t[j, 1]
     # a tiny demand switches the motors off
-    assert phase_choose(blk, 1e-4, -1e-4, 0.0, 0.0) == -1
+    assert phase_choose(blk, 1e-4, -1e-4, math.nan, 0.0, 0.0) == -1
     enc = PhaseAllocator().block(P, 3.0)
     assert allocate(enc, 1e-4, 0.0, 3.0, 3.0, Encoder().block(np.zeros(N_STATE)), 0.01) == (0.0, 0.0)
 
@@ -105,7 +105,7 @@ def test_phase_allocator_picks_the_map_entry_of_the_demand():
 def test_phase_steering_reaches_the_relation_as_computed(tau):
     """Commanding u for one period, then none, ends at ψ + u T + ψ̇₀ τ; the steering picks u to land on ψ*."""
     blk = PhaseAllocator(tau_model=tau).block(P, 3.0)
-    i = phase_choose(blk, 0.0, 1.0, 0.0, 0.0)  # ++ near pi
+    i = phase_choose(blk, 0.0, 1.0, math.nan, 0.0, 0.0)  # ++ near pi
     th_e, th_d, w0 = 0.2, 0.5, motor_speed(3.0)
     v_e, v_d = phase_steer(blk, i, th_e, th_d, w0, w0 + 10.0, 0.01)
     target = blk.table[i, 4]

@@ -118,7 +118,7 @@ def wrap(a):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def phase_choose(a, want_f, want_r, th_e, th_d):  # type: ignore[no-untyped-def]
+def phase_choose(a, want_f, want_r, want_l, th_e, th_d):  # type: ignore[no-untyped-def]
     """Index of the phase-map entry nearest to the normalised demand, with the costs of steering and of
     switching spin (higher within the spin dwell after a switch, falling linearly to the switch weight); −1 when
     the demand is below the stop fraction on both loops."""
@@ -143,7 +143,11 @@ def phase_choose(a, want_f, want_r, th_e, th_d):  # type: ignore[no-untyped-def]
         d /= math.pi
         df = row[5] - want_f
         dr = row[6] - want_r
-        cost = df * df + dr * dr + cfg[6] * row[7] * row[7] + cfg[4] * d * d
+        if math.isnan(want_l):
+            cost = df * df + dr * dr + cfg[6] * row[7] * row[7] + cfg[4] * d * d
+        else:  # a lateral demand too (guidance): the lateral speed as a fraction of the map's largest
+            dl = row[7] * cfg[12] - want_l
+            cost = df * df + dr * dr + cfg[11] * dl * dl + cfg[4] * d * d
         if other_spin:
             cost += switch
         if i == int(a.mem[_ENTRY]):
@@ -185,8 +189,9 @@ def phase_steer(a, i, th_e, th_d, w_e, w_d, ts):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def allocate(a, u_t, u_r, lim_t, lim_r, enc, ts):  # type: ignore[no-untyped-def]
-    """(V_e, V_d) [V] for loop outputs ``u_t``, ``u_r`` (limits ``lim_*``), encoder ``enc``, period ``ts`` [s]."""
+def allocate(a, u_t, u_r, lim_t, lim_r, enc, ts, want_l=math.nan):  # type: ignore[no-untyped-def]
+    """(V_e, V_d) [V] for loop outputs ``u_t``, ``u_r`` (limits ``lim_*``), encoder ``enc``, period ``ts`` [s];
+    ``want_l``: a lateral-speed demand as a fraction of the map's reach (phase allocation; NaN: none)."""
     if a.kind == MIXER:
         return mix(u_t, u_r, a.v_limit, a.v_min)
     want_f = u_t / lim_t
@@ -201,7 +206,7 @@ def allocate(a, u_t, u_r, lim_t, lim_r, enc, ts):  # type: ignore[no-untyped-def
     th_e = enc.mem[0]
     th_d = enc.mem[1]
     a.mem[_SPIN_T] += ts
-    i = phase_choose(a, want_f, want_r, th_e, th_d)
+    i = phase_choose(a, want_f, want_r, want_l, th_e, th_d)
     a.mem[_ENTRY] = i
     if i < 0:
         a.mem[_RATE] = 0.0
@@ -222,7 +227,7 @@ def _block(kind: int, v_limit: float, *, v_min: float = 0.0, prims: NDArray[np.f
     mem[_ENTRY] = -1.0
     return AllocationBlock(
         kind, float(v_limit), float(v_min), np.zeros((1, 4)) if prims is None else prims, int(dwell),
-        np.zeros((1, 8)) if table is None else table, np.zeros(11) if cfg is None else cfg, mem,
+        np.zeros((1, 8)) if table is None else table, np.zeros(13) if cfg is None else cfg, mem,
     )  # fmt: skip
 
 
@@ -337,6 +342,8 @@ class PhaseAllocator:
             reversals every few tens of ms would exploit that idealisation (real motors with inertia cannot):
             chosen by the closed loop, they drove the robot at 15 mm/s, twice the steady 6.9 mm/s.
         hold_margin: the entry in use is kept unless another is better by this much (hysteresis).
+        lateral_demand_weight: weight of a lateral-speed demand (from the guidance loop, as a fraction of the map's
+            largest lateral speed) in the choice; without guidance there is none and ``lateral_weight`` applies.
     """
 
     phase_map: xr.Dataset | None = field(default=None, compare=False)
@@ -354,6 +361,7 @@ class PhaseAllocator:
     spin_dwell: float = 0.5
     dwell_weight: float = 2.0
     hold_margin: float = 0.0
+    lateral_demand_weight: float = 1.0
     name = "phase"
 
     def __post_init__(self) -> None:
@@ -365,7 +373,8 @@ class PhaseAllocator:
         check_real("PhaseAllocator.max_speed_difference", self.max_speed_difference, low=0.0, low_open=True)
         check_real("PhaseAllocator.stop_fraction", self.stop_fraction, low=0.0, high=1.0)
         check_real("PhaseAllocator.floor", self.floor, low=0.0, high=1.0)
-        weights = ("move_weight", "switch_weight", "lateral_weight", "spin_dwell", "dwell_weight", "hold_margin")
+        weights = ("move_weight", "switch_weight", "lateral_weight", "spin_dwell", "dwell_weight", "hold_margin",
+                   "lateral_demand_weight")  # fmt: skip
         for name in weights:
             check_real(f"PhaseAllocator.{name}", getattr(self, name), low=0.0)
         if self.phase_map is not None:
@@ -408,6 +417,7 @@ class PhaseAllocator:
         f_top, r_top = self.reach(params)
         fwd, yaw, lat = (ds[v].transpose("spin", "voltage", "relation").values
                          for v in ("forward_speed", "yaw_rate", "lateral_speed"))  # fmt: skip
+        l_top = max(float(np.max(np.abs(lat))), 1e-12)
         spins = np.array([SPINS[str(name)] for name in ds.spin.values], dtype=np.float64)
         volts = ds.voltage.values
         keep = volts <= v_limit + 1e-12
@@ -426,7 +436,7 @@ class PhaseAllocator:
         cfg = np.array([
             self.max_speed_difference, tau, self.stop_fraction, self.floor, self.move_weight,
             self.switch_weight, self.lateral_weight, OMEGA_MAX, max(self.spin_dwell, 1e-9), self.dwell_weight,
-            self.hold_margin,
+            self.hold_margin, self.lateral_demand_weight, f_top / l_top,
         ], dtype=np.float64)  # fmt: skip
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg)
 

@@ -35,10 +35,10 @@ from .validation import ParameterError, check_real
 __all__ = ["GuidanceBlock", "Path", "circle", "goto", "guide", "no_guidance", "polyline_distance", "square"]
 
 GuidanceBlock = namedtuple("GuidanceBlock",
-                           "active points cum closed lookahead heading arrive reverse cap turn mem")  # fmt: skip
+                           "active points cum closed lookahead heading arrive reverse cap turn lateral mem")  # fmt: skip
 """Guidance for the compiled loop: ``active``, ``points`` (n, 2) [m], cumulative arc length ``cum`` (n) [m],
 ``closed``, ``lookahead`` [m], final ``heading`` [rad] (NaN: none), ``arrive`` [m], ``reverse``, ``cap`` [m],
-``turn`` [rad], ``mem`` = [segment reached, arrived]."""
+``turn`` [rad], ``lateral`` [m] (0: none), ``mem`` = [segment reached, arrived, lateral demand (NaN: none)]."""
 
 
 @dataclass(frozen=True)
@@ -54,6 +54,8 @@ class Path:
         reverse: allow driving backwards to the carrot.
         cap: largest translation error handed to the loop [m] (the path still to go, capped).
         turn_angle: bearing error [rad] at which the translation error has tapered to 0.
+        lateral_scale: cross-track offset [m] at which the guidance asks the allocation for the robot's full
+            lateral speed (the phase map's lateral rates, ±0.38 mm/s at Table 1); 0 = no lateral demand.
     """
 
     points: tuple[tuple[float, float], ...]
@@ -64,6 +66,7 @@ class Path:
     reverse: bool = True
     cap: float = 1e-3
     turn_angle: float = 1.2
+    lateral_scale: float = 5e-4
 
     def __post_init__(self) -> None:
         pts = np.asarray(self.points, dtype=np.float64)
@@ -77,6 +80,7 @@ class Path:
         check_real("Path.arrive_radius", self.arrive_radius, low=0.0, low_open=True)
         check_real("Path.cap", self.cap, low=0.0, low_open=True)
         check_real("Path.turn_angle", self.turn_angle, low=0.0, low_open=True, high=math.pi)
+        check_real("Path.lateral_scale", self.lateral_scale, low=0.0)
         if self.heading is not None:
             check_real("Path.heading", self.heading)
 
@@ -101,13 +105,13 @@ class Path:
         heading = math.nan if self.heading is None else float(self.heading)
         return GuidanceBlock(True, pts, cum, bool(self.closed), float(self.lookahead), heading,
                              float(self.arrive_radius), bool(self.reverse), float(self.cap),
-                             float(self.turn_angle), np.zeros(2))  # fmt: skip
+                             float(self.turn_angle), float(self.lateral_scale), np.zeros(3))  # fmt: skip
 
 
 def no_guidance() -> GuidanceBlock:
     """The record of a loop without guidance (references given as time series)."""
-    return GuidanceBlock(False, np.zeros((2, 2)), np.zeros(2), False, 1.0, math.nan, 1.0, False, 1.0, 1.0,
-                         np.zeros(2))  # fmt: skip
+    return GuidanceBlock(False, np.zeros((2, 2)), np.zeros(2), False, 1.0, math.nan, 1.0, False, 1.0, 1.0, 0.0,
+                         np.array([0.0, 0.0, math.nan]))  # fmt: skip
 
 
 def goto(x: float, y: float, heading: float = 0.0, *, approach: float = 3e-3, **options: object) -> Path:
@@ -190,6 +194,14 @@ def guide(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
             frac = f
     g.mem[0] = seg
     s_here = g.cum[seg] + frac * (g.cum[seg + 1] - g.cum[seg])
+    # the lateral demand: the offset to the path point in the body frame, as a fraction of lateral_scale
+    if g.lateral > 0.0:
+        qx = pts[seg, 0] + frac * (pts[seg + 1, 0] - pts[seg, 0])
+        qy = pts[seg, 1] + frac * (pts[seg + 1, 1] - pts[seg, 1])
+        e_y = -(qx - px) * math.sin(phi) + (qy - py) * math.cos(phi)
+        g.mem[2] = max(-1.0, min(1.0, e_y / g.lateral))
+    else:
+        g.mem[2] = math.nan
     # 2. the carrot.
     lx, ly = _point_at(pts, g.cum, min(s_here + g.lookahead, total))
     ex = lx - px
