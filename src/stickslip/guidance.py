@@ -34,8 +34,9 @@ from .validation import ParameterError, check_real
 
 __all__ = ["GuidanceBlock", "Path", "circle", "goto", "guide", "no_guidance", "polyline_distance", "square"]
 
-GuidanceBlock = namedtuple("GuidanceBlock",
-                           "active points cum closed lookahead heading arrive reverse cap turn lateral mem")  # fmt: skip
+GuidanceBlock = namedtuple(
+    "GuidanceBlock", "active points cum closed lookahead heading arrive reverse cap turn lateral mem"
+)
 """Guidance for the compiled loop: ``active``, ``points`` (n, 2) [m], cumulative arc length ``cum`` (n) [m],
 ``closed``, ``lookahead`` [m], final ``heading`` [rad] (NaN: none), ``arrive`` [m], ``reverse``, ``cap`` [m],
 ``turn`` [rad], ``lateral`` [m] (0: none), ``mem`` = [segment reached, arrived, lateral demand (NaN: none)]."""
