@@ -136,6 +136,8 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
     if scenario.path is not None:
         opts.update(_PATH_OPTIONS.get(scenario.name, {}))
         opts["lookahead"] = Option(1e-3, "guidance lookahead distance [m]", low=1e-5, high=0.1)
+        opts["lateral_scale"] = Option(5e-4, "cross-track offset asking for full lateral speed [m] (0: none)",
+                                       low=0.0, high=0.1)  # fmt: skip
     return opts
 
 

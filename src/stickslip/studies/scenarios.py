@@ -49,22 +49,30 @@ def _staircase(levels: tuple[float, ...], period: float) -> Reference:
     return lambda t: lv[np.minimum((t // period).astype(int), lv.size - 1)]
 
 
+def _guidance_options(opts: dict[str, Any]) -> dict[str, float]:
+    """The guidance settings among a path scenario's options (defaults: those of :class:`Path`)."""
+    return {
+        "lookahead": float(opts.get("lookahead", 1e-3)),
+        "lateral_scale": float(opts.get("lateral_scale", 5e-4)),
+    }
+
+
 def _goto(opts: dict[str, Any]) -> Path:
     x, y = float(opts.get("x", 0.015)), float(opts.get("y", 0.010))
     if x == 0.0 and y == 0.0:
         raise ParameterError("option x = 0, y = 0: the goal is the start; allowed: a goal away from (0, 0)")
     return goto(x, y, float(opts.get("heading", 0.0)), approach=float(opts.get("approach", 3e-3)),
-                lookahead=float(opts.get("lookahead", 1e-3)))  # fmt: skip
+                **_guidance_options(opts))  # fmt: skip
 
 
 def _square(opts: dict[str, Any]) -> Path:
     return square(check_real("option side", opts.get("side", 0.01), low=0.0, low_open=True),
-                  lookahead=float(opts.get("lookahead", 1e-3)))  # fmt: skip
+                  **_guidance_options(opts))  # fmt: skip
 
 
 def _circle(opts: dict[str, Any]) -> Path:
     return circle(check_real("option radius", opts.get("radius", 0.01), low=0.0, low_open=True),
-                  lookahead=float(opts.get("lookahead", 1e-3)))  # fmt: skip
+                  **_guidance_options(opts))  # fmt: skip
 
 
 @dataclass(frozen=True)
