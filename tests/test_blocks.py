@@ -147,3 +147,55 @@ def test_goto_arrives_along_the_final_heading_and_paths_validate():
         Path(((0.0, 0.0),))
     with pytest.raises(ParameterError, match=r"radius = 0\.0 is out of range"):
         circle(0.0)
+
+
+def test_inputs_the_blocks_would_ignore_are_refused():
+    from stickslip.studies.design import default_design, make_controllers, make_identifiers
+
+    with pytest.raises(ParameterError, match=r"Path\.heading with closed = True"):
+        Path(((0.0, 0.0), (0.01, 0.0)), closed=True, heading=1.0)
+    with pytest.raises(ParameterError, match=r"Path\.reverse = 'no'; allowed: True or False"):
+        Path(((0.0, 0.0), (0.01, 0.0)), reverse="no")  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match=r"approach = 1\.0 is out of range"):
+        goto(0.01, 0.0, approach=1.0)
+    with pytest.raises(ParameterError, match=r"circle n = 0 is out of range"):
+        circle(0.01, n=0)
+    with pytest.raises(ParameterError, match=r"must be a stickslip\.maps\.phase_map Dataset"):
+        PhaseAllocator(phase_map=5)  # type: ignore[arg-type]
+    from stickslip.maps import phase_map
+
+    bad = phase_map(P, voltages=(3.0,), n_relation=8, spins=("++",))
+    bad["forward_speed"][0, 0, 1] = math.nan
+    with pytest.raises(ParameterError, match="forward_speed has NaN or inf"):
+        PhaseAllocator(phase_map=bad)
+    with pytest.raises(ParameterError, match=r"gives no forward motion \(largest .*allowed: a robot that moves"):
+        PhaseAllocator().block(RobotParams(mu=5.0), 3.0)
+    d = default_design()
+    ct, cr = make_controllers(d, "fixed")
+    from stickslip import run_closed_loop
+
+    with pytest.raises(ParameterError, match="x_d and phi_d with a path"):
+        run_closed_loop(P, 0.02, None, ct, cr, *make_identifiers(d), path=square(0.01), t_end=1.0)
+    with pytest.raises(ParameterError, match=r"t_end = 1\.0 s is 100 samples at ts = 0\.01 s but the references"):
+        run_closed_loop(P, np.zeros(50), np.zeros(50), ct, cr, *make_identifiers(d), t_end=1.0)
+    with pytest.raises(ParameterError, match=r"t_change = 99\.0 is out of range"):
+        run_closed_loop(P, 0.0, 0.0, ct, cr, *make_identifiers(d), t_end=1.0, params_after=P, t_change=99.0)
+
+
+def test_the_phase_map_applies_the_motor_gain():
+    from stickslip.maps import phase_map
+
+    a = phase_map(P, voltages=(3.0,), relations=(math.pi,), spins=("++",))
+    b = phase_map(RobotParams(motor_gain=0.9), voltages=(3.0,), relations=(math.pi,), spins=("++",))
+    # 0.9 of the speed is 0.81 of the force: much less yaw
+    assert float(b.yaw_rate.squeeze()) < 0.6 * float(a.yaw_rate.squeeze())
+
+
+def test_a_stuck_robot_has_not_run_a_closed_path():
+    from stickslip.metrics import path_metrics
+    from tests.test_metrics import _log
+
+    path = circle(0.01)
+    stuck = _log()  # at the origin, the start (and end) of the circle, for 10 s
+    m = path_metrics(stuck, path)
+    assert m["progress"] == 0.0 and m["cross_track_rms"] < 1e-12 and math.isnan(m["time_within_0.5mm"])

@@ -153,6 +153,13 @@ def test_path_scenario_writes_the_plane_figure_and_path_metrics(tmp_path):
         (["goto", "--opt", "x=0", "--opt", "y=0"], "the goal is the start"),
         (["translate", "--opt", "deadzone=1.5"], "option deadzone = 1.5 acts only with the mixer"),
         (["rotate", "--opt", "encoder=commanded", "--opt", "allocation=mixer"], "acts only with the phase"),
+        (["translate", "--opt", "t_end=0.005"], "option t_end = 0.005 s is too short; allowed: 0"),
+        (["goto", "--opt", "tune_evals=3"], "unknown option(s) tune_evals for experiment goto"),
+        (["phase-map", "--set", "tau_m=0.03"], "phase-map computes the map of a relation that stays put"),
+        (["phase-map", "--set", "mu=0.2"], "phase-map sweeps mu"),
+        (["translate", "--set", "mu=5"], "gives no forward motion"),
+        (["translate", "--set", "mu=0.2", "--set", "mu=0.3"], "--set mu given twice (0.2 and 0.3)"),
+        (["translate", "translate"], "experiment translate named twice"),
     ],
 )
 def test_closed_loop_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
@@ -228,7 +235,7 @@ def test_explicit_options_win_over_quick_and_are_recorded(tmp_path):
         (["rotate-low-friction", "--set", "mu=0.5"], "rotate-low-friction runs on a mu = 0.1 surface"),
         (["translate", "--phase-mismatch", "3.14159"], "--phase-mismatch 3.14159: experiment translate does not"),
         (["translate", "--opt", "deadzone=-0.5"], "option deadzone = -0.5 is out of range"),
-        (["translate", "--opt", "t_end=100000"], "GiB of memory (limit 4 GiB, set by STICKSLIP_MEMORY_LIMIT)"),
+        (["translate", "--opt", "t_end=100000"], "GiB of memory (limit 4 GiB, settable with STICKSLIP_MEMORY"),
         (["friction", "--opt", "duration=100000"], "allowed: --opt record_interval >= "),
         (["friction", "--force", "--resume"], "--force and --resume: give one"),
     ],

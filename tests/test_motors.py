@@ -50,3 +50,18 @@ def test_voltage_for_speed_inverts_eq20():
     assert np.allclose(voltage_for_speed(motor_speed(v)), v, atol=1e-9)
     assert voltage_for_speed(0.0) == 0.0 and voltage_for_speed(1e3) == 3.0 and voltage_for_speed(-1e3) == -3.0
     assert math.isclose(voltage_for_speed(-motor_speed(2.0)), -2.0, abs_tol=1e-9)
+
+
+def test_plausibility_counts_the_gain_and_the_mismatch():
+    from stickslip.plausibility import PlausibilityWarning
+
+    with pytest.warns(PlausibilityWarning, match="motor speed"):
+        simulate(RobotParams(motor_gain=2.0), voltages=(3.0, -3.0), t_end=0.01)
+
+
+def test_phases_with_a_state_are_refused():
+    from stickslip import ParameterError
+
+    first = simulate(RobotParams(), voltages=(3.0, -3.0), t_end=0.01)
+    with pytest.raises(ParameterError, match=r"phases = \(0, 2\.0\) with a state"):
+        simulate(RobotParams(), voltages=(3.0, -3.0), t_end=0.01, state=first.final_state, phases=(0, 2.0))

@@ -378,11 +378,24 @@ class PhaseAllocator:
         for name in weights:
             check_real(f"PhaseAllocator.{name}", getattr(self, name), low=0.0)
         if self.phase_map is not None:
-            missing = {"forward_speed", "yaw_rate", "lateral_speed", "omega"} - set(self.phase_map.data_vars)
-            if missing or set(self.phase_map.forward_speed.dims) != {"spin", "voltage", "relation"}:
+            ok = isinstance(self.phase_map, xr.Dataset)
+            need = {"forward_speed", "yaw_rate", "lateral_speed", "omega"}
+            missing = need - set(self.phase_map.data_vars) if ok else ()
+            if not ok or missing or set(self.phase_map.forward_speed.dims) != {"spin", "voltage", "relation"}:
                 raise ParameterError(
                     "PhaseAllocator.phase_map must be a stickslip.maps.phase_map Dataset (spin, voltage, relation)"
                 )
+            for v in ("forward_speed", "yaw_rate", "lateral_speed", "omega"):
+                if not np.all(np.isfinite(self.phase_map[v].values)):
+                    raise ParameterError(f"PhaseAllocator.phase_map {v} has NaN or inf; allowed: finite rates")
+        try:
+            volts = [float(v) for v in self.voltages]
+        except (TypeError, ValueError):
+            raise ParameterError(
+                f"PhaseAllocator.voltages = {self.voltages!r}; allowed: numbers in (0.2, 3] V"
+            ) from None
+        if not volts or not all(0.2 < v <= 3.0 for v in volts):
+            raise ParameterError(f"PhaseAllocator.voltages = {self.voltages!r}; allowed: numbers in (0.2, 3] V")
 
     def resolved_map(self, params: RobotParams) -> xr.Dataset:
         """The phase map in use for ``params``."""
@@ -398,10 +411,12 @@ class PhaseAllocator:
         out = []
         for name, want, have, unit in (("max_forward", self.max_forward, f_map, "m/s"),
                                        ("max_yaw", self.max_yaw, r_map, "rad/s")):  # fmt: skip
-            if have <= 0.0:
+            floor = 1e-6 if unit == "m/s" else 1e-5  # 1 µm/s, 1e-5 rad/s: below is numerical noise
+            if have < floor:
                 raise ParameterError(
-                    f"the phase map of this robot (mu = {params.mu:g}) gives no {name[4:]} motion at all; "
-                    "the phase allocation cannot reach any demanded rate"
+                    f"the phase map of this robot (mu = {params.mu:g}, motor_gain = {params.motor_gain:g}) gives "
+                    f"no {name[4:]} motion (largest {have:.3g} {unit}); the phase allocation cannot reach any "
+                    f"demanded rate; allowed: a robot that moves (at least {floor:g} {unit})"
                 )
             if want is not None and want > have * (1 + 1e-9):
                 raise ParameterError(
@@ -444,7 +459,7 @@ class PhaseAllocator:
 def _ideal(params: RobotParams) -> RobotParams:
     import dataclasses
 
-    return dataclasses.replace(params, tau_m=0.0, mismatch=0.0, motor_gain=1.0)
+    return dataclasses.replace(params, tau_m=0.0, mismatch=0.0)
 
 
 ALLOCATIONS = {"mixer": Mixer, "primitives": Primitives, "phase": PhaseAllocator}

@@ -52,6 +52,10 @@ def _pairs(items: Sequence[str], flag: str) -> dict[str, str]:
         name, sep, value = item.partition("=")
         if not sep or not name.strip() or not value.strip():
             raise ParameterError(f"{flag} {item!r}: expected NAME=VALUE")
+        if name.strip() in out:
+            raise ParameterError(
+                f"{flag} {name.strip()} given twice ({out[name.strip()]} and {value.strip()}); allowed: once"
+            )
         out[name.strip()] = value.strip()
     return out
 
@@ -283,6 +287,9 @@ def _cmd_run(args: argparse.Namespace) -> int:
     params, overridden = parse_overrides(args.set)
     phase = check_real("--phase-mismatch", args.phase_mismatch)
     names = list(REGISTRY) if args.names == ["all"] else args.names
+    if len(set(names)) != len(names):
+        twice = sorted({n for n in names if names.count(n) > 1})
+        raise ParameterError(f"experiment {twice[0]} named twice; allowed: each experiment once")
     experiments = [get(n) for n in names]  # unknown names fail here, before any work
     given = _pairs(args.opt, "--opt")
     if given and len(experiments) > 1:

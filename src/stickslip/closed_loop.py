@@ -322,14 +322,22 @@ def run_closed_loop(
             raise ParameterError(f"path must be a stickslip.guidance.Path, got {type(path).__name__}")
         if n is None:
             raise ParameterError("a path needs t_end")
-        x_d = 0.0 if x_d is None else x_d
-        phi_d = 0.0 if phi_d is None else phi_d
+        if x_d is not None or phi_d is not None:
+            raise ParameterError(
+                "x_d and phi_d with a path: the guidance makes the references; allowed: x_d=None, phi_d=None"
+            )
+        x_d = phi_d = 0.0
     if x_d is None or phi_d is None:
         raise ParameterError("give the references x_d and phi_d (or a path)")
     xd = _as_reference("x_d", x_d, n)
     pd = _as_reference("phi_d", phi_d, xd.size if n is None else n)
     if xd.size != pd.size:
         raise ParameterError(f"x_d has {xd.size} samples and phi_d {pd.size}; they must match")
+    if n is not None and xd.size != n:
+        raise ParameterError(
+            f"t_end = {t_end!r} s is {n} samples at ts = {settings.ts:g} s but the references have {xd.size}; "
+            "allowed: t_end that matches the references, or no t_end"
+        )
     n = xd.size
     need = n * loop.N_LOG * 8
     limit = memory_limit(max_memory)
@@ -343,7 +351,8 @@ def run_closed_loop(
         raise ParameterError("give both params_after and t_change, or neither")
     k_change = None
     if t_change is not None:
-        k_change = round(check_real("t_change", t_change, low=0.0) / settings.ts)
+        horizon = n * settings.ts
+        k_change = round(check_real("t_change", t_change, low=0.0, high=horizon, high_open=True) / settings.ts)
 
     run = ClosedLoop.start(
         params, xd, pd, (controller_t, controller_r), (identifier_t, identifier_r), settings,

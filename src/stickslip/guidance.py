@@ -70,7 +70,10 @@ class Path:
     lateral_scale: float = 5e-4
 
     def __post_init__(self) -> None:
-        pts = np.asarray(self.points, dtype=np.float64)
+        try:
+            pts = np.asarray(self.points, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ParameterError("Path.points must be (x, y) pairs of numbers [m]") from None
         if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
             raise ParameterError(f"Path.points has shape {pts.shape}; allowed: at least two (x, y) points")
         if not np.all(np.isfinite(pts)):
@@ -84,6 +87,13 @@ class Path:
         check_real("Path.lateral_scale", self.lateral_scale, low=0.0)
         if self.heading is not None:
             check_real("Path.heading", self.heading)
+            if self.closed:
+                raise ParameterError(
+                    "Path.heading with closed = True: a closed path has no end; allowed: heading=None"
+                )
+        for name in ("closed", "reverse"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"Path.{name} = {getattr(self, name)!r}; allowed: True or False")
 
     def vertices(self) -> NDArray[np.float64]:
         """(n, 2) vertices [m] with repeated points removed (and the first appended for a closed path)."""
@@ -119,10 +129,11 @@ def goto(x: float, y: float, heading: float = 0.0, *, approach: float = 3e-3, **
     """A path from the origin to the goal (``x``, ``y``) [m] that arrives along the final ``heading`` [rad]: it
     passes a point ``approach`` [m] before the goal on the line of that heading, so the last turn happens
     there and the final straight corrects what the turn drifted."""
-    check_real("approach", approach, low=0.0)
-    gx, gy = float(x), float(y)
-    if math.hypot(gx, gy) <= 0.0:
+    gx, gy = check_real("x", x), check_real("y", y)
+    dist = math.hypot(gx, gy)
+    if dist <= 0.0:
         raise ParameterError("goto goal = (0, 0) is the start; allowed: a goal away from (0, 0)")
+    check_real("approach", approach, low=0.0, high=dist, high_open=True)
     pre = (gx - approach * math.cos(heading), gy - approach * math.sin(heading))
     pts = ((0.0, 0.0), pre, (gx, gy)) if approach > 0.0 and math.hypot(*pre) > 0.0 else ((0.0, 0.0), (gx, gy))
     return Path(pts, heading=float(heading), **options)  # type: ignore[arg-type]
@@ -139,6 +150,9 @@ def square(side: float, *, start: tuple[float, float] = (0.0, 0.0), **options: o
 def circle(radius: float, *, n: int = 72, **options: object) -> Path:
     """A closed circle of ``radius`` [m] through the origin, tangent to +x there (centre (0, radius))."""
     check_real("radius", radius, low=0.0, low_open=True)
+    from .validation import check_int
+
+    n = check_int("circle n", n, low=8, high=100_000)
     a = -0.5 * math.pi + np.arange(n) * (2.0 * math.pi / n)
     pts = tuple((radius * math.cos(t), radius + radius * math.sin(t)) for t in a)
     return Path(pts, closed=True, **options)  # type: ignore[arg-type]

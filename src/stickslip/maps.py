@@ -199,20 +199,28 @@ def phase_map(
     """Steady rates against the motors' phase relation ψ, for each spin and voltage magnitude.
 
     Both motors get |V| (signs from the spin, ``SPINS``), start at rest with angles (0, ψ) and keep the
-    relation ψ of the module docstring (the map is of the relation, so it is computed with ideal, matched
-    motors: ``tau_m``, ``mismatch`` and ``motor_gain`` of ``params`` change how the relation evolves, not what
-    it does, and are reset to their ideal values here). Rates are Hann-weighted means over ``t_measure`` [s]
-    after ``t_settle`` [s]. ``relations`` [rad] overrides the uniform grid of ``n_relation`` values on [0, 2π).
+    relation ψ of the module docstring. The map is of a relation that stays put, so it is computed with matched
+    motors without lag: ``tau_m`` and ``mismatch`` of ``params`` change how the relation evolves, not what it
+    does, and are set to 0 here (the experiment refuses them); ``motor_gain`` scales the motors' speeds and
+    forces and is applied. Rates are Hann-weighted means over ``t_measure`` [s] after ``t_settle`` [s].
+    ``relations`` [rad] overrides the uniform grid of ``n_relation`` values on [0, 2π).
 
     Returns a Dataset with ``forward_speed``, ``lateral_speed`` [m/s] and ``yaw_rate`` [rad/s] over
     (spin, voltage, relation), and ``omega`` [rad/s], the motor speed of each voltage.
     """
-    from .validation import ParameterError
+    from .validation import ParameterError, check_real
 
+    if not isinstance(params, RobotParams):
+        raise ParameterError(f"phase_map params must be a RobotParams, got {type(params).__name__}")
+    check_real("phase_map t_settle", t_settle, low=0.0, high=1e3)
+    check_real("phase_map t_measure", t_measure, low=0.0, low_open=True, high=1e3)
     unknown = [s for s in spins if s not in SPINS]
     if unknown or not spins:
         raise ParameterError(f"phase_map spins = {spins!r}; allowed: a non-empty subset of {tuple(SPINS)}")
-    volts = np.asarray(voltages, dtype=float)
+    try:
+        volts = np.asarray(voltages, dtype=float)
+    except (TypeError, ValueError):
+        raise ParameterError(f"phase_map voltages = {voltages!r}; allowed: magnitudes in (0.2, 3] V") from None
     if volts.size == 0 or np.any(~np.isfinite(volts)) or np.any(volts <= 0.2) or np.any(volts > 3.0):
         raise ParameterError(f"phase_map voltages = {voltages!r}; allowed: magnitudes in (0.2, 3] V")
     if relations is None:
@@ -223,7 +231,7 @@ def phase_map(
         psi = np.asarray(relations, dtype=float)
         if psi.ndim != 1 or psi.size == 0 or not np.all(np.isfinite(psi)):
             raise ParameterError("phase_map relations must be a non-empty sequence of finite angles [rad]")
-    ideal = dataclasses.replace(params, tau_m=0.0, mismatch=0.0, motor_gain=1.0)
+    ideal = dataclasses.replace(params, tau_m=0.0, mismatch=0.0)
     w = np.asarray(motor_speed(volts), dtype=float)
     sg = np.array([SPINS[s] for s in spins], dtype=float)
     S, V, R = np.meshgrid(np.arange(len(spins)), np.arange(volts.size), np.arange(psi.size), indexing="ij")

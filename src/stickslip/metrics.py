@@ -28,7 +28,7 @@ ripple_hold_phi        the same for φ                                          
 stall_time             time with an error outside its band, a motor turning (|ω| > 1 rad/s) and the
                        robot not moving: over the 0.5 s window centred on the sample (shifted to lie
                        within the run at its ends) its filtered position moves < 5 µm and its yaw
-                       < 5e-4 rad (< 10 µm/s, < 1e-3 rad/s) [s]
+                       < 5e-4 rad (< 10 µm/s, < 1e-3 rad/s); NaN for a run shorter than the window [s]
 =====================  ==============================================================================
 
 Bands: 0.2 mm (translation) and 0.01 rad (rotation), the issue's targets.
@@ -45,8 +45,8 @@ from scipy.integrate import trapezoid
 from .closed_loop import ClosedLoopResult
 from .guidance import Path
 
-__all__ = ["BANDS", "METRICS", "RUN_METRICS", "loop_metrics", "path_metrics", "run_metrics", "stall_time",
-           "tracking_metrics"]  # fmt: skip
+__all__ = ["BANDS", "METRICS", "RUN_METRICS", "loop_metrics", "path_metrics", "path_progress", "run_metrics",
+           "stall_time", "tracking_metrics"]  # fmt: skip
 
 METRICS = ("iae", "ise", "settling_time", "overshoot", "steady_state_error", "effort", "saturated_fraction")
 RUN_METRICS = ("motor_effort", "ripple_hold", "ripple_hold_phi", "stall_time")
@@ -119,8 +119,8 @@ def _total_variation(k: NDArray[np.float64]) -> float:
 def stall_time(result: ClosedLoopResult, window: float = STALL_WINDOW) -> float:
     """Seconds with an error outside its band, a motor turning and the robot not moving (module table)."""
     t = result.t
-    if t.size < 2:
-        return 0.0
+    if t.size < 2 or (t.size - 1) * (t[1] - t[0]) < window:
+        return math.nan  # shorter than the window: "not moving" cannot be judged
     ts = float(t[1] - t[0])
     width = min(t.size - 1, max(2, round(window / ts)))
     # the window centred on each sample, shifted inwards at the ends of the run so it is always whole
@@ -135,7 +135,9 @@ def stall_time(result: ClosedLoopResult, window: float = STALL_WINDOW) -> float:
 
 
 def _hold_ripple(t: NDArray[np.float64], y: NDArray[np.float64]) -> float:
-    tail = max(2, y.size // 10)
+    if y.size < 3:
+        return math.nan
+    tail = max(3, y.size // 10)
     tt, yy = t[-tail:], y[-tail:]
     trend = np.polyval(np.polyfit(tt, yy, 1), tt)
     return float(np.ptp(yy - trend))
@@ -166,15 +168,43 @@ def loop_metrics(result: ClosedLoopResult, t_from: float = 0.0) -> dict[str, dic
     return out
 
 
+def path_progress(path: Path, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Arc length [m] of the path reached at each sample: the projection on the path, searched forward from the
+    segment reached so far (two segments ahead at most, as the guidance does), never decreasing."""
+    pts = path.vertices()
+    cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+    seg = 0
+    best_s = 0.0
+    out = np.empty(len(x))
+    for k, (px, py) in enumerate(zip(x, y, strict=True)):
+        best = np.inf
+        for i in range(seg, min(len(pts) - 1, seg + 3)):
+            a, b = pts[i], pts[i + 1]
+            d = b - a
+            ll = float(d @ d)
+            f = min(1.0, max(0.0, ((px - a[0]) * d[0] + (py - a[1]) * d[1]) / ll)) if ll > 0 else 0.0
+            dist = math.hypot(a[0] + f * d[0] - px, a[1] + f * d[1] - py)
+            if dist < best - 1e-15:
+                best, seg_k, s_k = dist, i, cum[i] + f * (cum[i + 1] - cum[i])
+        seg = seg_k
+        best_s = max(best_s, s_k)
+        out[k] = best_s
+    return out
+
+
 def path_metrics(result: ClosedLoopResult, path: Path) -> dict[str, float]:
-    """Cross-track error of the filtered position to ``path`` (RMS, max) [m], the distance of the final
-    position to the path's end [m] and the first time within 0.5 mm of it, staying there [s] (NaN: never)."""
+    """How the robot followed ``path`` (filtered position): ``progress``, the fraction of its length reached
+    (searched forward like the guidance, so a robot that stays at the start of a closed path has 0, not 1);
+    cross-track error (RMS, max) [m]; the distance of the final position to the path's end [m]; and the first
+    time [s] within 0.5 mm of the end and staying there, once the whole path was run (NaN: never)."""
     from .guidance import polyline_distance
 
     d = polyline_distance(path, result.X_m, result.Y_m)
     end = path.vertices()[-1]
     to_end = np.hypot(result.X_m - end[0], result.Y_m - end[1])
-    far = np.flatnonzero(to_end > 5e-4)
+    s = path_progress(path, result.X_m, result.Y_m)
+    done = s >= path.length * (1.0 - 1e-9) - 5e-4  # within 0.5 mm of the end along the path
+    far = np.flatnonzero((to_end > 5e-4) | ~done)
     if far.size == 0:
         t_in = 0.0
     elif far[-1] + 1 < to_end.size:
@@ -182,8 +212,9 @@ def path_metrics(result: ClosedLoopResult, path: Path) -> dict[str, float]:
     else:
         t_in = math.nan
     return {
+        "progress": float(s[-1] / path.length),
         "cross_track_rms": float(np.sqrt(np.mean(d * d))),
         "cross_track_max": float(np.max(d)),
         "final_distance": float(to_end[-1]),
-        "time_within_0.5mm": t_in if not path.closed else math.nan,
+        "time_within_0.5mm": t_in,
     }

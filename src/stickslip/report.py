@@ -49,10 +49,12 @@ def _scenario_folders(folder: Path) -> list[Path]:
     return [f for f in sorted(folder.iterdir()) if f.is_dir() and is_scenario(f)]
 
 
-def _row(folder: Path) -> str:
+def _row(folder: Path) -> str | None:
     """The table row of one complete scenario folder; ValueError (with the reason) if it cannot be read."""
     run = _read_json(folder / "scenario.json")
     metrics = _read_json(folder / "metrics.json")
+    if "path" in metrics.get("neural", {}):
+        return None  # a path scenario: its own table
     try:
         loop = run["main_loop"]
         _, iae_scale, err_unit, err_scale = LOOP_UNITS[loop]
@@ -79,8 +81,8 @@ def _path_row(folder: Path) -> str | None:
     if "path" not in metrics.get("neural", {}):
         return None
     cells = []
-    for key, scale in (("cross_track_rms", 1e3), ("cross_track_max", 1e3), ("final_distance", 1e3),
-                       ("time_within_0.5mm", 1.0)):  # fmt: skip
+    for key, scale in (("progress", 100.0), ("cross_track_rms", 1e3), ("cross_track_max", 1e3),
+                       ("final_distance", 1e3), ("time_within_0.5mm", 1.0)):  # fmt: skip
         n = metrics["neural"]["path"].get(key)
         f = metrics.get("fixed", {}).get("path", {}).get(key)
         cells.append(f"{_fmt(n, scale)} / {_fmt(f, scale)}")
@@ -122,14 +124,16 @@ def summary_markdown(folder: str | Path) -> str:
             incomplete.append(f"{f.name} ({st.reason or 'no manifest run.json'})")
             continue
         try:
-            rows.append(_row(f))
+            row = _row(f)
             path_row = _path_row(f)
+            if row:
+                rows.append(row)
         except ValueError as err:
             incomplete.append(f"{f.name} ({err})")
             continue
         if path_row:
             paths.append(path_row)
-    if len(rows) == 2:
+    if len(rows) == 2 and not paths:
         raise ParameterError(
             f"summary: no complete closed-loop results in {folder}; incomplete: {'; '.join(incomplete)}"
         )
@@ -142,9 +146,9 @@ def summary_markdown(folder: str | Path) -> str:
     if paths:
         rows += [
             "",
-            "| path scenario | cross-track RMS neural / fixed [mm] | cross-track max [mm] | final distance to the "
-            "end [mm] | within 0.5 mm of the end from [s] |",
-            "|---|---|---|---|---|",
+            "| path scenario | path run neural / fixed [%] | cross-track RMS [mm] | cross-track max [mm] "
+            "| final distance to the end [mm] | within 0.5 mm of the end from [s] |",
+            "|---|---|---|---|---|---|",
             *paths,
         ]
     if incomplete:

@@ -183,7 +183,8 @@ def simulate(
         omegas: motor speeds (ω_e, ω_d) [rad/s], in the same forms; give exactly one of voltages and omegas.
         t_end: simulated duration [s], > 0.
         dt: integration step [s], > 0 and at most ``params.max_stable_dt`` (≈ 1.8e-4 s at Table 1).
-        phases: initial motor angles (θ_e, θ_d) [rad] (plant.md §2.8–2.9); ignored when ``state`` is given.
+        phases: initial motor angles (θ_e, θ_d) [rad] (plant.md §2.8–2.9); refused with ``state`` (which holds
+            the angles).
         record_every: record every this many steps (default: every 1e-4 s).
         sample_period: hold time [s] of each input sample, a whole multiple of ``dt``; needed for tables of more
             than one sample. After the last sample the last value is held.
@@ -235,7 +236,9 @@ def simulate(
         table = np.ascontiguousarray(motor_speed(table))
     else:
         table = _input_table("omegas", omegas)
-    check_motor_speeds(table, "voltages (through eq 20)" if omegas is None else "omegas")
+    # the speeds the motors will reach: commanded × motor_gain × (1, 1 + ε)
+    scale = params.motor_gain * np.array([1.0, 1.0 + params.mismatch])
+    check_motor_speeds(table * scale, "voltages (through eq 20)" if omegas is None else "omegas")
 
     if table.shape[0] > 1 and sample_period is None:
         raise ParameterError(f"sample_period is required for {table.shape[0]} input samples")
@@ -254,6 +257,11 @@ def simulate(
         phase_e = check_real("phases[0]", phases[0])
         phase_d = check_real("phases[1]", phases[1])
         s = plant.initial_state((phase_e, phase_d))
+    elif tuple(float(v) for v in phases) != (0.0, 0.0):
+        raise ParameterError(
+            f"phases = {tuple(phases)!r} with a state: the state holds the motor angles; allowed: phases left at "
+            "(0, 0) when state is given"
+        )
     else:
         s = np.array(state, dtype=np.float64)
         if s.shape not in ((14,), (16,), (plant.N_STATE,)) or not np.all(np.isfinite(s)):

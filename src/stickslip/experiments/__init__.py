@@ -224,7 +224,7 @@ class Experiment:
         if est.memory > limit:
             raise ParameterError(
                 f"{self.name} would need about {format_bytes(est.memory)} of memory (limit {format_bytes(limit)}, "
-                f"set by STICKSLIP_MEMORY_LIMIT); allowed: {est.shrink or 'a shorter horizon'}"
+                f"settable with STICKSLIP_MEMORY_LIMIT); allowed: {est.shrink or 'a shorter horizon'}"
             )
         return est
 

@@ -84,22 +84,25 @@ def _write(ctx: Context, out: ScenarioOutcome, options: dict[str, Any]) -> list[
 def _summary(out: ScenarioOutcome) -> str:
     lines = []
     for ctrl, loops in out.metrics.items():
-        for loop in ("translation", "rotation"):
+        for loop in ("translation", "rotation") if "path" not in loops else ():  # paths: the path metrics say it
             if loop not in loops:
                 continue
             m = loops[loop]
             iae_unit, iae_scale, err_unit, err_scale = LOOP_UNITS[loop]
+            arrival = m["arrival_time"]
+            when = f"from {arrival:.3g} s" if arrival == arrival else "never"
             lines.append(
                 f"    {ctrl:>6} {loop + ':':<12} IAE {m['iae'] * iae_scale:.3g} {iae_unit}, steady-state error "
-                f"{m['steady_state_error'] * err_scale:.3g} {err_unit}, in band from {m['arrival_time']:.3g} s"
+                f"{m['steady_state_error'] * err_scale:.3g} {err_unit}, in band {when}"
             )
         if "run" in loops:
             lines.append(f"    {ctrl:>6} stall time {loops['run']['stall_time']:.3g} s")
         if "path" in loops:
             pm = loops["path"]
             lines.append(
-                f"    {ctrl:>6} cross-track RMS {pm['cross_track_rms'] * 1e3:.3g} mm, max "
-                f"{pm['cross_track_max'] * 1e3:.3g} mm, final distance {pm['final_distance'] * 1e3:.3g} mm"
+                f"    {ctrl:>6} path run {pm['progress']:.0%}, cross-track RMS "
+                f"{pm['cross_track_rms'] * 1e3:.3g} mm, max {pm['cross_track_max'] * 1e3:.3g} mm, final distance "
+                f"{pm['final_distance'] * 1e3:.3g} mm"
             )
     for ctrl, err in out.errors.items():
         lines.append(f"    {ctrl}: {err}")
@@ -123,7 +126,8 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
     opts = {
         "t_end": Option(0.0, f"horizon [s] (0: the scenario's {scenario.t_end:g} s)", low=0.0,
                         quick=min(3.0, scenario.t_end)),
-        "tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, quick=4),
+        **({"tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, quick=4)}
+           if scenario.tune_loop else {}),
         "seed": Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0),
         "ts": Option(TS, "controller period T_c [s] (a whole multiple of 1e-5 s)", low=1e-4, high=1.0),
         "allocation": Option(scenario.allocation, "allocation to the motors",
@@ -145,7 +149,7 @@ def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
     def run(ctx: Context) -> list[Path]:
         o = ctx.options  # --quick is in the options' quick values (explicit --opt wins)
         t_end = float(o["t_end"]) or scenario.t_end
-        evals = int(o["tune_evals"])
+        evals = int(o.get("tune_evals", 0))
         design = default_design(seed=int(o["seed"]), ts=float(o["ts"]))
         plant_params = scenario.plant(ctx.params)
         settings = scenario_settings(
@@ -165,6 +169,13 @@ def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
 def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
     def validate(params: Any, options: dict[str, Any]) -> None:
         """Build what the run would build (path, loop settings, controllers' period) so bad input fails now."""
+        t_end = float(options["t_end"])
+        ts = float(options["ts"])
+        if t_end != 0.0 and t_end < max(0.1, 10 * ts):
+            raise ParameterError(
+                f"option t_end = {t_end!r} s is too short; allowed: 0 (the scenario's {scenario.t_end:g} s) or "
+                f">= {max(0.1, 10 * ts):g} s (0.1 s and 10 controller periods)"
+            )
         alloc = str(options["allocation"])
         if float(options["deadzone"]) != scenario.deadzone and alloc != "mixer":
             raise ParameterError(
@@ -205,7 +216,7 @@ def _scenario_estimate(scenario: Scenario) -> Callable[[Any, dict[str, Any], boo
     def estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
         t_end = float(options["t_end"]) or scenario.t_end
         samples = t_end / float(options["ts"])
-        runs = (int(options["tune_evals"]) if scenario.tune_loop else 0) + 3
+        runs = int(options.get("tune_evals", 0)) + 3
         steps = runs * t_end / PLANT_DT
         if options.get("allocation") == "primitives":
             steps += _PRIMITIVE_STEPS

@@ -72,15 +72,18 @@ def _phase_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estima
     "at several voltages and mu",
     figures="(new)",
     estimate=_phase_estimate,
+    fixes={
+        "mu": "sweeps mu over 0.1, 0.25, 0.36, 0.5",
+        "tau_m": "computes the map of a relation that stays put, with motors without lag",
+        "mismatch": "computes the map of a relation that stays put, with matched motors",
+    },
     relations=Option(48, "relation grid points on [0, 2 pi)", low=4, high=720, quick=12),
 )
 def run_phase_map(ctx: Context) -> list[Path]:
-    """Compute the phase map at each μ of :data:`PHASE_MAP_MU` (the user's μ first if set) and plot it."""
+    """Compute the phase map at each μ of :data:`PHASE_MAP_MU` (Table 1's first) and plot it."""
     n = int(ctx.options["relations"])
     voltages = _QUICK_VOLTAGES if ctx.quick else PHASE_MAP_VOLTAGES
-    mus = (ctx.params.mu, *(m for m in PHASE_MAP_MU if m != ctx.params.mu))
-    if ctx.quick:
-        mus = mus[:2]
+    mus = (0.36, 0.1, 0.25, 0.5)[: 2 if ctx.quick else 4]
     maps = [
         phase_map(dataclasses.replace(ctx.params, mu=mu), voltages=voltages, n_relation=n, t_measure=0.5)
         for mu in mus
