@@ -15,7 +15,7 @@ from .guidance import Path
 from .identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
 from .maps import motion_map, phase_map
 from .measurement import Encoder, MeasurementFilter
-from .metrics import loop_metrics, tracking_metrics
+from .metrics import loop_metrics, path_metrics, tracking_metrics
 from .params import RobotParams
 from .results import SimulationResult
 from .simulation import simulate
@@ -48,6 +48,7 @@ __all__ = [
     "loop_metrics",
     "motion_map",
     "motor_speed",
+    "path_metrics",
     "period_average",
     "phase_map",
     "ripple",
