@@ -196,7 +196,8 @@ def path_metrics(result: ClosedLoopResult, path: Path) -> dict[str, float]:
     """How the robot followed ``path`` (filtered position): ``progress``, the fraction of its length reached
     (searched forward like the guidance, so a robot that stays at the start of a closed path has 0, not 1);
     cross-track error (RMS, max) [m]; the distance of the final position to the path's end [m]; and the first
-    time [s] within 0.5 mm of the end and staying there, once the whole path was run (NaN: never)."""
+    time [s] within 0.5 mm of the end and staying there, once the whole path was run (NaN: never); and, for a
+    path with a final heading, the final heading error |φ − heading| [rad] (NaN: no heading)."""
     from .guidance import polyline_distance
 
     d = polyline_distance(path, result.X_m, result.Y_m)
@@ -211,8 +212,12 @@ def path_metrics(result: ClosedLoopResult, path: Path) -> dict[str, float]:
         t_in = float(result.t[far[-1] + 1])
     else:
         t_in = math.nan
+    heading_error = math.nan
+    if path.heading is not None:
+        heading_error = float(abs((result.phi[-1] - path.heading + math.pi) % (2 * math.pi) - math.pi))
     return {
         "progress": float(s[-1] / path.length),
+        "final_heading_error": heading_error,
         "cross_track_rms": float(np.sqrt(np.mean(d * d))),
         "cross_track_max": float(np.max(d)),
         "final_distance": float(to_end[-1]),

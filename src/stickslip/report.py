@@ -81,8 +81,9 @@ def _path_row(folder: Path) -> str | None:
     if "path" not in metrics.get("neural", {}):
         return None
     cells = []
-    for key, scale in (("progress", 100.0), ("cross_track_rms", 1e3), ("cross_track_max", 1e3),
-                       ("final_distance", 1e3), ("time_within_0.5mm", 1.0)):  # fmt: skip
+    keys = (("progress", 100.0), ("cross_track_rms", 1e3), ("cross_track_max", 1e3), ("final_distance", 1e3),
+            ("time_within_0.5mm", 1.0), ("final_heading_error", 1.0))
+    for key, scale in keys:
         n = metrics["neural"]["path"].get(key)
         f = metrics.get("fixed", {}).get("path", {}).get(key)
         cells.append(f"{_fmt(n, scale)} / {_fmt(f, scale)}")
@@ -147,8 +148,8 @@ def summary_markdown(folder: str | Path) -> str:
         rows += [
             "",
             "| path scenario | path run neural / fixed [%] | cross-track RMS [mm] | cross-track max [mm] "
-            "| final distance to the end [mm] | within 0.5 mm of the end from [s] |",
-            "|---|---|---|---|---|---|",
+            "| final distance to the end [mm] | within 0.5 mm of the end from [s] | final heading error [rad] |",
+            "|---|---|---|---|---|---|---|",
             *paths,
         ]
     if incomplete:
