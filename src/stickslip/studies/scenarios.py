@@ -31,6 +31,7 @@ __all__ = [
     "ScenarioOutcome",
     "TuningRecord",
     "allocation_for",
+    "references",
     "run_once",
     "run_scenario",
     "scenario_settings",
@@ -190,6 +191,12 @@ def scenario_settings(scenario: Scenario, params: RobotParams, ts: float, *, all
     return LoopSettings(ts=ts, allocation=alloc, encoder=Encoder(encoder))
 
 
+def references(scenario: Scenario, ts: float, t_end: float) -> tuple[np.ndarray, np.ndarray]:
+    """``scenario``'s x_d [m] and φ_d [rad] at the controller samples of a ``t_end`` [s] run at period ``ts``."""
+    t = np.arange(round(t_end / ts)) * ts
+    return np.ascontiguousarray(scenario.x_d(t), dtype=float), np.ascontiguousarray(scenario.phi_d(t), dtype=float)
+
+
 def start_loop(
     scenario: Scenario,
     params: RobotParams,
@@ -201,11 +208,8 @@ def start_loop(
     path: Path | None = None,
 ) -> ClosedLoop:
     """The blocks of a run of ``scenario`` (no mid-run change), ready to :meth:`~ClosedLoop.run` or copy."""
-    n = round(t_end / settings.ts)
-    t = np.arange(n) * settings.ts
-    return ClosedLoop.start(params, np.ascontiguousarray(scenario.x_d(t), dtype=float),
-                            np.ascontiguousarray(scenario.phi_d(t), dtype=float), pair, make_identifiers(design),
-                            settings, path=path)  # fmt: skip
+    x_d, phi_d = references(scenario, settings.ts, t_end)
+    return ClosedLoop.start(params, x_d, phi_d, pair, make_identifiers(design), settings, path=path)
 
 
 def run_once(
@@ -220,12 +224,11 @@ def run_once(
     path: Path | None = None,
 ) -> ClosedLoopResult:
     """One closed-loop run of ``scenario`` with the controller ``pair`` and fresh identifiers of ``design``."""
-    n = round(t_end / settings.ts)
-    t = np.arange(n) * settings.ts
+    x_d, phi_d = (None, None) if path is not None else references(scenario, settings.ts, t_end)
     change = scenario.change if with_change else None
     return run_closed_loop(
-        params, None if path is not None else scenario.x_d(t), None if path is not None else scenario.phi_d(t),
-        pair[0], pair[1], *make_identifiers(design), settings, t_end=n * settings.ts,
+        params, x_d, phi_d, pair[0], pair[1], *make_identifiers(design), settings,
+        t_end=round(t_end / settings.ts) * settings.ts,
         params_after=None if change is None else change(params), t_change=None if change is None else t_end / 2,
         path=path,
     )  # fmt: skip
