@@ -401,7 +401,7 @@ class PhaseAllocator:
         """The phase map in use for ``params``."""
         if self.phase_map is not None:
             return self.phase_map
-        return cached_phase_map(_ideal(params), tuple(self.voltages), int(self.n_relation))
+        return cached_phase_map(params, tuple(self.voltages), int(self.n_relation))
 
     def reach(self, params: RobotParams) -> tuple[float, float]:
         """(forward [m/s], yaw [rad/s]) that a full loop output asks for; checks the demanded reach."""
@@ -454,12 +454,6 @@ class PhaseAllocator:
             self.hold_margin, self.lateral_demand_weight, f_top / l_top,
         ], dtype=np.float64)  # fmt: skip
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg)
-
-
-def _ideal(params: RobotParams) -> RobotParams:
-    import dataclasses
-
-    return dataclasses.replace(params, tau_m=0.0, mismatch=0.0)
 
 
 ALLOCATIONS = {"mixer": Mixer, "primitives": Primitives, "phase": PhaseAllocator}

@@ -121,7 +121,7 @@ FAULTS = (
 
 
 @njit(cache=True)
-def _measured(f, s, j, raw):  # type: ignore[no-untyped-def]
+def _measured(f, j, raw):  # type: ignore[no-untyped-def]
     v = filter_output(f, j)
     return raw if math.isnan(v) else v
 
@@ -160,10 +160,10 @@ def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidan
         # Measurement.
         x_raw = body_x(s)
         phi_raw = s[2]
-        x_m = _measured(filt, s, X_BODY, x_raw)
-        phi_m = _measured(filt, s, PHI, phi_raw)
-        X_m = _measured(filt, s, X_WORLD, s[0])
-        Y_m = _measured(filt, s, Y_WORLD, s[1])
+        x_m = _measured(filt, X_BODY, x_raw)
+        phi_m = _measured(filt, PHI, phi_raw)
+        X_m = _measured(filt, X_WORLD, s[0])
+        Y_m = _measured(filt, Y_WORLD, s[1])
         if not math.isfinite(x_m) or not math.isfinite(X_m):
             return k, 1
         if not math.isfinite(phi_m):

@@ -262,8 +262,14 @@ def phase_map(
     )
 
 
-@functools.lru_cache(maxsize=32)
 def cached_phase_map(params: RobotParams, voltages: tuple[float, ...] = PHASE_MAP_VOLTAGES,
                      n_relation: int = 48) -> xr.Dataset:  # fmt: skip
-    """:func:`phase_map` with the default timing, cached per (robot, grid): the allocator asks for it often."""
+    """:func:`phase_map` with the default timing, cached per (robot, grid): the allocator asks for it often.
+
+    Robots that differ only in ``tau_m`` or ``mismatch`` share one entry (the map sets both to 0)."""
+    return _cached_phase_map(dataclasses.replace(params, tau_m=0.0, mismatch=0.0), voltages, n_relation)
+
+
+@functools.lru_cache(maxsize=32)
+def _cached_phase_map(params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> xr.Dataset:
     return phase_map(params, voltages=voltages, n_relation=n_relation)
