@@ -3,8 +3,11 @@
 Open loop: :class:`RobotParams` (paper Table 1), :func:`motor_speed` (eq 20), :func:`simulate` (eqs 17–21 as
 completed by spec plant.md), :func:`steady_rates`. Control: :class:`NeuralPID` (§2-2, eqs 1–16),
 :class:`NeuralIdentifier`, :class:`FixedPID`, :func:`run_siso` (any SISO plant), :func:`run_closed_loop`
-(the robot's two-loop closed loop of Fig. 11) and :func:`loop_metrics`.
+(the robot's two-loop closed loop of Fig. 11) and :func:`loop_metrics`. Sweeps: :func:`sweep` (any experiment
+with a measure over grids, populations and seeds; local processes or Dask), imported on first use.
 """
+
+from typing import Any
 
 from .actuator import motor_speed
 from .allocation import Mixer, PhaseAllocator, Primitive, Primitives
@@ -56,7 +59,17 @@ __all__ = [
     "run_siso",
     "simulate",
     "steady_rates",
+    "sweep",
     "tracking_metrics",
 ]
+
+
+def __getattr__(name: str) -> Any:
+    """``stickslip.sweep`` and ``stickslip.SweepResult`` load the experiment registry on first use only."""
+    if name in ("sweep", "SweepResult"):
+        from .runs import sweep as _sweep_module
+
+        return getattr(_sweep_module, name)
+    raise AttributeError(f"module 'stickslip' has no attribute {name!r}")
 
 __version__ = "0.2.0"

@@ -3,6 +3,11 @@
     stickslip list                                 experiments and what they reproduce
     stickslip params                               RobotParams fields with their defaults
     stickslip summary DIR                          Markdown table of the closed-loop results in DIR
+    stickslip sweep NAME --grid P=SPEC ... --out DIR   one experiment over a grid / population × seeds
+        --grid P=a:b:n[:log] | a,b,c   a RobotParams field or option, every combination (repeatable)
+        --sample P=DIST --n N          a random population (uniform:a:b, loguniform:a:b, normal:mean:sd)
+        --seeds N|a,b,c                seeds of the experiment's seed option
+        --workers N | --scheduler ADDR local processes (default every core) or a Dask scheduler
     stickslip run NAME [NAME ...] --out DIR        run experiments (``all`` runs every one, each in DIR/NAME)
         --set FIELD=VALUE     override a RobotParams field (repeatable), e.g. --set mu=0.2
         --opt NAME=VALUE      experiment option (repeatable), e.g. --opt grid=41
@@ -84,6 +89,23 @@ def _build_parser() -> argparse.ArgumentParser:
     sub.add_parser("params", help="show the robot parameters (paper Table 1)")
     summ = sub.add_parser("summary", help="Markdown table of the closed-loop results in a results folder")
     summ.add_argument("folder", type=Path, metavar="DIR", help="folder written by 'stickslip run all'")
+    sw = sub.add_parser("sweep", help="run one experiment over a grid of parameters/options and seeds")
+    sw.add_argument("name", metavar="NAME", help="experiment to sweep (stickslip list: those with a measure)")
+    sw.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
+    sw.add_argument("--grid", action="append", default=[], metavar="P=SPEC",
+                    help="axis: start:stop:count, start:stop:count:log, a,b,c or one value")
+    sw.add_argument("--sample", action="append", default=[], metavar="P=DIST",
+                    help="random population: uniform:low:high, loguniform:low:high, normal:mean:sd")
+    sw.add_argument("--n", type=int, default=None, metavar="N", help="size of the --sample population")
+    sw.add_argument("--sample-seed", type=int, default=0, metavar="S", help="seed of the population draws")
+    sw.add_argument("--seeds", default=None, metavar="N|a,b,c", help="seeds 0..N-1, or a list")
+    sw.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a parameter")
+    sw.add_argument("--opt", action="append", default=[], metavar="NAME=VALUE", help="experiment option")
+    sw.add_argument("--quick", action="store_true", help="the options' quick values (explicit --opt win)")
+    sw.add_argument("--workers", type=int, default=None, metavar="N", help="local processes (default: all cores)")
+    sw.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
+    sw.add_argument("--resume", action="store_true", help="keep the finished cases in DIR, compute the rest")
+    sw.add_argument("--force", action="store_true", help="replace what DIR holds")
     run = sub.add_parser("run", help="run experiments and write their figures and data")
     run.add_argument("names", nargs="+", metavar="NAME", help="experiment names, or 'all'")
     run.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
@@ -102,7 +124,8 @@ def _cmd_list() -> int:
     width = max(len(n) for n in REGISTRY)
     for exp in REGISTRY.values():
         fig = f" [{exp.figures}]" if exp.figures else ""
-        print(f"{exp.name:<{width}}  {exp.summary}{fig}")
+        mark = " (sweepable)" if exp.measure is not None else ""
+        print(f"{exp.name:<{width}}  {exp.summary}{fig}{mark}")
         for opt_name, opt in exp.options.items():
             print(f"{'':<{width}}    --opt {opt_name}={opt.default}: {opt.help}")
     return 0
@@ -340,6 +363,49 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .runs.executors import connect_scheduler
+    from .runs.sweep import DATASET, plan_sweep, sweep
+
+    params, _ = parse_overrides(args.set)
+    grid = _pairs(args.grid, "--grid")
+    sample = _pairs(args.sample, "--sample")
+    options = _pairs(args.opt, "--opt")
+    if args.scheduler is not None and args.workers is not None:
+        raise ParameterError("--workers with --scheduler: the Dask cluster's workers run the cases; give one")
+    if args.force and args.resume:
+        raise ParameterError("--force and --resume: give one (replace the sweep, or keep its finished cases)")
+    plan = plan_sweep(args.name, grid, seeds=args.seeds, sample=sample, n=args.n, sample_seed=args.sample_seed,
+                      params=params, options=options, quick=args.quick)  # fmt: skip
+    check_folder(args.out)
+    client = connect_scheduler(args.scheduler) if args.scheduler is not None else None
+    try:
+        with _noticing_ctrl_c():
+            try:
+                result = sweep(
+                    args.name, grid, seeds=args.seeds, sample=sample, n=args.n, sample_seed=args.sample_seed,
+                    params=params, options=options, quick=args.quick, executor=client, workers=args.workers,
+                    out=args.out, resume=args.resume, force=args.force, command=["stickslip", *args.argv],
+                )  # fmt: skip
+            except KeyboardInterrupt:
+                print(f"[sweep {args.name}] interrupted; the finished cases are kept in {args.out / 'cases'} "
+                      "(--resume computes only the others)", file=sys.stderr)  # fmt: skip
+                return 130
+    finally:
+        if client is not None:
+            with contextlib.suppress(Exception):
+                client.close()
+    failed = result.failed
+    print(f"[sweep {args.name}] {len(plan.cases)} cases ({result.computed} computed, {len(failed)} failed): "
+          f"{args.out / DATASET}")  # fmt: skip
+    for rec in failed[:5]:
+        last = (rec.get("error") or "").strip().splitlines()[-1:] or ["?"]
+        print(f"    failed: {' '.join(f'{k}={v}' for k, v in rec['values'].items())}: {last[0]}", file=sys.stderr)
+    if len(failed) > 5:
+        print(f"    ... and {len(failed) - 5} more (status in {args.out / DATASET})", file=sys.stderr)
+    return 1 if failed else 0
+
+
 class _PipeGuard:
     """Standard output that survives a closed pipe (``stickslip run ... | head -1``).
 
@@ -403,6 +469,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                 raise ParameterError(f"summary: {args.folder} is not a folder")
             print(summary_markdown(args.folder))
             return 0
+        if args.command == "sweep":
+            return _cmd_sweep(args)
         return _cmd_run(args)
     except ParameterError as err:
         print(f"stickslip: error: {err}", file=sys.stderr)

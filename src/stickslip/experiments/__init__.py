@@ -120,6 +120,7 @@ class Context:
 
 Variants = Callable[[RobotParams, dict[str, Any], bool], list[tuple[str, RobotParams]]]
 Estimator = Callable[[RobotParams, dict[str, Any], bool], Estimate]
+Measure = Callable[[RobotParams, dict[str, Any]], dict[str, float]]
 
 
 @dataclass(frozen=True)
@@ -137,6 +138,8 @@ class Experiment:
         estimate: plant steps and memory of a run, or None when unknown.
         validate: ``validate(params, options)`` raises :class:`ParameterError` for any other input the run
             cannot honour (a path that is not one, a phase map that cannot reach a demand), before any work.
+        measure: ``measure(params, options) -> {metric: value}``, the run's scalar results without writing any
+            file: one case of a sweep (:mod:`stickslip.runs.sweep`). None: the experiment cannot be swept.
     """
 
     name: str
@@ -151,6 +154,7 @@ class Experiment:
     variants: Variants | None = None
     estimate: Estimator | None = None
     validate: Callable[[RobotParams, dict[str, Any]], None] | None = None
+    measure: Measure | None = None
 
     def parse_options(self, given: dict[str, Any], quick: bool = False) -> dict[str, float | int | str]:
         """Defaults, then ``--quick`` values for the options not given, then ``given`` (checked).
@@ -190,11 +194,13 @@ class Experiment:
         overridden: tuple[str, ...] = (),
         phase_mismatch: float = 0.0,
         max_memory: float | None = None,
+        deep: bool = True,
     ) -> Estimate | None:
         """Refuse (:class:`ParameterError`, one line) any input this run would not honour; return its estimate.
 
         Checks, in order: ``--set`` of a swept or fixed parameter, ``--phase-mismatch`` where unused, the
-        stability limit of every parameter set the run simulates, and the memory limit.
+        stability limit of every parameter set the run simulates, the experiment's own ``validate`` (only when
+        ``deep``: it may build what the run builds, e.g. a phase map) and the memory limit.
         """
         from ..simulation import stability_error
 
@@ -215,7 +221,7 @@ class Experiment:
             msg = stability_error(p, PLANT_DT, overridden, label)
             if msg:
                 raise ParameterError(f"{self.name}: {msg}")
-        if self.validate is not None:
+        if deep and self.validate is not None:
             self.validate(params, options)
         if self.estimate is None:
             return None
@@ -242,6 +248,7 @@ def register(
     variants: Variants | None = None,
     estimate: Estimator | None = None,
     validate: Callable[[RobotParams, dict[str, Any]], None] | None = None,
+    measure: Measure | None = None,
     quick_in_options: bool = False,
     quick_fixes: tuple[str, ...] = (),
     **options: Option,
@@ -254,7 +261,7 @@ def register(
         REGISTRY[name] = Experiment(
             name, summary, figures, func, dict(options), fixes=fixes or {}, phase_mismatch=phase_mismatch,
             quick_in_options=quick_in_options, quick_fixes=quick_fixes, variants=variants, estimate=estimate,
-            validate=validate,
+            validate=validate, measure=measure,
         )  # fmt: skip
         return func
 
@@ -270,4 +277,4 @@ def get(name: str) -> Experiment:
 
 
 # Importing the modules registers their experiments, in this order.
-from . import sweeps, motion_map, control, identifier_check  # noqa: E402, F401, I001
+from . import sweeps, motion_map, drive, control, identifier_check  # noqa: E402, F401, I001

@@ -25,7 +25,7 @@ from ..studies.seeds import design_study, seed_study
 from ..validation import ParameterError
 from . import PLANT_DT, Context, Estimate, Option, register
 
-__all__ = ["scenario_options"]
+__all__ = ["flat_metrics", "scenario_options"]
 
 
 def _settings_record(settings: LoopSettings) -> dict[str, Any]:
@@ -145,25 +145,55 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
     return opts
 
 
+def _outcome(scenario: Scenario, params: Any, o: dict[str, Any]) -> ScenarioOutcome:
+    """Run ``scenario`` on robot ``params`` with parsed options ``o`` (tuning, both controllers, metrics)."""
+    t_end = float(o["t_end"]) or scenario.t_end
+    evals = int(o.get("tune_evals", 0))
+    design = default_design(seed=int(o["seed"]), ts=float(o["ts"]))
+    plant_params = scenario.plant(params)
+    settings = scenario_settings(
+        scenario, plant_params, design.ts, allocation=str(o["allocation"]), deadzone=float(o["deadzone"]),
+        encoder=str(o["encoder"]),
+    )  # fmt: skip
+    return run_scenario(scenario, params, design=design, t_end=t_end, tune_evals=evals, settings=settings,
+                        options=o)  # fmt: skip
+
+
 def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
     def run(ctx: Context) -> list[Path]:
-        o = ctx.options  # --quick is in the options' quick values (explicit --opt wins)
-        t_end = float(o["t_end"]) or scenario.t_end
-        evals = int(o.get("tune_evals", 0))
-        design = default_design(seed=int(o["seed"]), ts=float(o["ts"]))
-        plant_params = scenario.plant(ctx.params)
-        settings = scenario_settings(
-            scenario, plant_params, design.ts, allocation=str(o["allocation"]), deadzone=float(o["deadzone"]),
-            encoder=str(o["encoder"]),
-        )  # fmt: skip
-        out = run_scenario(scenario, ctx.params, design=design, t_end=t_end, tune_evals=evals, settings=settings,
-                           options=o)  # fmt: skip
+        out = _outcome(scenario, ctx.params, ctx.options)  # --quick is in the options' quick values
         progress.clear()
         print(_summary(out))
-        return _write(ctx, out, dict(o))
+        return _write(ctx, out, dict(ctx.options))
 
     run.__doc__ = f"Closed-loop scenario {scenario.name}: {scenario.summary}."
     return run
+
+
+def flat_metrics(out: ScenarioOutcome) -> dict[str, float]:
+    """A scenario's results as one flat mapping ``controller.loop.metric -> value`` (a sweep case's metrics).
+
+    Also ``hand_iae`` (the hand design's IAE of the main loop), ``fixed.tuned_iae`` (the tuned fixed PID's
+    IAE during tuning, NaN without tuning) and ``<controller>.diverged`` (1.0 when its loop diverged).
+    """
+    flat: dict[str, float] = {}
+    for ctrl, loops in out.metrics.items():
+        for loop, values in loops.items():
+            for metric, value in values.items():
+                flat[f"{ctrl}.{loop}.{metric}"] = float(value)
+    for ctrl in ("neural", "fixed"):
+        flat[f"{ctrl}.diverged"] = 1.0 if ctrl in out.errors else 0.0
+    flat["hand_iae"] = float(out.hand_iae)
+    flat["fixed.tuned_iae"] = float(out.tuning.tuned_iae)
+    return flat
+
+
+def _make_measure(scenario: Scenario) -> Callable[[Any, dict[str, Any]], dict[str, float]]:
+    def measure(params: Any, options: dict[str, Any]) -> dict[str, float]:
+        return flat_metrics(_outcome(scenario, params, options))
+
+    measure.__doc__ = f"Scalar metrics of scenario {scenario.name} (see :func:`flat_metrics`)."
+    return measure
 
 
 def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
@@ -234,7 +264,7 @@ for _scenario in SCENARIOS.values():
     register(
         _scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
         fixes={f: _FIX_REASONS.get(f, "fixes it") for f in _scenario.fixes}, quick_in_options=True,
-        estimate=_scenario_estimate(_scenario), **scenario_options(_scenario),
+        estimate=_scenario_estimate(_scenario), measure=_make_measure(_scenario), **scenario_options(_scenario),
     )(_make_runner(_scenario))  # fmt: skip
 
 

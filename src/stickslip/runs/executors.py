@@ -1,0 +1,177 @@
+"""Where a sweep's cases run: in this process, on a pool of local processes, or on a Dask cluster.
+
+Every case is the same pure function call (:func:`execute_case`) whatever runs it, so serial, local-parallel
+and Dask sweeps give the same numbers bit for bit. Local workers are forked from a fresh server process (the
+``forkserver`` start method: no threads inherited from the parent), ignore Ctrl-C (the parent handles it and
+stops them) and run Numba's parallel loops on one thread each (the cores are shared out between workers, and a
+case's result does not depend on the thread count).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import contextlib
+import multiprocessing
+import os
+import signal
+import socket
+import threading
+import time
+import traceback
+import warnings
+from typing import Any
+
+from ..validation import ParameterError
+
+__all__ = ["connect_scheduler", "execute_case", "local_pool", "stop_executor", "worker_count"]
+
+_LOCK = threading.Lock()
+"""One case at a time per process: Numba's default threading layer must not be entered from two threads."""
+
+
+def _encode(value: float) -> float | str:
+    """A metric for JSON: finite floats as they are, NaN and ±inf as the strings 'nan', 'inf', '-inf'."""
+    if value != value:
+        return "nan"
+    if value in (float("inf"), float("-inf")):
+        return "inf" if value > 0 else "-inf"
+    return value
+
+
+def decode_metric(value: Any) -> float:
+    """The inverse of the JSON encoding of a metric (None, from older files, is NaN)."""
+    if value is None:
+        return float("nan")
+    return float(value)
+
+
+def execute_case(experiment: str, params: dict[str, float], options: dict[str, Any]) -> dict[str, Any]:
+    """Run one sweep case: ``experiment``'s measure on robot ``params`` with parsed ``options``.
+
+    Never raises for a failing case: returns a record with ``status`` ``complete`` (``metrics``) or ``failed``
+    (``error``: the traceback), the warnings raised, wall time ``elapsed`` [s], host and process id.
+    """
+    from ..experiments import get
+    from ..params import RobotParams
+
+    started = time.time()
+    t0 = time.perf_counter()
+    record: dict[str, Any] = {"host": socket.gethostname(), "pid": os.getpid(), "started": started}
+    seen: list[str] = []
+    with _LOCK, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            exp = get(experiment)
+            if exp.measure is None:
+                raise ParameterError(f"experiment {experiment} cannot be swept (it has no measure)")
+            metrics = exp.measure(RobotParams(**params), dict(options))
+            values = {}
+            for name, value in metrics.items():
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise TypeError(f"metric {name} = {value!r} is not a number")
+                values[str(name)] = _encode(float(value))
+            record.update(status="complete", metrics=values, error=None)
+        except Exception:
+            record.update(status="failed", metrics={}, error=traceback.format_exc())
+        for w in caught:
+            text = f"{w.category.__name__}: {w.message}"
+            if text not in seen:
+                seen.append(text)
+    record.update(warnings=seen, elapsed=time.perf_counter() - t0)
+    return record
+
+
+def _worker_init() -> None:
+    """Local worker set-up: Ctrl-C is the parent's to handle; Numba's parallel loops on one thread."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    with contextlib.suppress(Exception):
+        import numba
+
+        numba.set_num_threads(1)
+
+
+def worker_count(workers: int | None) -> int:
+    """Local workers to use: ``workers``, or every core this process may run on."""
+    if workers is None:
+        try:
+            return max(len(os.sched_getaffinity(0)), 1)
+        except AttributeError:  # pragma: no cover - not Linux
+            return max(os.cpu_count() or 1, 1)
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise ParameterError(f"--workers {workers!r}; allowed: a whole number >= 1")
+    return workers
+
+
+def local_pool(workers: int) -> cf.ProcessPoolExecutor:
+    """A pool of ``workers`` local processes (forkserver start method, :func:`_worker_init`)."""
+    methods = multiprocessing.get_all_start_methods()
+    ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
+    if "forkserver" in methods:
+        ctx.set_forkserver_preload(["stickslip.experiments"])
+    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+
+
+def stop_executor(executor: cf.Executor, *, kill: bool) -> None:
+    """Shut ``executor`` down; with ``kill`` (Ctrl-C), cancel what has not started and stop local workers now."""
+    procs = list((getattr(executor, "_processes", None) or {}).values())
+    try:
+        executor.shutdown(wait=not kill, cancel_futures=kill)
+    except TypeError:  # an executor without cancel_futures (e.g. Dask's ClientExecutor, which cancels anyway)
+        executor.shutdown(wait=not kill)
+    if kill:
+        for proc in procs:
+            with contextlib.suppress(Exception):
+                proc.terminate()
+        for proc in procs:
+            with contextlib.suppress(Exception):
+                proc.join(timeout=2.0)
+
+
+def connect_scheduler(address: str, timeout: float = 10.0) -> Any:
+    """A ``dask.distributed.Client`` connected to the scheduler at ``address``, or :class:`ParameterError`.
+
+    Needs the ``dask`` extra (``pip install 'stickslip[dask]'``); an unreachable scheduler is refused within
+    ``timeout`` [s], before any work.
+    """
+    try:
+        from distributed import Client
+    except ImportError:
+        raise ParameterError(
+            f"--scheduler {address}: Dask is not installed; allowed: install the extra, pip install "
+            "'stickslip[dask]', or leave --scheduler out to use the local cores"
+        ) from None
+    host, sep, port = address.removeprefix("tcp://").rpartition(":")
+    if address.startswith("tcp://") and sep and port.isdigit():  # refused at once rather than after the timeout
+        try:
+            socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
+        except OSError as err:
+            raise ParameterError(
+                f"--scheduler {address}: cannot reach a Dask scheduler there ({err.strerror or err}); allowed: "
+                "the address of a running scheduler, e.g. tcp://127.0.0.1:8786"
+            ) from None
+    try:
+        return Client(address, timeout=f"{timeout}s", set_as_default=False)
+    except (OSError, TimeoutError, ValueError) as err:
+        reason = str(err).strip().splitlines()[0] if str(err).strip() else type(err).__name__
+        raise ParameterError(
+            f"--scheduler {address}: cannot reach a Dask scheduler there within {timeout:g} s ({reason[:160]}); "
+            "allowed: the address of a running scheduler, e.g. tcp://127.0.0.1:8786"
+        ) from None
+
+
+def as_executor(executor: Any) -> tuple[cf.Executor, int]:
+    """A ``concurrent.futures.Executor`` for ``executor`` (an Executor, or a Dask Client), and how many cases
+    to keep in flight."""
+    if isinstance(executor, cf.Executor):
+        width = getattr(executor, "_max_workers", None) or (os.cpu_count() or 1)
+        return executor, 2 * int(width)
+    if hasattr(executor, "get_executor") and hasattr(executor, "scheduler_info"):  # a dask.distributed.Client
+        try:
+            threads = sum(w.get("nthreads", 1) for w in executor.scheduler_info()["workers"].values())
+        except Exception:  # the count only sizes the window
+            threads = 1
+        return executor.get_executor(pure=False), 2 * max(int(threads), 1)
+    raise ParameterError(
+        f"executor = {executor!r}; allowed: None (local processes), a concurrent.futures.Executor or a "
+        "dask.distributed.Client"
+    )

@@ -1,0 +1,298 @@
+"""Sweeps: grid and population specs, the checks before any work, equal results on every executor, files
+written whole, resume, failing cases and dead workers (issue 8)."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stickslip import RobotParams
+from stickslip.experiments import REGISTRY, Option, get, register
+from stickslip.experiments.drive import drive_rates
+from stickslip.runs.grid import parse_axis, parse_distribution, parse_seeds
+from stickslip.runs.sweep import CASES, DATASET, load_sweep, plan_sweep, sweep
+from stickslip.validation import ParameterError
+
+DRIVE = {"t_end": 0.3, "t_steady": 0.1}
+
+
+# -- specs ------------------------------------------------------------------------------------------------------
+
+
+def test_axis_specs() -> None:
+    assert parse_axis("mu", "0.1:0.5:5") == pytest.approx([0.1, 0.2, 0.3, 0.4, 0.5])
+    assert parse_axis("k", "1e3:1e5:3:log") == pytest.approx([1e3, 1e4, 1e5])
+    assert parse_axis("k", "1e3,1e4") == [1e3, 1e4]
+    assert parse_axis("allocation", "phase,mixer") == ["phase", "mixer"]
+    assert parse_axis("mu", "0.3") == [0.3]
+    assert parse_axis("mu", [0.2, 0.3]) == [0.2, 0.3]
+
+
+@pytest.mark.parametrize(
+    ("spec", "words"),
+    [("", "empty"), ("0.1:0.5", "start:stop:count"), ("0.1:0.5:0", "count = 0"), ("0.1:0.5:x", "count"),
+     ("0.3:0.3:4", "start = stop"), ("0:1:3:log", "log range"), ("a:1:3", "not a number"), ("1,,2", "empty item"),
+     ("1,1", "twice"), ("0.1:0.5:3:lin", "start:stop:count:log"), ("nan:1:3", "not finite")],
+)  # fmt: skip
+def test_bad_axis_specs(spec: str, words: str) -> None:
+    with pytest.raises(ParameterError, match=words):
+        parse_axis("mu", spec)
+
+
+def test_distributions_and_seeds() -> None:
+    assert parse_distribution("mu", "uniform:0.15:0.45").b == 0.45
+    for spec, words in [("uniform:0.45:0.15", "not below"), ("normal:1:0", "sd"), ("beta:1:2", "DIST"),
+                        ("loguniform:0:1", "low > 0"), ("uniform:1", "DIST")]:  # fmt: skip
+        with pytest.raises(ParameterError, match=words):
+            parse_distribution("mu", spec)
+    assert parse_seeds(3) == [0, 1, 2]
+    assert parse_seeds("4,7") == [4, 7]
+    for bad in (0, "x", "1,1", [-1], "1,a"):
+        with pytest.raises(ParameterError, match="seed"):
+            parse_seeds(bad)
+
+
+def test_population_is_reproducible_and_inside_bounds() -> None:
+    a = plan_sweep("drive", sample={"mu": "uniform:0.15:0.45"}, n=20, sample_seed=3, options=DRIVE)
+    b = plan_sweep("drive", sample={"mu": "uniform:0.15:0.45"}, n=20, sample_seed=3, options=DRIVE)
+    c = plan_sweep("drive", sample={"mu": "uniform:0.15:0.45"}, n=20, sample_seed=4, options=DRIVE)
+    mus = [case.params.mu for case in a.cases]
+    assert mus == [case.params.mu for case in b.cases] != [case.params.mu for case in c.cases]
+    assert min(mus) >= 0.15 and max(mus) <= 0.45 and len(set(mus)) == 20
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "words"),
+    [
+        ({"grid": {"mass": "1:2:2"}}, "neither a RobotParams field nor an option"),
+        ({"grid": {"seed": "1,2"}}, "--seeds"),
+        ({"seeds": 3}, "no seed"),
+        ({"grid": {"mu": "0.1,0.2"}, "n": 4}, "without --sample"),
+        ({"sample": {"mu": "uniform:0.1:0.2"}}, "--n"),
+        ({"grid": {"mu": "-0.1,0.2"}}, r"sweep case mu=-0\.1.*RobotParams\.mu"),
+        ({"grid": {"ve": "2,5"}}, r"--grid ve: option ve = 5"),
+        ({"grid": {"t_end": "0.3"}, "options": {"t_end": 0.5}}, "give it once"),
+        ({"grid": {"mu": "0.2"}, "sample": {"mu": "uniform:0.1:0.2"}, "n": 2}, "give it once"),
+        ({"grid": {"k": "1e9"}}, "unstable|stability"),
+    ],
+)
+def test_bad_sweeps_are_refused_before_work(kwargs: dict, words: str) -> None:
+    kwargs.setdefault("options", DRIVE)
+    with pytest.raises(ParameterError, match=words):
+        plan_sweep("drive", **kwargs)
+
+
+def test_experiments_that_cannot_be_swept_or_fix_the_parameter() -> None:
+    with pytest.raises(ParameterError, match="cannot be swept.*allowed: .*translate"):
+        plan_sweep("leg-stiffness", grid={"mu": "0.2,0.3"})
+    with pytest.raises(ParameterError, match="rotate-low-friction runs on a mu = 0.1 surface"):
+        plan_sweep("rotate-low-friction", grid={"mu": "0.2,0.3"})
+
+
+# -- results ----------------------------------------------------------------------------------------------------
+
+
+def test_serial_sweep_is_the_direct_measure() -> None:
+    res = sweep("drive", grid={"mu": "0.2,0.36", "M": [0.0072, 0.009]}, options=DRIVE, workers=1,
+                show_progress=False)  # fmt: skip
+    ds = res.dataset
+    assert ds.speed.dims == ("mu", "M") and ds.speed.shape == (2, 2)
+    opts = get("drive").parse_options(DRIVE)
+    direct = drive_rates(RobotParams(mu=0.2, M=0.009), opts)
+    assert float(ds.speed.sel(mu=0.2, M=0.009)) == direct["speed"]  # bit for bit
+    assert float(ds.speed.sel(mu=0.36, M=0.0072)) > 2e-3  # Table 1 at 3 V moves forward (plant.md T6: 3.42)
+    table = res.to_pandas()
+    assert len(table) == 4 and {"mu", "M", "speed", "yaw_rate", "status"} <= set(table.columns)
+    assert set(ds.status.values.ravel()) == {"complete"}
+
+
+def _same(a, b) -> None:  # type: ignore[no-untyped-def]
+    metrics = [v for v in a.data_vars if v not in ("elapsed", "case_id", "status", "error")]
+    assert metrics == [v for v in b.data_vars if v not in ("elapsed", "case_id", "status", "error")]
+    for v in metrics:
+        np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)  # NaN == NaN, else bit equal
+
+
+def test_closed_loop_sweep_is_bit_identical_serial_and_on_two_processes() -> None:
+    # tau_m does not change the allocator's phase map (the map normalises the lag): one map for every case
+    kw = {"grid": {"tau_m": "0,0.01"}, "seeds": 2, "options": {"t_end": 0.3, "tune_evals": 1}}
+    serial = sweep("translate", workers=1, show_progress=False, **kw).dataset
+    pooled = sweep("translate", workers=2, show_progress=False, **kw).dataset
+    assert serial["neural.translation.iae"].dims == ("tau_m", "seed")
+    assert np.all(np.isfinite(serial["neural.translation.iae"].values))
+    _same(serial, pooled)
+    # the seed matters: different initial weights give different neural runs
+    iae = serial["neural.translation.iae"].values
+    assert not np.array_equal(iae[:, 0], iae[:, 1])
+
+
+def test_dask_local_cluster_gives_the_same_numbers() -> None:
+    distributed = pytest.importorskip("distributed")
+    kw = {"grid": {"mu": "0.2,0.3,0.4"}, "options": DRIVE}
+    serial = sweep("drive", workers=1, show_progress=False, **kw).dataset
+    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:  # fmt: skip
+        on_dask = sweep("drive", executor=client, show_progress=False, **kw).dataset
+    _same(serial, on_dask)
+
+
+def test_unreachable_scheduler_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    from stickslip.cli import main
+
+    rc = main(["sweep", "drive", "--grid", "mu=0.2,0.3", "--opt", "t_end=0.5", "--scheduler", "tcp://127.0.0.1:9",
+               "--out", str(tmp_path / "o")])  # fmt: skip
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and "--scheduler tcp://127.0.0.1:9" in err[0]
+    assert not (tmp_path / "o" / CASES).exists()
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [(["--grid", "mass=1,2"], "--grid mass"), (["--grid", "mu=0.1:0.5"], "start:stop:count"),
+     (["--sample", "mu=uniform:0.4:0.2", "--n", "4"], "not below"), (["--grid", "mu=0.1", "--grid", "mu=0.2"],
+     "given twice"), (["--grid", "mu=0.2", "--seeds", "2"], "no seed")],
+)  # fmt: skip
+def test_cli_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture, args: list[str], words: str) -> None:
+    from stickslip.cli import main
+
+    rc = main(["sweep", "drive", *args, "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert rc == 2 and len(err) == 1 and words in err[0], err
+
+
+# -- files, resume, faults --------------------------------------------------------------------------------------
+
+
+def test_files_whole_and_resume_computes_only_the_missing(tmp_path: Path) -> None:
+    out = tmp_path / "sw"
+    kw = {"grid": {"mu": "0.2:0.5:4"}, "options": DRIVE, "workers": 1, "show_progress": False}
+    first = sweep("drive", out=out, **kw)
+    assert first.computed == 4 and (out / DATASET).is_file() and (out / "sweep_speed.png").is_file()
+    manifest = json.loads((out / "run.json").read_text())
+    assert manifest["status"] == "complete" and len(manifest["files"]) == 6
+    for path in (out / CASES).glob("*.json"):
+        rec = json.loads(path.read_text())
+        assert rec["status"] == "complete" and rec["params"]["mu"] == rec["values"]["mu"] and rec["host"]
+    with pytest.raises(ParameterError, match="--resume"):
+        sweep("drive", out=out, **kw)
+    # lose two cases (as an interrupt would have): resume computes those two only, with the same numbers
+    for path in sorted((out / CASES).glob("*.json"))[:2]:
+        path.unlink()
+    again = sweep("drive", out=out, resume=True, **kw)
+    assert again.computed == 2
+    _same(first.dataset, load_sweep(out))
+    with pytest.raises(ParameterError, match="different sweep"):
+        sweep("drive", out=out, resume=True, **{**kw, "grid": {"mu": "0.2:0.5:5"}})
+
+
+@pytest.fixture
+def flaky() -> object:
+    """An experiment whose measure fails at ve = 1 and kills its process at ve = -1 (in-process use only)."""
+
+    def measure(params: RobotParams, options: dict) -> dict[str, float]:
+        if options["ve"] == 1.0:
+            raise RuntimeError("boom at ve = 1")
+        return {"ve_squared": options["ve"] ** 2}
+
+    register("flaky-test", "test only", measure=measure, ve=Option(0.0, "a number", low=-3.0, high=3.0))(
+        lambda ctx: []
+    )
+    yield
+    REGISTRY.pop("flaky-test")
+
+
+def test_a_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path: Path, flaky: object) -> None:
+    for executor in (None, cf.ThreadPoolExecutor(2)):
+        out = tmp_path / f"o{executor is None}"
+        res = sweep("flaky-test", grid={"ve": "0,1,2"}, executor=executor, workers=1 if executor is None else None,
+                    out=out, show_progress=False)  # fmt: skip
+        ds = res.dataset
+        assert list(ds.status.values) == ["complete", "failed", "complete"]
+        assert np.isnan(ds.ve_squared.values[1]) and ds.ve_squared.values[2] == 4.0
+        assert "boom at ve = 1" in str(ds.error.values[1])
+        failed = [json.loads(p.read_text()) for p in (out / CASES).glob("*.json")]
+        assert sum(r["status"] == "failed" for r in failed) == 1
+        assert any("RuntimeError: boom" in (r["error"] or "") for r in failed)
+        if executor is not None:
+            executor.shutdown()
+
+
+def _grandchildren(pid: int) -> list[int]:
+    """Processes whose parent's parent is ``pid`` (the local pool's workers under the fork server)."""
+    parents = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                status = (entry / "status").read_text()
+            except OSError:
+                continue
+            ppid = int(next(ln.split()[1] for ln in status.splitlines() if ln.startswith("PPid:")))
+            parents[int(entry.name)] = ppid
+    children = {p for p, pp in parents.items() if pp == pid}
+    return [p for p, pp in parents.items() if pp in children]
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the workers")
+def test_a_killed_worker_loses_no_case(tmp_path: Path) -> None:
+    """SIGKILL one local worker mid-sweep (as the system's OOM killer would): the pool is restarted, the cases
+    that were running run again, and every case completes with the numbers of a serial run."""
+    kw = {"grid": {"mu": "0.2:0.45:6"}, "options": {"t_end": 8.0, "t_steady": 0.1}, "show_progress": False}
+    killed: list[int] = []
+
+    def killer() -> None:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not killed:
+            done = len(list((tmp_path / "o" / CASES).glob("*.json"))) if (tmp_path / "o" / CASES).is_dir() else 0
+            workers = _grandchildren(os.getpid())
+            if done >= 1 and workers:
+                os.kill(workers[0], signal.SIGKILL)
+                killed.append(workers[0])
+            time.sleep(0.02)
+
+    thread = threading.Thread(target=killer, daemon=True)
+    thread.start()
+    res = sweep("drive", workers=2, out=tmp_path / "o", **kw)
+    thread.join()
+    assert killed, "no worker was found to kill"
+    assert set(res.dataset.status.values) == {"complete"}, res.dataset.error.values
+    _same(res.dataset, sweep("drive", workers=1, **kw).dataset)
+
+
+def test_ctrl_c_keeps_finished_cases_and_resume_finishes(tmp_path: Path) -> None:
+    """A real SIGINT to ``stickslip sweep``: exit 130 within a second or two, every case file whole, no
+    dataset; ``--resume`` computes only the missing cases and gives the uninterrupted numbers."""
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "stickslip.cli", "sweep", "drive", "--grid", "mu=0.2:0.45:12", "--opt",
+           "t_end=8", "--opt", "t_steady=0.1", "--workers", "2", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list((out / CASES).glob("*.json")) if (out / CASES).is_dir()
+                                               else []) < 2:  # fmt: skip
+        time.sleep(0.02)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    latency = time.monotonic() - sent
+    assert proc.returncode == 130, err
+    assert "--resume" in err and latency < 5.0
+    kept = list((out / CASES).glob("*.json"))
+    assert 2 <= len(kept) < 12 and not (out / DATASET).exists()
+    for path in kept:
+        assert json.loads(path.read_text())["status"] == "complete"
+    assert json.loads((out / "run.json").read_text())["status"] == "failed"
+    resumed = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=300)
+    assert resumed.returncode == 0, resumed.stderr
+    assert f"{12 - len(kept)} of 12 cases to run" in resumed.stderr
+    fresh = sweep("drive", grid={"mu": "0.2:0.45:12"}, options={"t_end": 8.0, "t_steady": 0.1}, workers=1,
+                  show_progress=False)  # fmt: skip
+    _same(fresh.dataset, load_sweep(out))
