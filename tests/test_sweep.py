@@ -93,9 +93,9 @@ def test_bad_sweeps_are_refused_before_work(kwargs: dict, words: str) -> None:
 
 
 def test_experiments_that_cannot_be_swept_or_fix_the_parameter() -> None:
-    with pytest.raises(ParameterError, match="cannot be swept.*allowed: .*translate"):
+    with pytest.raises(ParameterError, match=r"cannot be swept.*allowed: .*translate"):
         plan_sweep("leg-stiffness", grid={"mu": "0.2,0.3"})
-    with pytest.raises(ParameterError, match="rotate-low-friction runs on a mu = 0.1 surface"):
+    with pytest.raises(ParameterError, match=r"rotate-low-friction runs on a mu = 0\.1 surface"):
         plan_sweep("rotate-low-friction", grid={"mu": "0.2,0.3"})
 
 
@@ -140,8 +140,9 @@ def test_dask_local_cluster_gives_the_same_numbers() -> None:
     distributed = pytest.importorskip("distributed")
     kw = {"grid": {"mu": "0.2,0.3,0.4"}, "options": DRIVE}
     serial = sweep("drive", workers=1, show_progress=False, **kw).dataset
-    with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:  # fmt: skip
+    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                                       dashboard_address=None)  # fmt: skip
+    with cluster, distributed.Client(cluster) as client:
         on_dask = sweep("drive", executor=client, show_progress=False, **kw).dataset
     _same(serial, on_dask)
 
