@@ -66,7 +66,8 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
 
 def test_unknown_experiment_lists_valid_names(tmp_path, capsys):
     assert main(["run", "frictoin", "--out", str(tmp_path)]) == 2
-    assert "valid names: leg-stiffness, friction, motion-map" in capsys.readouterr().err
+    names = "leg-stiffness, friction, mass, actuator-location, base-length, eccentric-mass, eccentric-radius"
+    assert f"valid names: {names}, motion-map" in capsys.readouterr().err
 
 
 def test_one_failing_experiment_does_not_lose_the_others(tmp_path, monkeypatch, capsys):

@@ -13,6 +13,7 @@ import pytest
 from stickslip import ParameterError, RobotParams, simulate, simulation
 from stickslip.budget import memory_limit
 from stickslip.experiments import REGISTRY
+from stickslip.experiments.sweeps import STUDIES
 from stickslip.plausibility import PlausibilityWarning
 from stickslip.runs import atomic, store
 
@@ -230,7 +231,7 @@ def test_a_set_of_a_swept_or_fixed_parameter_is_refused(name, field, value, why)
 def test_phase_mismatch_is_refused_where_unused_and_accepted_where_used():
     for name, exp in REGISTRY.items():
         opts = exp.parse_options({}, quick=True)
-        if name in ("leg-stiffness", "friction", "motion-map"):
+        if name in ("leg-stiffness", "friction", "motion-map", *STUDIES):
             exp.check(RobotParams(), opts, quick=True, phase_mismatch=0.5)
         else:
             with pytest.raises(ParameterError, match=f"--phase-mismatch 0.5: experiment {name} does not use it"):

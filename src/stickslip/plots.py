@@ -26,6 +26,7 @@ __all__ = [
     "phase_map_friction",
     "save",
     "signal_label",
+    "sweep_phase_map_best",
     "sweep_speeds",
     "sweep_trajectories",
 ]
@@ -40,14 +41,26 @@ def save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
     return save_figure(fig, path, dpi=dpi)
 
 
-def _value_label(name: str, value: float) -> str:
-    sym, unit, _ = _SWEPT_LABEL.get(name, (name, "", False))
+def _swept(ds: xr.Dataset) -> tuple[str, str, str, bool]:
+    """The swept coordinate of a sweep Dataset: (name, symbol, unit, log axis), from the coordinate's attributes
+    (``symbol``, ``units``, ``scale``) or, for files written before they existed, the table above."""
+    name = ds.attrs["swept"]
+    attrs = ds[name].attrs
+    if "symbol" in attrs:
+        unit = attrs.get("units", "")
+        return name, attrs["symbol"], "" if unit == "1" else unit, attrs.get("scale") == "log"
+    sym, unit, logx = _SWEPT_LABEL.get(name, (name, "", False))
+    return name, sym, unit, logx
+
+
+def _value_label(ds: xr.Dataset, value: float) -> str:
+    _, sym, unit, _ = _swept(ds)
     return f"{sym} = {value:g}" + (f" {unit}" if unit else "")
 
 
 def sweep_trajectories(ds: xr.Dataset, drive: str) -> Figure:
     """X, Y and φ against time, one line per swept value, at operating point ``drive`` (Figs 5–7 / 8–10)."""
-    name = ds.attrs["swept"]
+    name, sym, _, _ = _swept(ds)
     sel = ds.sel(drive=drive)
     fig = Figure(figsize=(7.5, 8.0), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
@@ -55,23 +68,20 @@ def sweep_trajectories(ds: xr.Dataset, drive: str) -> Figure:
     colors = [f"C{i}" for i in range(sel[name].size)]
     for ax, (var, scale, label) in zip(axes, panels, strict=True):
         for color, value in zip(colors, sel[name].values, strict=True):
-            ax.plot(
-                ds.t, sel[var].sel({name: value}) * scale, color=color, lw=1.0, label=_value_label(name, value)
-            )
+            ax.plot(ds.t, sel[var].sel({name: value}) * scale, color=color, lw=1.0, label=_value_label(ds, value))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
     axes[-1].set_xlabel("t [s]")
     axes[0].legend(loc="best", fontsize="small", ncol=2)
     mismatch = ds.attrs.get("phase_mismatch", 0.0)
     note = f", motor phase mismatch {mismatch:g} rad" if mismatch else ""
-    fig.suptitle(f"Translation at {drive}: sweep of {_SWEPT_LABEL.get(name, (name,))[0]}{note}")
+    fig.suptitle(f"Translation at {drive}: sweep of {sym}{note}")
     return fig
 
 
 def sweep_speeds(ds: xr.Dataset) -> Figure:
     """Steady forward speed against the swept value, one panel per operating point."""
-    name = ds.attrs["swept"]
-    sym, unit, logx = _SWEPT_LABEL.get(name, (name, "", False))
+    name, sym, unit, logx = _swept(ds)
     drives = [str(d) for d in ds.drive.values]
     fig = Figure(figsize=(4.0 * len(drives), 3.5), layout="constrained")
     axes = np.atleast_1d(fig.subplots(1, len(drives)))
@@ -85,6 +95,53 @@ def sweep_speeds(ds: xr.Dataset) -> Figure:
         ax.set_title(drive)
         ax.grid(True, alpha=0.3)
     fig.suptitle(f"Steady translation speed against {sym}")
+    return fig
+
+
+def sweep_phase_map_best(ds: xr.Dataset) -> Figure:
+    """The phase map's best rates against the swept value (a study with ``best_*`` variables).
+
+    Top: best forward and backward speed [mm/s] (with the steady 3 V translation speed at relation 0 for
+    comparison, if the Dataset has it) and best |yaw rate| [rad/s]; bottom: the relation ψ [rad] where each
+    occurs, marked by spin.
+    """
+    name, sym, unit, logx = _swept(ds)
+    x = ds[name].values
+    fig = Figure(figsize=(10.0, 6.0), layout="constrained")
+    axes = fig.subplots(2, 2, sharex=True)
+    ax = axes[0, 0]
+    ax.plot(x, ds.best_forward * 1e3, "o-", color="C0", label="best forward (max)")
+    ax.plot(x, ds.best_backward * 1e3, "s-", color="C1", label="best backward (min)")
+    if "speed" in ds and "3 V" in list(ds.drive.values):
+        ax.plot(x, ds.speed.sel(drive="3 V") * 1e3, "^--", color="C2", label="translation ±3 V, ψ = 0")
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set_ylabel("forward speed [mm/s]")
+    ax.legend(fontsize="small")
+    axes[0, 1].plot(x, np.abs(ds.best_yaw), "o-", color="C3")
+    axes[0, 1].set_ylabel("best |yaw rate| [rad/s]")
+    markers = {"++": "o", "--": "v", "+-": "s", "-+": "D"}
+    for ax, keys in ((axes[1, 0], ("best_forward", "best_backward")), (axes[1, 1], ("best_yaw",))):
+        for c, key in enumerate(keys):
+            color = "C3" if key == "best_yaw" else f"C{c}"
+            ax.plot(x, ds[f"{key}_relation"], "-", color=color, lw=0.8)
+            for spin, marker in markers.items():
+                mask = ds[f"{key}_spin"].values.astype(str) == spin
+                if mask.any():
+                    ax.plot(x[mask], ds[f"{key}_relation"].values[mask], marker, color=color, ls="none",
+                            label=f"{key.removeprefix('best_')}, spin {spin}")  # fmt: skip
+        ax.set_ylabel("relation ψ where it occurs [rad]")
+        ax.set_ylim(0.0, 2.0 * np.pi)
+        ax.legend(fontsize="x-small")
+    for ax in axes.ravel():
+        if logx:
+            ax.set_xscale("log")
+        ax.grid(True, alpha=0.3)
+    for ax in axes[1]:
+        ax.set_xlabel(f"{sym} [{unit}]" if unit else sym)
+    n_rel = ds.attrs.get("map_relations")
+    grid = f", {n_rel} relations" if n_rel else ""
+    volts = ", ".join(f"{v:g}" for v in ds.voltage.values) if "voltage" in ds.coords else ""
+    fig.suptitle(f"Phase map's best rates against {sym} (4 spins, |V| = {volts} V{grid})")
     return fig
 
 
