@@ -12,8 +12,8 @@ experiment             swept           values                                   
 ``mass``               M               5 … 12 g                                                   §5
 ``actuator-location``  d1              0 … 12.5 mm                                                §5
 ``base-length``        l               30 … 80 mm                                                 §5
-``eccentric-mass``     m_e = m_d       0.5 … 1.5 × Table 1 (0.45 … 1.35 g)                        §3-1, §5
-``eccentric-radius``   r_e = r_d       0.5 … 1.5 × Table 1 (0.53 … 1.59 mm)                       §3-1, §5
+``eccentric-mass``     m_e = m_d       0.5 … 1.5 × Table 1 (0.45 … 1.35 g)                        (new)
+``eccentric-radius``   r_e = r_d       0.5 … 1.5 × Table 1 (0.53 … 1.59 mm)                       (new)
 =====================  ==============  =========================================================  ===========
 
 Each study drives the robot in translation (V_e = −V_d) at two operating points, the paper's 455.6 rad/s (set
@@ -31,7 +31,11 @@ Every study varies one parameter with the others at Table 1 (or ``--set``). In p
 not scaled with M or l (it is a field of its own, ``--set I=…``), and M is the total mass, so a heavier
 eccentric does not make the robot heavier. The value ranges (why each, in :data:`STUDIES`) stay where the model
 holds: the robot keeps ground contact at 3 V (the motors' vertical force 2 m r ω² stays below M g) and the
-motors sit inside the triangle of legs (d1 < l/3).
+motors sit within the triangle of legs (d1 ≤ l/3). Every value is checked against the stability limit before
+any work (``Experiment.check`` through ``variants``): the fastest leg mode at Table 1 is the yaw mode
+√(k l²/I), so a longer base lowers the limit (``base-length --set k=1e7`` is refused at l = 80 mm) while a
+lighter robot does not, within the mass study (the translation mode √(3k/M) is faster only below M = 3I/l² =
+1.7 g).
 """
 
 from __future__ import annotations
@@ -159,11 +163,11 @@ STUDIES: dict[str, Study] = {
               "from 30 mm = 3 d1, where the motors reach the triangle's sides, to 2 x Table 1's 40 mm; I is kept "
               "at Table 1"),
         Study("eccentric-mass", "m_ecc", ("m_e", "m_d"), _scaled("m_e"), _scaled("m_e")[::3], "kg",
-              "eccentric mass of each motor, m_e = m_d", "m_e = m_d", False, "§3-1, §5",
+              "eccentric mass of each motor, m_e = m_d", "m_e = m_d", False, "(new)",
               "0.5 ... 1.5 x Table 1's 0.9 g: at 1.5 x the motors' vertical force at 3 V is 97 % of the weight "
               "M g, beyond it the robot would leave the ground"),
         Study("eccentric-radius", "r_ecc", ("r_e", "r_d"), _scaled("r_e"), _scaled("r_e")[::3], "m",
-              "eccentricity of each motor, r_e = r_d", "r_e = r_d", False, "§3-1, §5",
+              "eccentricity of each motor, r_e = r_d", "r_e = r_d", False, "(new)",
               "0.5 ... 1.5 x Table 1's 1.061 mm, the same factors as eccentric-mass (only m r enters the model, "
               "F = m r omega^2)"),
     )
