@@ -184,11 +184,17 @@ def test_files_whole_and_resume_computes_only_the_missing(tmp_path: Path) -> Non
     for path in (out / CASES).glob("*.json"):
         rec = json.loads(path.read_text())
         assert rec["status"] == "complete" and rec["params"]["mu"] == rec["values"]["mu"] and rec["host"]
+    from stickslip.report import summary_markdown
+
+    table = summary_markdown(out).splitlines()
+    assert table[2].startswith("| mu | speed | yaw_rate | failed |") and len(table) == 4 + 4
     with pytest.raises(ParameterError, match="--resume"):
         sweep("drive", out=out, **kw)
     # lose two cases (as an interrupt would have): resume computes those two only, with the same numbers
     for path in sorted((out / CASES).glob("*.json"))[:2]:
         path.unlink()
+    with pytest.raises(ParameterError, match="not complete"):  # the manifest no longer matches its files
+        summary_markdown(out)
     again = sweep("drive", out=out, resume=True, **kw)
     assert again.computed == 2
     _same(first.dataset, load_sweep(out))

@@ -6,7 +6,7 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["LOOP_UNITS", "summary_markdown"]
+__all__ = ["LOOP_UNITS", "summary_markdown", "sweep_markdown"]
 
 LOOP_UNITS = {"translation": ("mm s", 1e3, "mm", 1e3), "rotation": ("rad s", 1.0, "rad", 1.0)}
 """Per loop: (IAE unit, IAE scale from SI, error unit, error scale from SI) used in printed summaries."""
@@ -106,6 +106,8 @@ def summary_markdown(folder: str | Path) -> str:
     folder = Path(folder)
     if not any(folder.iterdir()):
         raise ParameterError(f"summary: {folder} is empty; allowed: a folder written by 'stickslip run'")
+    if (folder / "cases").is_dir() or (folder / "sweep.nc").is_file():
+        return sweep_markdown(folder)
     candidates = _scenario_folders(folder)
     if not candidates:
         raise ParameterError(
@@ -156,3 +158,50 @@ def summary_markdown(folder: str | Path) -> str:
         rows.append("")
         rows.append(f"Incomplete, not in the table (rerun with --resume): {'; '.join(incomplete)}.")
     return "\n".join(rows)
+
+
+def sweep_markdown(folder: str | Path, metrics: list[str] | None = None) -> str:
+    """A sweep folder's results as a Markdown table: one row per grid point (and population member), the
+    figure's metrics (default: both controllers' main-loop IAE, or the drive's steady rates) as the mean over
+    seeds with min … max, and the failed cases.
+
+    Raises:
+        ParameterError: the sweep is not complete (no ``sweep.nc``; ``--resume`` completes it).
+    """
+    import numpy as np
+
+    from .runs.store import folder_state
+    from .runs.sweep import _default_metrics, load_sweep
+    from .validation import ParameterError
+
+    folder = Path(folder)
+    st = folder_state(folder)
+    if st.state != "complete":
+        raise ParameterError(f"summary: {folder} holds a sweep that is not complete ({st.reason or st.state}); "
+                             "'stickslip sweep ... --resume' completes it")  # fmt: skip
+    ds = load_sweep(folder)
+    names = metrics or _default_metrics(str(ds.attrs["experiment"]), ds) or [
+        v for v in ds.data_vars if v not in ("status", "error", "case_id", "elapsed")][:3]  # fmt: skip
+    point_dims = [d for d in ds.status.dims if d != "seed"]
+    header = [*point_dims, *names, "failed"]
+    rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    seeds = ds.sizes.get("seed", 1)
+    for index in np.ndindex(*[ds.sizes[d] for d in point_dims]):
+        sel = ds.isel(dict(zip(point_dims, index, strict=True)))
+        cells = [f"{sel[d].values.item():.4g}" if np.issubdtype(sel[d].dtype, np.number) else str(sel[d].values)
+                 for d in point_dims]  # fmt: skip
+        for name in names:
+            v = np.asarray(sel[name].values, dtype=float).ravel()
+            ok = v[np.isfinite(v)]
+            if not ok.size:
+                cells.append("–")
+            elif seeds > 1:
+                cells.append(f"{ok.mean():.4g} ({ok.min():.4g} … {ok.max():.4g})")
+            else:
+                cells.append(f"{ok.mean():.4g}")
+        cells.append(str(int(np.sum(np.asarray(sel.status.values).ravel() != "complete"))))
+        rows.append("| " + " | ".join(cells) + " |")
+    note = f"{ds.attrs['experiment']}: {int(ds.attrs['n_cases'])} cases, {int(ds.attrs['n_failed'])} failed"
+    if seeds > 1:
+        note += f"; mean over {seeds} seeds (min … max)"
+    return "\n".join([note + "; SI units", "", *rows])
