@@ -11,9 +11,24 @@ import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
-__all__ = ["sweep_figure", "sweep_figures"]
+__all__ = ["sweep_figure", "sweep_figures", "unit_of"]
 
 _AXIS_LABEL = {"mu": "μ", "k": "k [N/m]", "m": "m [kg]", "d1": "d1 [m]", "l": "l [m]", "tau_m": "τ_m [s]"}
+
+
+def unit_of(metric: str) -> str:
+    """The SI unit of a sweep metric from its name (``neural.translation.iae`` -> ``m s``), or ''."""
+    parts = metric.split(".")
+    last = parts[-1]
+    loop = parts[-2] if len(parts) > 1 else ""
+    length = "rad" if loop == "rotation" else "m"
+    table = {
+        "iae": f"{length} s", "ise": f"{length}² s", "steady_state_error": length, "arrival_time": "s",
+        "settling_time": "s", "stall_time": "s", "cross_track_rms": "m", "cross_track_max": "m",
+        "final_distance": "m", "speed": "m/s", "Xdot": "m/s", "Ydot": "m/s", "yaw_rate": "rad/s", "X": "m",
+        "Y": "m", "phi": "rad", "hand_iae": "SI (m s or rad s)",
+    }  # fmt: skip
+    return table.get(last, "")
 
 
 def _is_log(values: np.ndarray) -> bool:
@@ -67,7 +82,8 @@ def _lines(ds: xr.Dataset, metrics: list[str], axis: str, reduce: list[str], tit
     if np.issubdtype(np.asarray(x).dtype, np.number) and _is_log(x):
         ax.set_xscale("log")
     ax.set_xlabel(_AXIS_LABEL.get(axis, axis))
-    ax.set_ylabel("metric (SI units)")
+    units = {unit_of(m) for m in metrics}
+    ax.set_ylabel(f"[{units.pop()}]" if len(units) == 1 and "" not in units else "metric (SI units)")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
     fig.suptitle(title + (" — band: min to max" if reduce else ""), fontsize="medium")
@@ -86,7 +102,8 @@ def _heatmaps(ds: xr.Dataset, metrics: list[str], names: list[str], reduce: list
         return (float(finite.min()), float(finite.max())) if finite.size else (0.0, 1.0)
 
     xs, ys = ds[names[0]].values, ds[names[1]].values
-    label = "mean over seeds" if "seed" in reduce else ""
+    unit = unit_of(metrics[0]) if shared else ""
+    label = ("mean over seeds" if "seed" in reduce else "") + (f" [{unit}]" if unit else "")
     for k, (ax, name, values) in enumerate(zip(axes, metrics, means, strict=True)):
         vmin, vmax = limits(means if shared else [values])
         mesh = ax.imshow(values, origin="lower", aspect="auto", vmin=vmin, vmax=vmax, cmap="viridis",
@@ -99,7 +116,8 @@ def _heatmaps(ds: xr.Dataset, metrics: list[str], names: list[str], reduce: list
             ax.text(i, j, f"{v:.3g}" if np.isfinite(v) else "×", ha="center", va="center", fontsize=6,
                     color="w" if not np.isfinite(v) or v < (vmin + vmax) / 2 else "k")  # fmt: skip
         if not shared or k == len(metrics) - 1:
-            fig.colorbar(mesh, ax=list(axes) if shared else ax, shrink=0.9, label=label)
+            own = f" [{unit_of(name)}]" if not shared and unit_of(name) else ""
+            fig.colorbar(mesh, ax=list(axes) if shared else ax, shrink=0.9, label=label + own)
     axes[0].set_ylabel(_AXIS_LABEL.get(names[1], names[1]))
     fig.suptitle(title + " (× : failed case)", fontsize="medium")
     return fig
