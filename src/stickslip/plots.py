@@ -26,6 +26,7 @@ __all__ = [
     "phase_map_friction",
     "save",
     "signal_label",
+    "siso_suite_plant",
     "sweep_phase_map_best",
     "sweep_speeds",
     "sweep_trajectories",
@@ -389,4 +390,37 @@ def jacobian_check(ds: xr.Dataset) -> Figure:
     axes[0].legend(fontsize="small")
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"{ds.attrs['scenario']}: one-step Jacobians along the neural run", fontsize="medium")
+    return fig
+
+
+def siso_suite_plant(ds: xr.Dataset, plant: str, seed: int = 0) -> Figure:
+    """One plant of the SISO suite: reference and the three controllers' outputs, their errors, the learning
+    network's gains, and its identifier's J_m beside the plant's true ∂y(k+1)/∂u(k) (seed ``seed``)."""
+    p = ds.sel(plant=plant, seed=seed)
+    k = ds.k.values
+    fig = Figure(figsize=(10.0, 10.0), layout="constrained")
+    axes = fig.subplots(6, 1, sharex=True)
+    axes[0].plot(k, p.y_d, color="k", lw=1.6, label="reference y_d")
+    styles = {"frozen": ("C7", "-"), "learning": ("C0", "-"), "tuned": ("C3", "--")}
+    for c in ds.controller.values:
+        color, ls = styles.get(str(c), ("C2", "-"))
+        y = p.y.sel(controller=c)
+        axes[0].plot(k, y, color=color, ls=ls, lw=0.9, label=str(c))
+        axes[1].plot(k, p.y_d - y, color=color, ls=ls, lw=0.9, label=str(c))
+    axes[0].set_ylabel("y")
+    axes[0].legend(fontsize="x-small", ncol=4, loc="upper right")
+    axes[1].set_ylabel("e = y_d − y")
+    for ax, gain, label in zip(axes[2:5], ("kp", "ki", "kd"), ("Kp", "Ki [1/s]", "Kd [s]"), strict=True):
+        ax.plot(k, p[gain].sel(controller="learning"), color="C0", lw=0.9, label="learning")
+        ax.plot(k, p[gain].sel(controller="frozen"), color="C7", lw=0.9, label="frozen")
+        ax.set_ylabel(label)
+    axes[2].legend(fontsize="x-small", loc="upper right")
+    axes[5].plot(k, p.J_true, color="k", lw=1.2, label="plant's true ∂y(k+1)/∂u(k)")
+    axes[5].plot(k, p.J_m, color="C0", lw=0.8, label="identifier J_m (learning run)")
+    axes[5].set_ylabel("∂y/∂u")
+    axes[5].legend(fontsize="x-small", loc="upper right")
+    axes[-1].set_xlabel("sample k")
+    for ax in axes:
+        ax.grid(True, alpha=0.3)
+    fig.suptitle(f"SISO suite, {plant} (seed {seed}, η = {ds.attrs['eta']:g})", fontsize="medium")
     return fig
