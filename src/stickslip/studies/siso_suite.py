@@ -151,9 +151,9 @@ def siso_suite(
     for i, name in enumerate(plants):
         if progress is not None:
             progress(name)
-        cfg0 = dataclasses.replace(pid_config, eta=eta, seed=pid_config.seed)
+        cfg0 = dataclasses.replace(pid_config, eta=eta)
 
-        def cost(g: tuple[float, float, float], name: str = name) -> float:
+        def cost(g: tuple[float, float, float], name: str = name, cfg0: NeuralPIDConfig = cfg0) -> float:
             res = run_siso(make_plant(name, n), ref, _fixed(g, cfg0))
             return _rmse(res.e)
 
@@ -241,7 +241,9 @@ def suite_table(ds: xr.Dataset) -> dict[str, Any]:
         out[str(p)] = row
     return {
         "settings": {k: ds.attrs[k] for k in ("reference", "eta", "samples", "seeds", "tune_evals", "tuned")},
-        "targets": {"late_reduction_vs_frozen": f">= {TARGET_REDUCTION:g}",
-                    "late_ratio_to_tuned": f"<= {1 + TARGET_WITHIN_TUNED:g}"},  # fmt: skip
+        "targets": {
+            "late_reduction_vs_frozen": f">= {TARGET_REDUCTION:g}",
+            "late_ratio_to_tuned": f"<= {1 + TARGET_WITHIN_TUNED:g}",
+        },
         "plants": out,
     }
