@@ -7,9 +7,9 @@ with :func:`stickslip.run_siso`, three controllers:
   zero input, before any learning); what the learning starts from;
 - ``learning``: the :class:`NeuralPID` with its :class:`NeuralIdentifier` (eqs 5–16), learning online;
 - ``tuned``: a fixed PID tuned offline by :func:`stickslip.tuning.tune_gains` (Nelder–Mead on log gains, from
-  the seed-0 network's initial gains) on the whole run's RMSE, on the same plant and reference. It knows the
-  plant and the reference: an oracle baseline, not what a user of an unknown plant has. Its gains are not
-  bounded by the network's K_max.
+  the README design's seed-0 initial gains, whatever the network's K_max) on the whole run's RMSE, on the
+  same plant and reference. It knows the plant and the reference: an oracle baseline, not what a user of an
+  unknown plant has. Its gains are not bounded by the network's K_max.
 
 One controller design for all plants, the README's (``NeuralPIDConfig`` of :data:`PID_CONFIG`, identifier
 :data:`ID_CONFIG`): the spec asks for a plant-agnostic controller, so it is not re-designed per plant.
@@ -104,6 +104,7 @@ def siso_suite(
     seeds: int = 5,
     eta: float = PID_CONFIG.eta,
     tune_evals: int = 80,
+    tune_start: tuple[float, float, float] | None = None,
     pid_config: NeuralPIDConfig = PID_CONFIG,
     id_config: NeuralIdentifierConfig = ID_CONFIG,
     progress: Callable[[str], None] | None = None,
@@ -115,6 +116,8 @@ def siso_suite(
         n: samples per run (≥ 300); seeds: number of network seeds (≥ 1).
         eta: the learning network's learning rate η (dimensionless; the README's 0.01).
         tune_evals: closed-loop runs the offline tuning may use per plant.
+        tune_start: the tuning's start gains (Kp [1], Ki [1/s], Kd [s]); None: the initial gains of the README
+            design :data:`PID_CONFIG` (seed 0), so that the oracle does not change with the network's K_max.
         pid_config, id_config: the neural PID and identifier (η of the PID replaced by ``eta``).
         progress: called with a short message per plant.
 
@@ -130,6 +133,9 @@ def siso_suite(
     seeds = check_int("seeds", seeds, low=1, high=100)
     eta = check_real("eta", eta, low=0.0, high=10.0)
     tune_evals = check_int("tune_evals", tune_evals, low=1, high=10_000)
+    start = _initial_gains(PID_CONFIG) if tune_start is None else tuple(float(g) for g in tune_start)
+    for g in start:
+        check_real("tune_start gain", g, low=0.0, low_open=True)
     ref = reference(n)
     shape = (len(plants), len(CONTROLLERS), seeds, n)
     sig = {name: np.full(shape, np.nan) for name in _SIGNALS}
@@ -157,7 +163,7 @@ def siso_suite(
             res = run_siso(make_plant(name, n), ref, _fixed(g, cfg0))
             return _rmse(res.e)
 
-        tr = tune_gains(cost, _initial_gains(cfg0), max_evals=tune_evals)
+        tr = tune_gains(cost, start, max_evals=tune_evals)  # type: ignore[arg-type]
         tuned_gains[i] = tr.gains
         tuned = _run(run_siso, make_plant(name, n), ref, _fixed(tr.gains, cfg0))
         for s in range(seeds):
