@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from .actuator import motor_speed
 from .params import RobotParams
-from .plant import N_AUX, N_STATE, lag_factor, motor_targets, motors_follow, pack_params, step
+from .plant import N_AUX, N_STATE, initial_state, lag_factor, motor_targets, motors_follow, pack_params, step
 
 __all__ = ["SPINS", "batch_rates", "map_steps", "measuring_windows", "motion_map", "phase_map", "relation"]
 
@@ -92,8 +92,9 @@ def batch_rates(params: RobotParams, omegas: NDArray[np.float64], phases: NDArra
     n_cases = omegas.shape[0]
     n_settle = int(round(t_settle / dt))
     n_measure = np.round(np.asarray(windows, dtype=np.float64) / dt).astype(np.int64)
-    states = np.zeros((n_cases, N_STATE))
-    states[:, 6], states[:, 7], states[:, 14] = phases[:, 0], phases[:, 1], 1.0
+    states = np.empty((n_cases, N_STATE))
+    for i in range(n_cases):
+        states[i] = initial_state((float(phases[i, 0]), float(phases[i, 1])))
     acc = np.zeros((n_cases, 4))
     total = n_settle + int(n_measure.max(initial=0))
     span = max(1000, chunk_steps // max(n_cases, 1))

@@ -20,7 +20,21 @@ index  name      unit    meaning
 15     sin_phi   –       sin φ, derived: kept equal to sin(s[2])
 16     omega_e   rad/s   speed of motor e (follows its commanded speed with the lag tau_m)
 17     omega_d   rad/s   speed of motor d
+18     cos_e     –       cos θ_e, derived (like 19–21): advanced by a rotation recurrence, see below
+19     sin_e     –       sin θ_e
+20     cos_d     –       cos θ_d
+21     sin_d     –       sin θ_d
+22     n_sync    –       steps since 14–15 and 18–21 were last recomputed from the angles (0 … RESYNC_STEPS − 1)
 =====  ========  ======  ==============================================================
+
+Trigonometry by rotation: the angles θ_e, θ_d, φ (entries 6, 7, 2) are integrated as always, and their cosines
+and sines (14–15, 18–21) are carried along: each step rotates them by the angle's actual increment δ (the
+difference of the stored angles, so they follow the stored angle, rounding included), with cos δ and sin δ from
+their Taylor series (|δ| ≤ :data:`MAX_ROTATION`; the truncation is below 1e-17). Every :data:`RESYNC_STEPS`
+steps, and on any step with a larger increment, they are recomputed exactly from the angles, so rounding cannot
+accumulate: between two recomputations they stay within ~1e-14 of cos/sin of the stored angles. This replaces
+six calls of sin/cos a step by a few multiplications. :func:`step_exact` is the same step with sin/cos called
+every step (the reference the tests compare against).
 
 Inputs: commanded motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.actuator`). The motors
 that are not ideal (``RobotParams.tau_m``, ``mismatch``, ``motor_gain``) act in :func:`drive`: the target speed
@@ -34,7 +48,7 @@ semi-implicit Euler (§4): velocities from forces, then positions and motor angl
 the friction update.
 
 The step is written once, :func:`step`; the batch loops below call it, and ``step.py_func`` is the same
-equations run by the Python interpreter (used by the benchmark).
+algorithm run by the Python interpreter (used by the benchmark, with its helpers' ``py_func``).
 """
 
 from __future__ import annotations
@@ -57,17 +71,30 @@ __all__ = [
     "drive",
     "initial_state",
     "integrate",
+    "MAX_ROTATION",
+    "RESYNC_STEPS",
     "lag_factor",
     "motor_targets",
     "motors_follow",
     "pack_params",
     "step",
+    "step_exact",
+    "sync_trig",
 ]
 
-N_STATE = 18
+N_STATE = 23
 """Length of the state vector (see the module datasheet)."""
 N_STATE_MIN = 14
-"""Entries a user-given state needs: the rest (cos φ, sin φ, motor speeds) is derived or starts at 0."""
+"""Entries a user-given state needs: the rest (cos/sin, motor speeds) is derived or starts at 0."""
+N_STATE_ACCEPTED = (14, 16, 18, N_STATE)
+"""Lengths of a user-given state (:func:`complete_state`): 16 and 18 are the layouts of earlier versions."""
+RESYNC_STEPS = 1000
+"""Steps between exact recomputations of the cached cos/sin (entries 14–15, 18–21) from the angles."""
+MAX_ROTATION = 0.01
+"""Largest angle increment per step [rad] that the cos/sin recurrence takes (its Taylor truncation is below
+1e-17 there); a step with a larger one recomputes them exactly. At dt = 1e-5 s that is |ω| ≤ 1000 rad/s."""
+_SYNC_TOL = 1e-9
+"""A full state whose cached cos/sin differ from the angles' by more than this is recomputed (an edited state)."""
 N_AUX = 5
 """Length of the auxiliary output of :func:`step`: N_a, N_b, N_c [N], body-frame friction F_fx, F_fy [N]."""
 
@@ -115,44 +142,70 @@ def pack_params(params: RobotParams) -> NDArray[np.float64]:
     )
 
 
+def sync_trig(s: NDArray[np.float64]) -> None:
+    """Recompute the derived cos/sin of φ, θ_e, θ_d (entries 14–15, 18–21) from the angles, in place, and restart
+    the recurrence's step count (entry 22)."""
+    s[14] = math.cos(s[2])
+    s[15] = math.sin(s[2])
+    s[18] = math.cos(s[6])
+    s[19] = math.sin(s[6])
+    s[20] = math.cos(s[7])
+    s[21] = math.sin(s[7])
+    s[22] = 0.0
+
+
 def initial_state(phases: tuple[float, float] = (0.0, 0.0)) -> NDArray[np.float64]:
     """Zero state (at rest, legs relaxed) with motor angles θ_e, θ_d = ``phases`` [rad]."""
     s = np.zeros(N_STATE)
     s[6], s[7] = phases
-    s[14] = 1.0
+    sync_trig(s)
     return s
 
 
-def complete_state(state: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Copy of a state vector (14 entries, 16, or all 18) with the derived cos φ, sin φ recomputed.
+def _trig_in_sync(a: NDArray[np.float64]) -> bool:
+    n = a[22]
+    if not (0.0 <= n < RESYNC_STEPS and n == math.floor(n)):
+        return False
+    exact = np.array([math.cos(a[2]), math.sin(a[2]), math.cos(a[6]), math.sin(a[6]), math.cos(a[7]), math.sin(a[7])])
+    return bool(np.all(np.abs(a[[14, 15, 18, 19, 20, 21]] - exact) <= _SYNC_TOL))
 
-    Motor speeds (entries 16–17) are kept when given, else start at 0 (motors at rest).
+
+def complete_state(state: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Copy of a state vector of one of the :data:`N_STATE_ACCEPTED` lengths, with the derived entries filled in.
+
+    Motor speeds (entries 16–17) are kept when given, else start at 0 (motors at rest). A full state (a result's
+    ``final_state``) keeps its cached cos/sin and step count, so that a continued run is bit for bit the run
+    that was not interrupted, unless they disagree with its angles (an edited state); shorter ones, and those,
+    have them recomputed from the angles (:func:`sync_trig`).
     """
     a = np.asarray(state, dtype=np.float64)
     s = np.zeros(N_STATE)
     s[:14] = a[:14]
-    s[14] = math.cos(s[2])
-    s[15] = math.sin(s[2])
-    if a.size >= N_STATE:
+    if a.size >= 18:
         s[16:18] = a[16:18]
+    if a.size == N_STATE and _trig_in_sync(a):
+        s[14:16] = a[14:16]
+        s[18:] = a[18:]
+    else:
+        sync_trig(s)
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def lag_factor(p, dt):  # type: ignore[no-untyped-def]
     """Per-step factor 1 − e^(−Δt/τ_m) of the motors' first-order lag (1 for ideal motors, τ_m = 0)."""
     tau = p[_TAU]
     return 1.0 if tau <= 0.0 else 1.0 - math.exp(-dt / tau)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def motor_targets(p, cmd_e, cmd_d):  # type: ignore[no-untyped-def]
     """Target speeds [rad/s] of the motors for commanded speeds ``cmd_e``, ``cmd_d`` [rad/s]:
     motor_gain · (1, 1 + ε) · cmd."""
     return p[_GAIN] * cmd_e, p[_GAIN] * (1.0 + p[_MIS]) * cmd_d
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def motors_follow(s, t_e, t_d, lag):  # type: ignore[no-untyped-def]
     """One step of the motors' lag toward ``t_e``, ``t_d`` [rad/s] (ideal motors, ``lag`` = 1: set at once)."""
     if lag >= 1.0:
@@ -180,7 +233,7 @@ def drive(s, p, t_e, t_d, lag, n_steps, dt, aux):  # type: ignore[no-untyped-def
             step(s, p, s[16], s[17], dt, aux)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def normal_forces(p, fze, fzd, ffx, ffy, aux):  # type: ignore[no-untyped-def]
     """Quasi-static normal forces (plant.md §1.4) into ``aux[0:3]``, clipped at zero (no adhesion).
 
@@ -199,18 +252,32 @@ def normal_forces(p, fze, fzd, ffx, ffy, aux):  # type: ignore[no-untyped-def]
     aux[4] = ffy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _rotate(c, sn, d):  # type: ignore[no-untyped-def]
+    """(cos, sin) of θ + ``d`` [rad] from ``c`` = cos θ, ``sn`` = sin θ, for |d| ≤ :data:`MAX_ROTATION`.
+
+    cos d = 1 − h and sin d from their Taylor series (h to d⁶, sin d to d⁵: truncation < 1e-17 at |d| = 0.01);
+    the update is written as small corrections to c and sn so that the rounding is that of one addition.
+    """
+    d2 = d * d
+    h = d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)))
+    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
+    return c - (c * h + sn * sd), sn - (sn * h - c * sd)
+
+
+@njit(cache=True, inline="always")
 def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     """Advance state ``s`` in place by one step ``dt`` [s] at motor speeds ``w_e``, ``w_d`` [rad/s].
 
     ``p`` is :func:`pack_params`'s vector; ``aux`` (length :data:`N_AUX`) receives the normal forces used for
-    this step's friction update and the body-frame friction totals. No allocation.
+    this step's friction update and the body-frame friction totals. No allocation. The cos/sin of the angles
+    come from the state (see the module datasheet); :func:`step_exact` computes them with sin/cos instead.
     """
     # Actuator forces in the body frame (plant.md §1.2).
     fe = p[_MRE] * w_e * w_e
     fd = p[_MRD] * w_d * w_d
-    sin_e = math.sin(s[6])
-    sin_d = math.sin(s[7])
+    sin_e = s[19]
+    sin_d = s[21]
     fx_act = -fe * sin_e + fd * sin_d
     tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
 
@@ -237,19 +304,49 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     s[5] += (tau_f + tau_act) * p[_INV_I] * dt
     s[0] += s[3] * dt
     s[1] += s[4] * dt
-    s[2] += s[5] * dt
-    s[6] += w_e * dt
-    s[7] += w_d * dt
+    phi0 = s[2]
+    th_e = s[6]
+    th_d = s[7]
+    s[2] = phi0 + s[5] * dt
+    s[6] = th_e + w_e * dt
+    s[7] = th_d + w_d * dt
+
+    # cos/sin at the new angles: rotated by the stored angles' increments, or recomputed (module datasheet).
+    d_phi = s[2] - phi0
+    d_e = s[6] - th_e
+    d_d = s[7] - th_d
+    n_sync = s[22] + 1.0
+    if n_sync < RESYNC_STEPS and max(abs(d_phi), abs(d_e), abs(d_d)) <= MAX_ROTATION:
+        c, sn = _rotate(c, sn, d_phi)
+        cos_e, s[19] = _rotate(s[18], sin_e, d_e)
+        cos_d, s[21] = _rotate(s[20], sin_d, d_d)
+        s[22] = n_sync
+    else:
+        c = math.cos(s[2])
+        sn = math.sin(s[2])
+        cos_e = math.cos(s[6])
+        s[19] = math.sin(s[6])
+        cos_d = math.cos(s[7])
+        s[21] = math.sin(s[7])
+        s[22] = 0.0
+    s[18] = cos_e
+    s[20] = cos_d
+    s[14] = c
+    s[15] = sn
 
     # Friction update (plant.md §1.5) at the new time: N (§1.4) from the motors' vertical forces at the new
     # angles and the friction totals of the step just taken (the "previous step's friction"). Evaluating the
     # vertical forces at the new angles keeps the scheme consistent: the speed at 3 V then changes by < 0.01 %
     # from dt = 2e-5 to 2.5e-6 s (plant.md T12), against 1.3 % with the old angles.
-    normal_forces(p, fe * math.cos(s[6]), fd * math.cos(s[7]), ffx, ffy, aux)
-    c = math.cos(s[2])
-    sn = math.sin(s[2])
-    s[14] = c
-    s[15] = sn
+    normal_forces(p, fe * cos_e, fd * cos_d, ffx, ffy, aux)
+    _friction(s, p, c, sn, dt, aux)
+
+
+@njit(cache=True, inline="always")
+def _friction(s, p, c, sn, dt, aux):  # type: ignore[no-untyped-def]
+    """Friction update of plant.md §1.5 on the leg deflections (state 8–13), with N_i = ``aux[i]`` [N] and
+    cos φ, sin φ = ``c``, ``sn`` at the new yaw."""
+    k = p[_K]
     mu = p[_MU]
     for i in range(3):
         rho_x = c * p[_LEGX + i] - sn * p[_LEGY + i]
@@ -266,7 +363,51 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
         s[9 + 2 * i] = sy
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def step_exact(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
+    """:func:`step` with every cos/sin computed by sin/cos from the angles (the step before the recurrence):
+    the reference that :func:`step` is tested against. Leaves the state's cached cos/sin exact."""
+    fe = p[_MRE] * w_e * w_e
+    fd = p[_MRD] * w_d * w_d
+    sin_e = math.sin(s[6])
+    sin_d = math.sin(s[7])
+    fx_act = -fe * sin_e + fd * sin_d
+    tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
+    c = math.cos(s[2])
+    sn = math.sin(s[2])
+    k = p[_K]
+    ffx = 0.0
+    ffy = 0.0
+    tau_f = 0.0
+    for i in range(3):
+        fwx = -k * s[8 + 2 * i]
+        fwy = -k * s[9 + 2 * i]
+        fbx = c * fwx + sn * fwy
+        fby = -sn * fwx + c * fwy
+        ffx += fbx
+        ffy += fby
+        tau_f += p[_LEGX + i] * fby - p[_LEGY + i] * fbx
+    fbx_total = fx_act + ffx
+    s[3] += (fbx_total * c - ffy * sn) * p[_INV_M] * dt
+    s[4] += (fbx_total * sn + ffy * c) * p[_INV_M] * dt
+    s[5] += (tau_f + tau_act) * p[_INV_I] * dt
+    s[0] += s[3] * dt
+    s[1] += s[4] * dt
+    s[2] += s[5] * dt
+    s[6] += w_e * dt
+    s[7] += w_d * dt
+    normal_forces(p, fe * math.cos(s[6]), fd * math.cos(s[7]), ffx, ffy, aux)
+    s[14] = math.cos(s[2])
+    s[15] = math.sin(s[2])
+    s[18] = math.cos(s[6])
+    s[19] = math.sin(s[6])
+    s[20] = math.cos(s[7])
+    s[21] = math.sin(s[7])
+    s[22] = 0.0
+    _friction(s, p, s[14], s[15], dt, aux)
+
+
+@njit(cache=True, inline="always")
 def body_x(s):  # type: ignore[no-untyped-def]
     """x = X cos φ + Y sin φ (eq 21) [m] of state ``s``: the one place eq 21 is computed."""
     return s[0] * s[14] + s[1] * s[15]
@@ -321,8 +462,8 @@ def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  
     # Initial normal forces include the motors' vertical forces at t = 0.
     w_e = s[16]
     w_d = s[17]
-    fze = p[_MRE] * w_e * w_e * math.cos(s[6])
-    fzd = p[_MRD] * w_d * w_d * math.cos(s[7])
+    fze = p[_MRE] * w_e * w_e * s[18]
+    fzd = p[_MRD] * w_d * w_d * s[20]
     normal_forces(p, fze, fzd, 0.0, 0.0, aux)
     _record(s, aux, 0, out)
     row = 1

@@ -264,10 +264,11 @@ def simulate(
         )
     else:
         s = np.array(state, dtype=np.float64)
-        if s.shape not in ((14,), (16,), (plant.N_STATE,)) or not np.all(np.isfinite(s)):
+        lengths = plant.N_STATE_ACCEPTED
+        if s.shape not in [(n,) for n in lengths] or not np.all(np.isfinite(s)):
             raise ParameterError(
-                f"state must be 14, 16 or {plant.N_STATE} finite numbers (a result's final_state); "
-                f"got shape {s.shape}"
+                f"state must be {', '.join(map(str, lengths[:-1]))} or {lengths[-1]} finite numbers (a result's "
+                f"final_state, or the shorter layouts of earlier versions); got shape {s.shape}"
             )
         s = plant.complete_state(s)
 
