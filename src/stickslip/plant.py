@@ -72,6 +72,7 @@ __all__ = [
     "initial_state",
     "integrate",
     "MAX_ROTATION",
+    "MAX_ROTATION_PHI",
     "RESYNC_STEPS",
     "lag_factor",
     "motor_targets",
@@ -93,6 +94,9 @@ RESYNC_STEPS = 1000
 MAX_ROTATION = 0.01
 """Largest angle increment per step [rad] that the cos/sin recurrence takes (its Taylor truncation is below
 1e-17 there); a step with a larger one recomputes them exactly. At dt = 1e-5 s that is |ω| ≤ 1000 rad/s."""
+MAX_ROTATION_PHI = 1e-3
+"""The same for yaw [rad], whose shorter series (:func:`_rotate_small`) holds to 1e-17 up to here: |φ̇| ≤ 100
+rad/s at dt = 1e-5 s."""
 _SYNC_TOL = 1e-9
 """A full state whose cached cos/sin differ from the angles' by more than this is recomputed (an edited state)."""
 N_AUX = 5
@@ -142,7 +146,8 @@ def pack_params(params: RobotParams) -> NDArray[np.float64]:
     )
 
 
-def sync_trig(s: NDArray[np.float64]) -> None:
+@njit(cache=True)
+def sync_trig(s):  # type: ignore[no-untyped-def]
     """Recompute the derived cos/sin of φ, θ_e, θ_d (entries 14–15, 18–21) from the angles, in place, and restart
     the recurrence's step count (entry 22)."""
     s[14] = math.cos(s[2])
@@ -266,12 +271,23 @@ def _rotate(c, sn, d):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, inline="always")
+def _rotate_small(c, sn, d):  # type: ignore[no-untyped-def]
+    """:func:`_rotate` for |d| ≤ :data:`MAX_ROTATION_PHI` [rad], with two terms fewer (h to d⁴, sin d to d³:
+    truncation < 1e-17): yaw's rotation is on the step's longest dependency chain, so it is kept short."""
+    d2 = d * d
+    h = d2 * (0.5 - d2 * (1.0 / 24.0))
+    sd = d * (1.0 - d2 * (1.0 / 6.0))
+    return c - (c * h + sn * sd), sn - (sn * h - c * sd)
+
+
+@njit(cache=True, inline="always")
 def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     """Advance state ``s`` in place by one step ``dt`` [s] at motor speeds ``w_e``, ``w_d`` [rad/s].
 
     ``p`` is :func:`pack_params`'s vector; ``aux`` (length :data:`N_AUX`) receives the normal forces used for
     this step's friction update and the body-frame friction totals. No allocation. The cos/sin of the angles
-    come from the state (see the module datasheet); :func:`step_exact` computes them with sin/cos instead.
+    come from the state and are advanced by the rotation recurrence (module datasheet); :func:`step_exact`
+    computes them with sin/cos.
     """
     # Actuator forces in the body frame (plant.md §1.2).
     fe = p[_MRE] * w_e * w_e
@@ -281,27 +297,30 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     fx_act = -fe * sin_e + fd * sin_d
     tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
 
-    # Leg forces f_i = -k s_i (world), rotated into the body frame.
+    # Leg forces f_i = -k s_i (world frame, plant.md §1.5). Eqs 17-18 rotate the body-frame friction back into
+    # the world, so they take the world sum -k Σ s_i as it is; eq 19's moment Σ (x_i f_iy - y_i f_ix) of the
+    # body-frame forces is the world one Σ ρ_i × f_i with ρ_i = R(φ)(x_i, y_i). The body-frame totals F_fx, F_fy
+    # are for the normal forces (§1.4). (Same equations as rotating each leg's force into the body frame and
+    # back, with fewer operations on the step-to-step dependency chain.)
     c = s[14]
     sn = s[15]
     k = p[_K]
-    ffx = 0.0
-    ffy = 0.0
-    tau_f = 0.0
+    fwx = -k * (s[8] + s[10] + s[12])
+    fwy = -k * (s[9] + s[11] + s[13])
+    ffx = c * fwx + sn * fwy
+    ffy = -sn * fwx + c * fwy
+    moment = 0.0
     for i in range(3):
-        fwx = -k * s[8 + 2 * i]
-        fwy = -k * s[9 + 2 * i]
-        fbx = c * fwx + sn * fwy
-        fby = -sn * fwx + c * fwy
-        ffx += fbx
-        ffy += fby
-        tau_f += p[_LEGX + i] * fby - p[_LEGY + i] * fbx
+        rho_x = c * p[_LEGX + i] - sn * p[_LEGY + i]
+        rho_y = sn * p[_LEGX + i] + c * p[_LEGY + i]
+        moment += rho_y * s[8 + 2 * i] - rho_x * s[9 + 2 * i]
+    tau_f = k * moment
 
     # Eqs 17-19, then semi-implicit Euler: velocities first, positions from the new velocities.
-    fbx_total = fx_act + ffx
-    s[3] += (fbx_total * c - ffy * sn) * p[_INV_M] * dt
-    s[4] += (fbx_total * sn + ffy * c) * p[_INV_M] * dt
-    s[5] += (tau_f + tau_act) * p[_INV_I] * dt
+    m_dt = p[_INV_M] * dt
+    s[3] += (fx_act * c + fwx) * m_dt
+    s[4] += (fx_act * sn + fwy) * m_dt
+    s[5] += (tau_f + tau_act) * (p[_INV_I] * dt)
     s[0] += s[3] * dt
     s[1] += s[4] * dt
     phi0 = s[2]
@@ -316,37 +335,31 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     d_e = s[6] - th_e
     d_d = s[7] - th_d
     n_sync = s[22] + 1.0
-    if n_sync < RESYNC_STEPS and max(abs(d_phi), abs(d_e), abs(d_d)) <= MAX_ROTATION:
-        c, sn = _rotate(c, sn, d_phi)
-        cos_e, s[19] = _rotate(s[18], sin_e, d_e)
-        cos_d, s[21] = _rotate(s[20], sin_d, d_d)
-        s[22] = n_sync
+    if n_sync < RESYNC_STEPS and abs(d_phi) <= MAX_ROTATION_PHI and max(abs(d_e), abs(d_d)) <= MAX_ROTATION:
+        c, sn = _rotate_small(c, sn, d_phi)
+        cos_e, sin_e = _rotate(s[18], sin_e, d_e)
+        cos_d, sin_d = _rotate(s[20], sin_d, d_d)
     else:
         c = math.cos(s[2])
         sn = math.sin(s[2])
         cos_e = math.cos(s[6])
-        s[19] = math.sin(s[6])
+        sin_e = math.sin(s[6])
         cos_d = math.cos(s[7])
-        s[21] = math.sin(s[7])
-        s[22] = 0.0
-    s[18] = cos_e
-    s[20] = cos_d
+        sin_d = math.sin(s[7])
+        n_sync = 0.0
     s[14] = c
     s[15] = sn
+    s[18] = cos_e
+    s[19] = sin_e
+    s[20] = cos_d
+    s[21] = sin_d
+    s[22] = n_sync
 
     # Friction update (plant.md §1.5) at the new time: N (§1.4) from the motors' vertical forces at the new
     # angles and the friction totals of the step just taken (the "previous step's friction"). Evaluating the
     # vertical forces at the new angles keeps the scheme consistent: the speed at 3 V then changes by < 0.01 %
     # from dt = 2e-5 to 2.5e-6 s (plant.md T12), against 1.3 % with the old angles.
     normal_forces(p, fe * cos_e, fd * cos_d, ffx, ffy, aux)
-    _friction(s, p, c, sn, dt, aux)
-
-
-@njit(cache=True, inline="always")
-def _friction(s, p, c, sn, dt, aux):  # type: ignore[no-untyped-def]
-    """Friction update of plant.md §1.5 on the leg deflections (state 8–13), with N_i = ``aux[i]`` [N] and
-    cos φ, sin φ = ``c``, ``sn`` at the new yaw."""
-    k = p[_K]
     mu = p[_MU]
     for i in range(3):
         rho_x = c * p[_LEGX + i] - sn * p[_LEGY + i]
@@ -356,55 +369,21 @@ def _friction(s, p, c, sn, dt, aux):  # type: ignore[no-untyped-def]
         limit = mu * aux[i]
         spring = k * math.sqrt(sx * sx + sy * sy)
         if spring > limit:  # slip: project back onto the friction cone
-            scale = limit / spring
+            scale = np.true_divide(limit, spring)  # (spring > 0 here; a ufunc, so no zero check is compiled)
             sx *= scale
             sy *= scale
         s[8 + 2 * i] = sx
         s[9 + 2 * i] = sy
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def step_exact(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
-    """:func:`step` with every cos/sin computed by sin/cos from the angles (the step before the recurrence):
-    the reference that :func:`step` is tested against. Leaves the state's cached cos/sin exact."""
-    fe = p[_MRE] * w_e * w_e
-    fd = p[_MRD] * w_d * w_d
-    sin_e = math.sin(s[6])
-    sin_d = math.sin(s[7])
-    fx_act = -fe * sin_e + fd * sin_d
-    tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
-    c = math.cos(s[2])
-    sn = math.sin(s[2])
-    k = p[_K]
-    ffx = 0.0
-    ffy = 0.0
-    tau_f = 0.0
-    for i in range(3):
-        fwx = -k * s[8 + 2 * i]
-        fwy = -k * s[9 + 2 * i]
-        fbx = c * fwx + sn * fwy
-        fby = -sn * fwx + c * fwy
-        ffx += fbx
-        ffy += fby
-        tau_f += p[_LEGX + i] * fby - p[_LEGY + i] * fbx
-    fbx_total = fx_act + ffx
-    s[3] += (fbx_total * c - ffy * sn) * p[_INV_M] * dt
-    s[4] += (fbx_total * sn + ffy * c) * p[_INV_M] * dt
-    s[5] += (tau_f + tau_act) * p[_INV_I] * dt
-    s[0] += s[3] * dt
-    s[1] += s[4] * dt
-    s[2] += s[5] * dt
-    s[6] += w_e * dt
-    s[7] += w_d * dt
-    normal_forces(p, fe * math.cos(s[6]), fd * math.cos(s[7]), ffx, ffy, aux)
-    s[14] = math.cos(s[2])
-    s[15] = math.sin(s[2])
-    s[18] = math.cos(s[6])
-    s[19] = math.sin(s[6])
-    s[20] = math.cos(s[7])
-    s[21] = math.sin(s[7])
-    s[22] = 0.0
-    _friction(s, p, s[14], s[15], dt, aux)
+    """:func:`step` with every cos/sin computed by sin/cos from the angles, as the step was before the
+    recurrence: the reference :func:`step` is tested against. It makes the state's cached cos/sin exact and
+    sets the step count so that :func:`step` takes its recomputing branch."""
+    sync_trig(s)
+    s[22] = RESYNC_STEPS - 1.0
+    step(s, p, w_e, w_d, dt, aux)
 
 
 @njit(cache=True, inline="always")
