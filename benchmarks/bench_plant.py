@@ -4,9 +4,11 @@
 
 Measures, in one run on one core (the stepper is single-threaded):
   1. ns per plant step of the compiled stepper (``plant.advance``, 10⁶ steps, best of 5, after warm-up);
-  2. ns per plant step of the same equations run by the Python interpreter (``plant.step.py_func``, with its
-     helper's ``py_func`` too), on plain Python lists (the fastest way to run it interpreted) and on NumPy
-     arrays, and the ratios;
+  2. ns per plant step of the same algorithm run by the Python interpreter (``plant.step.py_func``, with the
+     ``py_func`` of every compiled helper it calls), on plain Python lists (the fastest way to run it
+     interpreted) and on NumPy arrays, and the ratios; also the interpreted step that calls sin/cos every step
+     (``plant.step_exact``, which is faster interpreted: the recurrence's arithmetic costs the interpreter more
+     than two C calls);
   3. wall time of ``simulate`` for 10 s of simulated time (10⁶ steps, recording every 1 ms) after warm-up;
   4. a fresh interpreter importing stickslip and running a short simulation twice in a row: wall time and
      Numba cache hits/misses of the second one (it must load from the cache, not recompile).
@@ -15,7 +17,9 @@ Measures, in one run on one core (the stepper is single-threaded):
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import operator
 import os
 import subprocess
 import sys
@@ -23,6 +27,7 @@ import textwrap
 import time
 
 import numpy as np
+from numba.core.registry import CPUDispatcher
 
 from stickslip import RobotParams, motor_speed, plant, simulate
 
@@ -49,25 +54,49 @@ def compiled_ns_per_step(n_steps: int = 1_000_000) -> float:
     return best_of(run, 5) / n_steps * 1e9
 
 
-def python_ns_per_step(n_steps: int = 20_000, lists: bool = True) -> float:
+@contextlib.contextmanager
+def interpreted(module, names):
+    """Within the block, the compiled functions ``names`` of ``module`` and every compiled function of the module
+    they call are replaced by their ``py_func``, and the module's ``_divide`` by ``/``: the whole step runs in
+    the interpreter, as plain Python would write it."""
+    saved = {}
+    todo = list(names)
+    while todo:
+        name = todo.pop()
+        obj = getattr(module, name, None)
+        if name in saved or not isinstance(obj, CPUDispatcher):
+            continue
+        saved[name] = obj
+        todo.extend(obj.py_func.__code__.co_names)
+    divide = getattr(module, "_divide", None)
+    try:
+        for name, obj in saved.items():
+            setattr(module, name, obj.py_func)
+        if divide is not None:  # the ufunc the compiled step divides with is slow on Python floats: use /
+            module._divide = operator.truediv
+        yield {name: getattr(module, name) for name in names}
+    finally:
+        for name, obj in saved.items():
+            setattr(module, name, obj)
+        if divide is not None:
+            module._divide = divide
+
+
+def python_ns_per_step(n_steps: int = 20_000, lists: bool = True, name: str = "step") -> float:
     p = plant.pack_params(RobotParams())
     w = float(motor_speed(3.0))
     aux = np.zeros(plant.N_AUX)
     s = plant.initial_state()
     if lists:  # plain Python lists index faster than NumPy arrays in the interpreter
         p, aux, s = p.tolist(), aux.tolist(), s.tolist()
-    compiled_helper = plant.normal_forces
-    plant.normal_forces = compiled_helper.py_func  # the interpreted step calls the interpreted helper
-    try:
-        step = plant.step.py_func
+    with interpreted(plant, [name]) as funcs:
+        step = funcs[name]
 
         def run() -> None:
             for _ in range(n_steps):
                 step(s, p, w, -w, 1e-5, aux)
 
         return best_of(run, 3) / n_steps * 1e9
-    finally:
-        plant.normal_forces = compiled_helper
 
 
 def simulate_10s_wall() -> float:
@@ -111,6 +140,7 @@ def main() -> None:
     compiled = compiled_ns_per_step()
     python = python_ns_per_step()
     python_numpy = python_ns_per_step(5_000, lists=False)
+    python_exact = python_ns_per_step(name="step_exact")
     wall10 = simulate_10s_wall()
     fresh = fresh_process()
     results = {
@@ -118,12 +148,18 @@ def main() -> None:
         "python_ns_per_step": python,
         "python_numpy_ns_per_step": python_numpy,
         "speedup": python / compiled,
+        "python_sincos_ns_per_step": python_exact,
+        "speedup_vs_sincos": python_exact / compiled,
         "simulate_10s_wall_s": wall10,
         "fresh_process": fresh,
     }
     print(f"compiled stepper      : {compiled:8.1f} ns/step")
     print(f"plain-Python stepper  : {python:8.1f} ns/step   ({python / compiled:.0f}x slower; Python lists)")
     print(f"same, on NumPy arrays : {python_numpy:8.1f} ns/step   ({python_numpy / compiled:.0f}x slower)")
+    print(
+        f"plain Python, sin/cos every step (step_exact): {python_exact:8.1f} ns/step   "
+        f"({python_exact / compiled:.0f}x slower; Python lists)"
+    )
     print(f"simulate 10 s (1e6 steps, record every 1 ms): {wall10:.3f} s wall")
     for k, v in fresh.items():
         print(

@@ -62,18 +62,18 @@ from numpy.typing import NDArray
 from .params import RobotParams
 
 __all__ = [
+    "MAX_ROTATION",
+    "MAX_ROTATION_PHI",
     "N_AUX",
     "N_RECORD",
     "N_STATE",
+    "RESYNC_STEPS",
     "advance",
     "body_x",
     "complete_state",
     "drive",
     "initial_state",
     "integrate",
-    "MAX_ROTATION",
-    "MAX_ROTATION_PHI",
-    "RESYNC_STEPS",
     "lag_factor",
     "motor_targets",
     "motors_follow",
@@ -111,6 +111,10 @@ _TAU, _GAIN, _MIS = range(20, 23)  # motor lag tau_m [s], motor_gain, mismatch o
 N_PARAMS = 23
 
 _SQRT3 = math.sqrt(3.0)
+_divide = np.true_divide
+"""Division in the step: as a ufunc it compiles without the zero-divisor check and exception path of ``/``,
+which would keep the loops from inlining the step without reference counting (the step's divisors are > 0).
+Plain Python may use ``operator.truediv`` for it (the benchmark does): the same IEEE division."""
 
 
 def pack_params(params: RobotParams) -> NDArray[np.float64]:
@@ -171,7 +175,9 @@ def _trig_in_sync(a: NDArray[np.float64]) -> bool:
     n = a[22]
     if not (0.0 <= n < RESYNC_STEPS and n == math.floor(n)):
         return False
-    exact = np.array([math.cos(a[2]), math.sin(a[2]), math.cos(a[6]), math.sin(a[6]), math.cos(a[7]), math.sin(a[7])])
+    exact = np.array(
+        [math.cos(a[2]), math.sin(a[2]), math.cos(a[6]), math.sin(a[6]), math.cos(a[7]), math.sin(a[7])]
+    )
     return bool(np.all(np.abs(a[[14, 15, 18, 19, 20, 21]] - exact) <= _SYNC_TOL))
 
 
@@ -239,20 +245,29 @@ def drive(s, p, t_e, t_d, lag, n_steps, dt, aux):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True, inline="always")
-def normal_forces(p, fze, fzd, ffx, ffy, aux):  # type: ignore[no-untyped-def]
-    """Quasi-static normal forces (plant.md §1.4) into ``aux[0:3]``, clipped at zero (no adhesion).
+def _normal(mg, nb_coef, diff_coef, d1, h, fze, fzd, ffx, ffy):  # type: ignore[no-untyped-def]
+    """Quasi-static normal forces N_a, N_b, N_c [N] (plant.md §1.4), clipped at zero (no adhesion).
 
-    ``fze``, ``fzd``: upward motor forces [N]; ``ffx``, ``ffy``: body-frame friction totals [N].
+    ``mg`` = M g [N]; ``nb_coef`` = 2h/(√3 l), ``diff_coef`` = 2/l [1/m]; ``d1``, ``h`` [m]; ``fze``, ``fzd``:
+    upward motor forces [N]; ``ffx``, ``ffy``: body-frame friction totals [N]. Scalars only, so that the
+    compiled step inlines it without reference counting.
     """
-    w = p[_M] * p[_G] - fze - fzd
-    nb = w * (1.0 / 3.0) + p[_NB_COEF] * ffx
+    w = mg - fze - fzd
+    nb = w * (1.0 / 3.0) + nb_coef * ffx
     sum_ac = w - nb
-    diff_ac = p[_DIFF_COEF] * (p[_D1] * (fze - fzd) - p[_H] * ffy)
+    diff_ac = diff_coef * (d1 * (fze - fzd) - h * ffy)
     na = 0.5 * (sum_ac + diff_ac)
     nc = 0.5 * (sum_ac - diff_ac)
-    aux[0] = na if na > 0.0 else 0.0
-    aux[1] = nb if nb > 0.0 else 0.0
-    aux[2] = nc if nc > 0.0 else 0.0
+    return (na if na > 0.0 else 0.0), (nb if nb > 0.0 else 0.0), (nc if nc > 0.0 else 0.0)
+
+
+@njit(cache=True, inline="always")
+def normal_forces(p, fze, fzd, ffx, ffy, aux):  # type: ignore[no-untyped-def]
+    """:func:`_normal`'s N_a, N_b, N_c [N] for parameters ``p`` into ``aux[0:3]``, and ``ffx``, ``ffy`` [N]
+    into ``aux[3:5]``."""
+    aux[0], aux[1], aux[2] = _normal(
+        p[_M] * p[_G], p[_NB_COEF], p[_DIFF_COEF], p[_D1], p[_H], fze, fzd, ffx, ffy
+    )
     aux[3] = ffx
     aux[4] = ffy
 
@@ -281,6 +296,24 @@ def _rotate_small(c, sn, d):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True, inline="always")
+def _arm(c, sn, x, y):  # type: ignore[no-untyped-def]
+    """ρ = R(φ)(``x``, ``y``) [m]: a body point's offset from the CM in world axes, for c, sn = cos φ, sin φ."""
+    return c * x - sn * y, sn * x + c * y
+
+
+@njit(cache=True, inline="always")
+def _slide(k, limit, mu_k_n, sx, sy):  # type: ignore[no-untyped-def]
+    """The friction law of plant.md §1.5 on a leg's trial deflection (``sx``, ``sy``) = s* [m]: kept if
+    k|s*| ≤ ``limit`` = μ N [N] (stick), else scaled back onto the friction cone by ``mu_k_n`` = μ N / k [m]
+    over |s*| (slip)."""
+    r = math.sqrt(sx * sx + sy * sy)
+    if k * r > limit:  # slip
+        scale = _divide(mu_k_n, r)  # r > 0 here
+        return sx * scale, sy * scale
+    return sx, sy
+
+
+@njit(cache=True, inline="always")
 def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     """Advance state ``s`` in place by one step ``dt`` [s] at motor speeds ``w_e``, ``w_d`` [rad/s].
 
@@ -288,6 +321,9 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     this step's friction update and the body-frame friction totals. No allocation. The cos/sin of the angles
     come from the state and are advanced by the rotation recurrence (module datasheet); :func:`step_exact`
     computes them with sin/cos.
+
+    The step is latency-bound (each step needs the last one's leg deflections), so the equations are arranged
+    for a short dependency chain; they are those of plant.md §1.2–1.5 and §4, regrouped.
     """
     # Actuator forces in the body frame (plant.md §1.2).
     fe = p[_MRE] * w_e * w_e
@@ -299,43 +335,54 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
 
     # Leg forces f_i = -k s_i (world frame, plant.md §1.5). Eqs 17-18 rotate the body-frame friction back into
     # the world, so they take the world sum -k Σ s_i as it is; eq 19's moment Σ (x_i f_iy - y_i f_ix) of the
-    # body-frame forces is the world one Σ ρ_i × f_i with ρ_i = R(φ)(x_i, y_i). The body-frame totals F_fx, F_fy
-    # are for the normal forces (§1.4). (Same equations as rotating each leg's force into the body frame and
-    # back, with fewer operations on the step-to-step dependency chain.)
+    # body-frame forces is the world one Σ ρ_i × f_i with the arms ρ_i = R(φ)(x_i, y_i). The body-frame totals
+    # F_fx, F_fy are for the normal forces (§1.4).
     c = s[14]
     sn = s[15]
     k = p[_K]
-    fwx = -k * (s[8] + s[10] + s[12])
-    fwy = -k * (s[9] + s[11] + s[13])
+    sax, say, sbx, sby, scx, scy = s[8], s[9], s[10], s[11], s[12], s[13]
+    rax, ray = _arm(c, sn, p[_LEGX], p[_LEGY])
+    rbx, rby = _arm(c, sn, p[_LEGX + 1], p[_LEGY + 1])
+    rcx, rcy = _arm(c, sn, p[_LEGX + 2], p[_LEGY + 2])
+    fwx = -k * (sax + sbx + scx)
+    fwy = -k * (say + sby + scy)
     ffx = c * fwx + sn * fwy
     ffy = -sn * fwx + c * fwy
-    moment = 0.0
-    for i in range(3):
-        rho_x = c * p[_LEGX + i] - sn * p[_LEGY + i]
-        rho_y = sn * p[_LEGX + i] + c * p[_LEGY + i]
-        moment += rho_y * s[8 + 2 * i] - rho_x * s[9 + 2 * i]
-    tau_f = k * moment
+    # ρ × f = k (ρ_y s_x - ρ_x s_y), with k folded into the arms (off the chain)
+    ta = (k * ray) * sax - (k * rax) * say
+    tb = (k * rby) * sbx - (k * rbx) * sby
+    tc = (k * rcy) * scx - (k * rcx) * scy
+    tau_f = ta + tb + tc
 
     # Eqs 17-19, then semi-implicit Euler: velocities first, positions from the new velocities.
     m_dt = p[_INV_M] * dt
-    s[3] += (fx_act * c + fwx) * m_dt
-    s[4] += (fx_act * sn + fwy) * m_dt
-    s[5] += (tau_f + tau_act) * (p[_INV_I] * dt)
-    s[0] += s[3] * dt
-    s[1] += s[4] * dt
+    vx = s[3] + (fx_act * c + fwx) * m_dt
+    vy = s[4] + (fx_act * sn + fwy) * m_dt
+    w = s[5] + (tau_f + tau_act) * (p[_INV_I] * dt)
+    s[3] = vx
+    s[4] = vy
+    s[5] = w
+    s[0] += vx * dt
+    s[1] += vy * dt
     phi0 = s[2]
     th_e = s[6]
     th_d = s[7]
-    s[2] = phi0 + s[5] * dt
+    dphi = w * dt
+    s[2] = phi0 + dphi
     s[6] = th_e + w_e * dt
     s[7] = th_d + w_d * dt
 
     # cos/sin at the new angles: rotated by the stored angles' increments, or recomputed (module datasheet).
+    # The legs' arms at the new yaw are the old ones rotated by φ̇Δt (which the stored increment equals up to
+    # the rounding of φ); they are on the chain, the cached cos/sin are not.
     d_phi = s[2] - phi0
     d_e = s[6] - th_e
     d_d = s[7] - th_d
     n_sync = s[22] + 1.0
     if n_sync < RESYNC_STEPS and abs(d_phi) <= MAX_ROTATION_PHI and max(abs(d_e), abs(d_d)) <= MAX_ROTATION:
+        rax, ray = _rotate_small(rax, ray, dphi)
+        rbx, rby = _rotate_small(rbx, rby, dphi)
+        rcx, rcy = _rotate_small(rcx, rcy, dphi)
         c, sn = _rotate_small(c, sn, d_phi)
         cos_e, sin_e = _rotate(s[18], sin_e, d_e)
         cos_d, sin_d = _rotate(s[20], sin_d, d_d)
@@ -347,6 +394,9 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
         cos_d = math.cos(s[7])
         sin_d = math.sin(s[7])
         n_sync = 0.0
+        rax, ray = _arm(c, sn, p[_LEGX], p[_LEGY])
+        rbx, rby = _arm(c, sn, p[_LEGX + 1], p[_LEGY + 1])
+        rcx, rcy = _arm(c, sn, p[_LEGX + 2], p[_LEGY + 2])
     s[14] = c
     s[15] = sn
     s[18] = cos_e
@@ -359,21 +409,22 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     # angles and the friction totals of the step just taken (the "previous step's friction"). Evaluating the
     # vertical forces at the new angles keeps the scheme consistent: the speed at 3 V then changes by < 0.01 %
     # from dt = 2e-5 to 2.5e-6 s (plant.md T12), against 1.3 % with the old angles.
-    normal_forces(p, fe * cos_e, fd * cos_d, ffx, ffy, aux)
+    # Trial deflection s* = s + v Δt with the contact velocity v = (Ẋ - φ̇ ρ_y, Ẏ + φ̇ ρ_x).
+    mg = p[_M] * p[_G]
+    na, nb, nc = _normal(mg, p[_NB_COEF], p[_DIFF_COEF], p[_D1], p[_H], fe * cos_e, fd * cos_d, ffx, ffy)
     mu = p[_MU]
-    for i in range(3):
-        rho_x = c * p[_LEGX + i] - sn * p[_LEGY + i]
-        rho_y = sn * p[_LEGX + i] + c * p[_LEGY + i]
-        sx = s[8 + 2 * i] + (s[3] - s[5] * rho_y) * dt
-        sy = s[9 + 2 * i] + (s[4] + s[5] * rho_x) * dt
-        limit = mu * aux[i]
-        spring = k * math.sqrt(sx * sx + sy * sy)
-        if spring > limit:  # slip: project back onto the friction cone
-            scale = np.true_divide(limit, spring)  # (spring > 0 here; a ufunc, so no zero check is compiled)
-            sx *= scale
-            sy *= scale
-        s[8 + 2 * i] = sx
-        s[9 + 2 * i] = sy
+    mu_k = _divide(mu, k)
+    xdt = vx * dt
+    ydt = vy * dt
+    sax, say = _slide(k, mu * na, mu_k * na, (sax + xdt) - dphi * ray, (say + ydt) + dphi * rax)
+    sbx, sby = _slide(k, mu * nb, mu_k * nb, (sbx + xdt) - dphi * rby, (sby + ydt) + dphi * rbx)
+    scx, scy = _slide(k, mu * nc, mu_k * nc, (scx + xdt) - dphi * rcy, (scy + ydt) + dphi * rcx)
+    s[8], s[9], s[10], s[11], s[12], s[13] = sax, say, sbx, sby, scx, scy
+    aux[0] = na
+    aux[1] = nb
+    aux[2] = nc
+    aux[3] = ffx
+    aux[4] = ffy
 
 
 @njit(cache=True)
