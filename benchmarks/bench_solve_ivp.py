@@ -1,6 +1,7 @@
 """Our stepper against ``scipy.integrate.solve_ivp`` (RK45, LSODA) on the same equations, at equal accuracy.
 
-    python benchmarks/bench_solve_ivp.py [--t-end 0.05] [--budget 120] [--json out.json]
+    python benchmarks/bench_solve_ivp.py [--t-end 0.02] [--budget 60] [--methods RK45,LSODA] [--rhs python,numba]
+                                         [--json out.json]
 
 The case: Table 1, 3 V translation (ω_e = −ω_d = Ω(3 V)), from rest, ``--t-end`` seconds. Accuracy is the
 largest error of X over the run (sampled every 0.1 ms) against a reference, our stepper at dt = 1e-6 s (ten
@@ -170,6 +171,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--t-end", type=float, default=0.02, help="simulated time [s] (default 0.02)")
     parser.add_argument("--budget", type=float, default=60.0, help="wall seconds per method and RHS (default 60)")
+    parser.add_argument("--methods", default="RK45,LSODA", help="solve_ivp methods (default RK45,LSODA)")
+    parser.add_argument("--rhs", default="python,numba", help="RHS versions: python, numba (default both)")
     parser.add_argument("--json", help="also write the figures to this JSON file")
     args = parser.parse_args()
     t_end = args.t_end
@@ -186,8 +189,8 @@ def main() -> None:
           "(simulate, best of 5)")  # fmt: skip
     results: dict = {"t_end_s": t_end, "ours": {"error_m": err_ours, "wall_s": wall_ours}, "solve_ivp": {}}
     rhs(0.0, np.zeros(14), 1.0, 1.0, constants(RobotParams()), np.empty(14))  # compile
-    for compiled in (False, True):
-        for method in ("RK45", "LSODA"):
+    for compiled in [kind == "numba" for kind in args.rhs.split(",")]:
+        for method in args.methods.split(","):
             label = f"{method}, {'Numba-compiled' if compiled else 'plain-Python'} RHS"
             runs = []
             spent = 0.0
@@ -213,10 +216,9 @@ def main() -> None:
                       f"{ratio:.0f}x our stepper")  # fmt: skip
                 bound = False
             else:
-                last = runs[-1]
-                ratio = last["wall_s"] / wall_ours
-                print(f"{label}: did not reach our accuracy within {args.budget:g} s; its last run (unfinished "
-                      f"or less accurate) alone took {ratio:.0f}x our stepper's time: a lower bound")  # fmt: skip
+                ratio = max(run["wall_s"] for run in runs) / wall_ours
+                print(f"{label}: did not reach our accuracy within {args.budget:g} s; its longest run (less "
+                      f"accurate, or unfinished) took {ratio:.0f}x our stepper's time: a lower bound")  # fmt: skip
                 bound = True
             results["solve_ivp"][label] = {"runs": runs, "ratio": ratio, "ratio_is_lower_bound": bound}
     if args.json:
