@@ -3,6 +3,8 @@
     python benchmarks/bench_solve_ivp.py [--t-end 0.02] [--budget 60] [--methods RK45,LSODA] [--rhs python,numba]
                                          [--json out.json]
 
+Needs scipy (not a dependency of stickslip: ``pip install scipy``).
+
 The case: Table 1, 3 V translation (ω_e = −ω_d = Ω(3 V)), from rest, ``--t-end`` seconds. Accuracy is the
 largest error of X over the run (sampled every 0.1 ms) against a reference, our stepper at dt = 1e-6 s (ten
 times finer; plant.md T12: the scheme converges); our stepper's own figure is that error at its default

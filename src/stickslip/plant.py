@@ -16,8 +16,8 @@ index  name      unit    meaning
 6      theta_e   rad     angle of motor e's eccentric (0 = mass at the top)
 7      theta_d   rad     angle of motor d's eccentric
 8–13   s_a…s_c   m       tangential deflection of legs a, b, c (world x, y pairs)
-14     cos_phi   –       cos φ, derived: kept equal to cos(s[2]) by every step (saves trig)
-15     sin_phi   –       sin φ, derived: kept equal to sin(s[2])
+14     cos_phi   –       cos φ, derived: kept within ~1e-14 of cos(s[2]) by every step (see below)
+15     sin_phi   –       sin φ, derived, likewise
 16     omega_e   rad/s   speed of motor e (follows its commanded speed with the lag tau_m)
 17     omega_d   rad/s   speed of motor d
 18     cos_e     –       cos θ_e, derived (like 19–21): advanced by a rotation recurrence, see below
@@ -30,11 +30,14 @@ index  name      unit    meaning
 Trigonometry by rotation: the angles θ_e, θ_d, φ (entries 6, 7, 2) are integrated as always, and their cosines
 and sines (14–15, 18–21) are carried along: each step rotates them by the angle's actual increment δ (the
 difference of the stored angles, so they follow the stored angle, rounding included), with cos δ and sin δ from
-their Taylor series (|δ| ≤ :data:`MAX_ROTATION`; the truncation is below 1e-17). Every :data:`RESYNC_STEPS`
+their Taylor series (|δ| ≤ :data:`MAX_ROTATION`, :data:`MAX_ROTATION_PHI` for yaw; the truncation is below
+1e-17). Every :data:`RESYNC_STEPS`
 steps, and on any step with a larger increment, they are recomputed exactly from the angles, so rounding cannot
 accumulate: between two recomputations they stay within ~1e-14 of cos/sin of the stored angles. This replaces
 six calls of sin/cos a step by a few multiplications. :func:`step_exact` is the same step with sin/cos called
-every step (the reference the tests compare against).
+every step (the reference the tests compare against). A state of full length carries the cached values and the
+count, so a continued run is bit for bit the uninterrupted one; shorter (older) layouts get them from the angles
+(:func:`complete_state`).
 
 Inputs: commanded motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.actuator`). The motors
 that are not ideal (``RobotParams.tau_m``, ``mismatch``, ``motor_gain``) act in :func:`drive`: the target speed
@@ -42,8 +45,9 @@ is motor_gain · (1, 1 + ε) · ω_cmd, and each motor's speed follows it with t
 ω ← ω + (1 − e^(−Δt/τ_m)) (target − ω) (τ_m = 0: ω = target, eq 20 as is). :func:`step` takes the speeds.
 Outputs: x = X cos φ + Y sin φ (eq 21) and φ; also the normal forces N_a, N_b, N_c [N].
 
-Equations: rigid body eqs 17–19 with the friction forces of the legs in the body frame; quasi-static normal
-forces (§1.4) from the previous step's friction; Coulomb friction with elastic legs (§1.5). Integrator: fixed-step
+Equations: rigid body eqs 17–19 with the friction forces of the legs in the body frame (evaluated as their
+world-frame sum and moment, the same equations); quasi-static normal forces (§1.4) from the previous step's
+friction; Coulomb friction with elastic legs (§1.5). Integrator: fixed-step
 semi-implicit Euler (§4): velocities from forces, then positions and motor angles from the new velocities, then
 the friction update.
 
@@ -67,6 +71,7 @@ __all__ = [
     "N_AUX",
     "N_RECORD",
     "N_STATE",
+    "N_STATE_ACCEPTED",
     "RESYNC_STEPS",
     "advance",
     "body_x",
