@@ -178,9 +178,10 @@ def test_files_whole_and_resume_computes_only_the_missing(tmp_path: Path) -> Non
     out = tmp_path / "sw"
     kw = {"grid": {"mu": "0.2:0.5:4"}, "options": DRIVE, "workers": 1, "show_progress": False}
     first = sweep("drive", out=out, **kw)
-    assert first.computed == 4 and (out / DATASET).is_file() and (out / "sweep_speed.png").is_file()
+    assert first.computed == 4 and (out / DATASET).is_file() and (out / "sweep_speed_yaw_rate.png").is_file()
     manifest = json.loads((out / "run.json").read_text())
     assert manifest["status"] == "complete" and len(manifest["files"]) == 6
+    assert first.dataset.speed.attrs["units"] == "m/s" and first.dataset.mu.attrs["units"] == "1"
     for path in (out / CASES).glob("*.json"):
         rec = json.loads(path.read_text())
         assert rec["status"] == "complete" and rec["params"]["mu"] == rec["values"]["mu"] and rec["host"]
@@ -303,3 +304,85 @@ def test_ctrl_c_keeps_finished_cases_and_resume_finishes(tmp_path: Path) -> None
     fresh = sweep("drive", grid={"mu": "0.2:0.45:12"}, options={"t_end": 8.0, "t_steady": 0.1}, workers=1,
                   show_progress=False)  # fmt: skip
     _same(fresh.dataset, load_sweep(out))
+
+
+def test_integer_and_named_option_axes() -> None:
+    plan = plan_sweep("translate", grid={"tune_evals": "2,4", "allocation": "phase,mixer"},
+                      options={"t_end": 0.3})  # fmt: skip
+    assert sorted({c.options["tune_evals"] for c in plan.cases}) == [2, 4]
+    assert all(isinstance(c.options["tune_evals"], int) for c in plan.cases)
+    with pytest.raises(ParameterError, match=r"allocation = '1'"):
+        plan_sweep("translate", grid={"allocation": "1,2"}, options={"t_end": 0.3})
+    with pytest.raises(ParameterError, match=r"tune_evals = 0"):
+        plan_sweep("translate", grid={"tune_evals": "0,2"}, options={"t_end": 0.3})
+
+
+def test_more_refusals() -> None:
+    with pytest.raises(ParameterError, match="seed"):
+        plan_sweep("translate", seeds=[2**31, 1], options={"t_end": 0.3})
+    with pytest.raises(ParameterError, match="--sample-seed 3: without --sample"):
+        plan_sweep("drive", grid={"mu": "0.2,0.3"}, sample_seed=3, options=DRIVE)
+    from stickslip.runs.executors import connect_scheduler, worker_count
+
+    for bad in ("foo", "tls://127.0.0.1:1", "tcp://127.0.0.1:99999"):
+        t0 = time.monotonic()
+        with pytest.raises(ParameterError, match="--scheduler"):
+            connect_scheduler(bad)
+        assert time.monotonic() - t0 < 5.0
+    with pytest.raises(ParameterError, match="--workers"):
+        worker_count(100_000)
+
+
+def test_resume_compares_what_the_options_mean(tmp_path: Path) -> None:
+    kw = {"grid": {"mu": "0.2,0.3"}, "workers": 1, "show_progress": False, "out": tmp_path / "o"}
+    sweep("drive", options=DRIVE, **kw)
+    again = sweep("drive", options={**DRIVE, "ve": "3"}, resume=True, **kw)  # the default, spelt out
+    assert again.computed == 0
+
+
+def test_cli_set_and_grid_of_one_parameter(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    from stickslip.cli import main
+
+    rc = main(["sweep", "drive", "--set", "mu=0.3", "--grid", "mu=0.2,0.4", "--out", str(tmp_path / "o")])
+    assert rc == 2 and "--set mu and --grid mu" in capsys.readouterr().err
+
+
+def test_warnings_are_printed_once_and_recorded(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
+    res = sweep("drive", grid={"h": "0.0057,100,200"}, options=DRIVE, workers=1, out=tmp_path / "o")
+    err = capsys.readouterr().err
+    assert err.count("unloaded leg") == 1
+    manifest = json.loads((tmp_path / "o" / "run.json").read_text())
+    assert any("unloaded leg" in w and "(2 cases)" in w for w in manifest["warnings"])
+    assert list(res.dataset.n_warnings.values) == [0, 1, 1]
+
+
+def test_a_script_without_the_main_guard_stops_with_a_reason(tmp_path: Path) -> None:
+    script = tmp_path / "noguard.py"
+    script.write_text('import stickslip\nstickslip.sweep("drive", grid={"mu": "0.2,0.3"}, '
+                      'options={"t_end": 0.3, "t_steady": 0.1}, workers=2, show_progress=False)\n')  # fmt: skip
+    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=180)
+    assert proc.returncode != 0
+    assert "if __name__ == '__main__':" in proc.stderr.strip().splitlines()[-1]
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the workers")
+def test_workers_exit_when_the_sweep_is_killed(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "stickslip.cli", "sweep", "drive", "--grid", "mu=0.2:0.45:8", "--opt",
+           "t_end=20", "--opt", "t_steady=0.1", "--workers", "2", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    workers: list[int] = []
+    while time.monotonic() < deadline and not (workers and list((out / CASES).glob("*.json"))
+                                                if (out / CASES).is_dir() else False):  # fmt: skip
+        workers = _grandchildren(proc.pid)
+        time.sleep(0.05)
+    assert workers
+    proc.kill()
+    proc.wait()
+    deadline = time.monotonic() + 10
+    while time.monotonic() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
+        time.sleep(0.1)
+    alive = [w for w in workers if Path(f"/proc/{w}").exists()
+             and "zombie" not in Path(f"/proc/{w}/status").read_text().lower()]  # fmt: skip
+    assert not alive

@@ -367,18 +367,27 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from .runs.executors import connect_scheduler
     from .runs.sweep import DATASET, plan_sweep, sweep
 
-    params, _ = parse_overrides(args.set)
+    params, overridden = parse_overrides(args.set)
     grid = _pairs(args.grid, "--grid")
     sample = _pairs(args.sample, "--sample")
     options = _pairs(args.opt, "--opt")
+    both = sorted(set(overridden) & (set(grid) | set(sample)))
+    if both:
+        flag = "--grid" if both[0] in grid else "--sample"
+        raise ParameterError(f"--set {both[0]} and {flag} {both[0]}: give it once (the sweep sets it)")
     if args.scheduler is not None and args.workers is not None:
         raise ParameterError("--workers with --scheduler: the Dask cluster's workers run the cases; give one")
     if args.force and args.resume:
         raise ParameterError("--force and --resume: give one (replace the sweep, or keep its finished cases)")
     plan = plan_sweep(args.name, grid, seeds=args.seeds, sample=sample, n=args.n, sample_seed=args.sample_seed,
                       params=params, options=options, quick=args.quick)  # fmt: skip
-    check_folder(args.out)
     client = connect_scheduler(args.scheduler) if args.scheduler is not None else None
+    try:
+        check_folder(args.out)
+    except ParameterError:
+        if client is not None:
+            client.close()
+        raise
     try:
         with _noticing_ctrl_c():
             try:
@@ -391,6 +400,15 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
                 print(f"[sweep {args.name}] interrupted; the finished cases are kept in {args.out / 'cases'} "
                       "(--resume computes only the others)", file=sys.stderr)  # fmt: skip
                 return 130
+            except OSError as err:
+                print(f"[sweep {args.name}] FAILED: cannot write into {args.out} ({err.strerror or err}); the "
+                      "cases written are kept (--resume continues)", file=sys.stderr)  # fmt: skip
+                return 1
+            except RuntimeError as err:
+                if _from_interrupt(err):
+                    raise
+                print(f"[sweep {args.name}] FAILED: {err}", file=sys.stderr)
+                return 1
     finally:
         if client is not None:
             with contextlib.suppress(Exception):

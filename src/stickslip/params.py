@@ -117,3 +117,16 @@ class RobotParams:
         w_translation = math.sqrt(3.0 * self.k / self.M)
         w_yaw = math.sqrt(self.k * self.l**2 / self.I)
         return 2.0 / max(w_translation, w_yaw)
+
+
+def param_unit(name: str) -> str:
+    """The SI unit of RobotParams field ``name`` as its docstring gives it (``"kg"``, ``"N/m"``; ``"1"`` for the
+    dimensionless ones), or ``""`` for an unknown name."""
+    import re
+
+    for line in (RobotParams.__doc__ or "").splitlines():
+        m = re.match(rf"\s+{re.escape(name)}: .*?\[([^\]]+)\]", line)
+        if m:
+            return "1" if m.group(1) == "-" else m.group(1)
+    return ""
+

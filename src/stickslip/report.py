@@ -177,19 +177,24 @@ def sweep_markdown(folder: str | Path, metrics: list[str] | None = None) -> str:
     folder = Path(folder)
     st = folder_state(folder)
     if st.state != "complete":
-        raise ParameterError(f"summary: {folder} holds a sweep that is not complete ({st.reason or st.state}); "
+        why = st.reason or st.state
+        if why.startswith("status running"):
+            why = "its manifest says running: the sweep is still running, or was stopped without saying so"
+        raise ParameterError(f"summary: {folder} holds a sweep that is not complete ({why}); "
                              "'stickslip sweep ... --resume' completes it")  # fmt: skip
     ds = load_sweep(folder)
     names = metrics or _default_metrics(str(ds.attrs["experiment"]), ds) or [
         v for v in ds.data_vars if v not in ("status", "error", "case_id", "elapsed")][:3]  # fmt: skip
     point_dims = [d for d in ds.status.dims if d != "seed"]
-    header = [*point_dims, *names, "failed"]
+    sampled = [c for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"]
+    header = [*point_dims, *sampled, *names, "failed"]
     rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     seeds = ds.sizes.get("seed", 1)
     for index in np.ndindex(*[ds.sizes[d] for d in point_dims]):
         sel = ds.isel(dict(zip(point_dims, index, strict=True)))
         cells = [f"{sel[d].values.item():.4g}" if np.issubdtype(sel[d].dtype, np.number) else str(sel[d].values)
                  for d in point_dims]  # fmt: skip
+        cells += [f"{float(sel[c].values):.4g}" for c in sampled]
         for name in names:
             v = np.asarray(sel[name].values, dtype=float).ravel()
             ok = v[np.isfinite(v)]

@@ -65,7 +65,7 @@ def sweep_figures(ds: xr.Dataset, metrics: list[str]) -> list[tuple[str, Figure]
     fig = sweep_figure(ds, metrics)
     if fig is None:
         return []
-    return [(metrics[0].split(".")[-1], fig)]
+    return [("_".join(dict.fromkeys(m.split(".")[-1] for m in metrics)), fig)]
 
 
 def _lines(ds: xr.Dataset, metrics: list[str], axis: str, reduce: list[str], title: str) -> Figure:
@@ -124,18 +124,24 @@ def _heatmaps(ds: xr.Dataset, metrics: list[str], names: list[str], reduce: list
 
 
 def _population(ds: xr.Dataset, metrics: list[str], title: str) -> Figure:
-    sampled = [c for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"]
-    fig = Figure(figsize=(4.0 * max(len(sampled), 1), 3.6), layout="constrained")
-    axes = np.atleast_1d(fig.subplots(1, max(len(sampled), 1)))
-    for ax, param in zip(axes, sampled, strict=False):
-        for i, name in enumerate(metrics):
-            da = ds[name]
-            y = da.mean("seed").values if "seed" in da.dims else da.values
-            ax.scatter(ds[param].values, y, s=10, color=f"C{i}", label=name)
-        ax.set_xlabel(_AXIS_LABEL.get(param, param))
-        ax.grid(True, alpha=0.3)
-    axes[0].set_ylabel("metric (SI units)")
-    axes[0].legend(fontsize="small")
+    """Each metric (a row, sharing a unit) against each sampled parameter (a column)."""
+    sampled = [c for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"] or ["sample"]
+    groups: dict[str, list[str]] = {}
+    for name in metrics:
+        groups.setdefault(unit_of(name) or name, []).append(name)
+    fig = Figure(figsize=(4.0 * len(sampled), 3.0 * len(groups) + 0.6), layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(groups), len(sampled), squeeze=False))
+    for row, (unit, names) in enumerate(groups.items()):
+        for col, param in enumerate(sampled):
+            ax = axes[row, col]
+            for name in names:
+                da = ds[name]
+                y = da.mean("seed").values if "seed" in da.dims else da.values
+                ax.scatter(ds[param].values, y, s=10, color=f"C{metrics.index(name)}", label=name)
+            ax.set_xlabel(_AXIS_LABEL.get(param, param))
+            ax.grid(True, alpha=0.3)
+        axes[row, 0].set_ylabel(f"[{unit}]" if unit not in names else "value")
+        axes[row, 0].legend(fontsize="small")
     fig.suptitle(title, fontsize="medium")
     return fig
 

@@ -27,6 +27,14 @@ PLANT_DT = 1e-5
 """Plant step [s] every experiment integrates with."""
 
 
+def _range_note(low: float | None, high: float | None) -> str:
+    if low is not None and high is not None:
+        return f" from {low:g} to {high:g}"
+    if low is not None:
+        return f" >= {low:g}"
+    return f" <= {high:g}" if high is not None else ""
+
+
 @dataclass(frozen=True)
 class Option:
     """An experiment-specific setting, given on the command line as ``--opt name=value``.
@@ -56,7 +64,10 @@ class Option:
                 value = int(value) if isinstance(self.default, int) else float(value)
             except ValueError:
                 kind = "an integer" if isinstance(self.default, int) else "a number"
-                raise ParameterError(f"option {name} = {value!r} is not {kind}") from None
+                raise ParameterError(
+                    f"option {name} = {value!r} is not {kind}; allowed: {kind}"
+                    + _range_note(self.low, self.high)
+                ) from None
         if self.special and not isinstance(value, bool) and value in self.special:
             return type(self.default)(value)
         try:

@@ -99,7 +99,8 @@ def run_drive(ctx: Context) -> list[Path]:
     sr = steady_rates(r, t_start=float(ctx.options["t_steady"]))
     rates = {"speed": sr.forward, "Xdot": sr.Xdot, "Ydot": sr.Ydot, "yaw_rate": sr.phidot,
              "window": [sr.t_start, sr.t_stop], "options": dict(ctx.options)}  # fmt: skip
-    print(f"    forward {sr.forward * 1e3:.4g} mm/s, lateral {sr.Ydot * 1e3:.4g} mm/s, yaw {sr.phidot:.4g} rad/s")
+    print(f"    forward (body axis) {sr.forward * 1e3:.4g} mm/s, world dX/dt {sr.Xdot * 1e3:.4g} mm/s, dY/dt "
+          f"{sr.Ydot * 1e3:.4g} mm/s, yaw {sr.phidot:.4g} rad/s")  # fmt: skip
     return [
         r.to_netcdf(ctx.out / "drive.nc", attrs={f"option_{k}": v for k, v in ctx.options.items()}),
         write_json(ctx.out / "rates.json", rates),

@@ -25,6 +25,8 @@ from ..validation import ParameterError
 
 __all__ = ["connect_scheduler", "execute_case", "local_pool", "stop_executor", "worker_count"]
 
+MAX_WORKERS = 256
+"""Most local worker processes a sweep starts (it never starts more than it has cases to run)."""
 _LOCK = threading.Lock()
 """One case at a time per process: Numba's default threading layer must not be entered from two threads."""
 
@@ -56,7 +58,10 @@ def execute_case(experiment: str, params: dict[str, float], options: dict[str, A
 
     started = time.time()
     t0 = time.perf_counter()
-    record: dict[str, Any] = {"host": socket.gethostname(), "pid": os.getpid(), "started": started}
+    from .. import __version__
+
+    record: dict[str, Any] = {"host": socket.gethostname(), "pid": os.getpid(), "started": started,
+                              "version": __version__}  # fmt: skip
     seen: list[str] = []
     with _LOCK, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -81,9 +86,23 @@ def execute_case(experiment: str, params: dict[str, float], options: dict[str, A
     return record
 
 
-def _worker_init() -> None:
-    """Local worker set-up: Ctrl-C is the parent's to handle; Numba's parallel loops on one thread."""
+def _watch_parent(pid: int) -> None:
+    """Exit this worker when the sweep's process ``pid`` is gone (killed with -9, say): no orphans."""
+    while True:
+        time.sleep(1.0)
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            os._exit(1)
+        except OSError:  # exists, but not ours to signal: still alive
+            pass
+
+
+def _worker_init(parent: int) -> None:
+    """Local worker set-up: Ctrl-C is the parent's to handle; Numba's parallel loops on one thread; exit with
+    the parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="stickslip-parent-watch").start()
     with contextlib.suppress(Exception):
         import numba
 
@@ -97,8 +116,9 @@ def worker_count(workers: int | None) -> int:
             return max(len(os.sched_getaffinity(0)), 1)
         except AttributeError:  # pragma: no cover - not Linux
             return max(os.cpu_count() or 1, 1)
-    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-        raise ParameterError(f"--workers {workers!r}; allowed: a whole number >= 1")
+    if isinstance(workers, bool) or not isinstance(workers, int) or not 1 <= workers <= MAX_WORKERS:
+        raise ParameterError(f"--workers {workers!r}; allowed: a whole number 1 ... {MAX_WORKERS} (local "
+                             "processes; more cores: --scheduler)")  # fmt: skip
     return workers
 
 
@@ -108,7 +128,27 @@ def local_pool(workers: int) -> cf.ProcessPoolExecutor:
     ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
     if "forkserver" in methods:
         ctx.set_forkserver_preload(["stickslip.experiments"])
-    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init)
+    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
+                                  initargs=(os.getpid(),))  # fmt: skip
+
+
+def refuse_nested(executor: Any, workers: int | None) -> None:
+    """Refuse a sweep on local processes started from inside a worker process: what a script without the
+    ``if __name__ == "__main__":`` guard does when its workers import it (else every worker would start a
+    sweep of its own)."""
+    import sys
+
+    frame = sys._getframe(1)
+    importing_main = False  # a worker runs the main script under the name "__mp_main__" while it starts
+    while frame is not None and not importing_main:
+        importing_main = frame.f_globals.get("__name__") == "__mp_main__"
+        frame = frame.f_back
+    if executor is None and workers != 1 and (importing_main or multiprocessing.parent_process()):
+        raise RuntimeError(
+            "stickslip.sweep on local processes was called inside a worker process: the script that calls it "
+            "needs the guard  if __name__ == '__main__':  around the call (the workers import the main "
+            "module), or workers=1"
+        )
 
 
 def stop_executor(executor: cf.Executor, *, kill: bool) -> None:
@@ -140,8 +180,17 @@ def connect_scheduler(address: str, timeout: float = 10.0) -> Any:
             f"--scheduler {address}: Dask is not installed; allowed: install the extra, pip install "
             "'stickslip[dask]', or leave --scheduler out to use the local cores"
         ) from None
-    host, sep, port = address.removeprefix("tcp://").rpartition(":")
-    if address.startswith("tcp://") and sep and port.isdigit():  # refused at once rather than after the timeout
+    text = address.strip()
+    if "://" not in text:
+        text = "tcp://" + text
+    host, sep, port = text.removeprefix("tcp://").rpartition(":")
+    if not text.startswith("tcp://") or not sep or not host or not port.isdigit() or not 1 <= int(port) <= 65535:
+        raise ParameterError(
+            f"--scheduler {address}: not an address this command can use; allowed: tcp://HOST:PORT (or "
+            "HOST:PORT) with PORT 1 ... 65535 (TLS needs a Client with its security settings, from Python)"
+        )
+    address = text
+    if True:  # refused at once rather than after the timeout
         try:
             socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
         except OSError as err:

@@ -35,6 +35,8 @@ DISTRIBUTIONS = ("uniform", "loguniform", "normal")
 
 MAX_CASES = 1_000_000
 """Refuse sweeps of more cases than this (a typo like ``mu=0:1:1e9`` should not start)."""
+MAX_SEED = 2**31 - 1
+"""Largest seed (seeds are stored as 32-bit integers in the sweep's NetCDF)."""
 
 
 def _number(name: str, text: str, what: str) -> float:
@@ -45,6 +47,12 @@ def _number(name: str, text: str, what: str) -> float:
     if not math.isfinite(value):
         raise ParameterError(f"{name}: {what} {text!r} is not finite; allowed: a finite number")
     return value
+
+
+def _tidy(value: float) -> float:
+    """A range's value rounded to 12 significant digits: 0.1:0.5:9 gives 0.15 and 0.3, not 0.15000000000000002
+    (so that ``.sel(mu=0.3)`` finds it and the same values written as a list are the same sweep)."""
+    return float(f"{float(value):.12g}")
 
 
 def parse_axis(name: str, spec: str | float | Sequence[Any], *, flag: str = "--grid") -> list[Any]:
@@ -69,7 +77,7 @@ def parse_axis(name: str, spec: str | float | Sequence[Any], *, flag: str = "--g
         raise ParameterError(f"{where}=: empty; allowed: start:stop:count[:log], a,b,c or one value")
     if ":" in text:
         parts = [p.strip() for p in text.split(":")]
-        log = len(parts) == 4 and parts[3] == "log"
+        log = len(parts) == 4 and parts[3].lower() == "log"
         if len(parts) not in (3, 4) or (len(parts) == 4 and not log):
             raise ParameterError(f"{where}={text}: expected start:stop:count or start:stop:count:log")
         start = _number(where, parts[0], "start")
@@ -85,8 +93,8 @@ def parse_axis(name: str, spec: str | float | Sequence[Any], *, flag: str = "--g
         if log:
             if start <= 0 or stop <= 0:
                 raise ParameterError(f"{where}={text}: a log range needs start > 0 and stop > 0")
-            return [float(v) for v in np.logspace(math.log10(start), math.log10(stop), count)]
-        return [float(v) for v in np.linspace(start, stop, count)]
+            return [_tidy(v) for v in np.logspace(math.log10(start), math.log10(stop), count)]
+        return [_tidy(v) for v in np.linspace(start, stop, count)]
     items = [p.strip() for p in text.split(",")]
     if any(not p for p in items):
         raise ParameterError(f"{where}={text}: an empty item in the list; allowed: a,b,c")
@@ -166,13 +174,13 @@ def parse_seeds(seeds: int | str | Sequence[int]) -> list[int]:
     if isinstance(seeds, bool):
         raise ParameterError(f"--seeds {seeds!r}: expected a count or a list of seeds")
     if isinstance(seeds, int | np.integer):
-        if seeds < 1 or seeds > MAX_CASES:
+        if seeds < 1 or seeds > min(MAX_CASES, MAX_SEED):
             raise ParameterError(f"--seeds {seeds}: allowed: a count 1 ... {MAX_CASES}, or a list of seeds")
         return list(range(int(seeds)))
     out = []
     for s in seeds:
-        if isinstance(s, bool) or not isinstance(s, int | np.integer) or s < 0:
-            raise ParameterError(f"--seeds: seed {s!r}; allowed: whole numbers >= 0")
+        if isinstance(s, bool) or not isinstance(s, int | np.integer) or not 0 <= s <= MAX_SEED:
+            raise ParameterError(f"--seeds: seed {s!r}; allowed: whole numbers 0 ... {MAX_SEED}")
         out.append(int(s))
     if not out:
         raise ParameterError("--seeds: empty list; allowed: a count >= 1 or one seed or more")

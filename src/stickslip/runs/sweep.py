@@ -26,6 +26,7 @@ import json
 import math
 import sys
 import time
+import traceback
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -39,7 +40,7 @@ from ..params import RobotParams
 from ..validation import ParameterError, short
 from . import executors
 from .atomic import remove_temporaries, write_json, write_netcdf
-from .grid import MAX_CASES, Distribution, draw_population, parse_axis, parse_distribution, parse_seeds
+from .grid import MAX_CASES, MAX_SEED, Distribution, draw_population, parse_axis, parse_distribution, parse_seeds
 from .store import MANIFEST, FolderLock, RunRecord, check_folder, config_difference, read_manifest
 
 __all__ = ["Case", "SweepPlan", "SweepResult", "load_sweep", "plan_sweep", "sweep"]
@@ -191,7 +192,13 @@ def plan_sweep(
     kinds: dict[str, str] = {}
     for name, spec in grid.items():
         kinds[name] = kind_of(name, "--grid")
-        values = parse_axis(name, spec)
+        opt = exp.options.get(name) if kinds[name] == "option" else None
+        if opt is not None and opt.choices and isinstance(spec, str) and ":" not in spec:
+            values = [p.strip() for p in spec.split(",")]  # names, as written (not read as numbers)
+        else:
+            values = parse_axis(name, spec)
+        if opt is not None and isinstance(opt.default, int):  # 2.0 from "2" or "1:4:4" is the integer 2
+            values = [int(v) if isinstance(v, float) and v.is_integer() else v for v in values]
         if kinds[name] == "param":
             bad = [v for v in values if not isinstance(v, float)]
             if bad:
@@ -219,8 +226,10 @@ def plan_sweep(
             raise ParameterError(f"--n {n}: without --sample there is no population to draw")
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= MAX_CASES:
             raise ParameterError(f"--n {n!r}; allowed: a whole number 1 ... {MAX_CASES}")
-    if isinstance(sample_seed, bool) or not isinstance(sample_seed, int) or sample_seed < 0:
-        raise ParameterError(f"--sample-seed {sample_seed!r}; allowed: a whole number >= 0")
+    if isinstance(sample_seed, bool) or not isinstance(sample_seed, int) or not 0 <= sample_seed <= MAX_SEED:
+        raise ParameterError(f"--sample-seed {sample_seed!r}; allowed: a whole number 0 ... {MAX_SEED}")
+    if sample_seed != 0 and not dists:
+        raise ParameterError(f"--sample-seed {sample_seed}: without --sample there is no population to draw")
     if seeds is not None and not seeded:
         raise ParameterError(f"--seeds: experiment {experiment} has no seed (it is deterministic); drop --seeds")
     if seeds is not None and "seed" in given:
@@ -236,6 +245,8 @@ def plan_sweep(
     if seeded:
         dims.append("seed")
         coords["seed"] = seed_list if seed_list is not None else [int(base_options["seed"])]
+        if not all(0 <= sd <= MAX_SEED for sd in coords["seed"]):
+            raise ParameterError(f"option seed = {coords['seed'][0]}; allowed: 0 ... {MAX_SEED} in a sweep")
     total = math.prod(len(coords[d]) for d in dims)
     if total > MAX_CASES:
         raise ParameterError(f"the sweep has {total} cases; allowed: at most {MAX_CASES}")
@@ -269,17 +280,20 @@ def plan_sweep(
             raise ParameterError(f"sweep case {where}: {err}") from None
         cases.append(Case(tuple(int(i) for i in index), values, p, opts,
                           _case_id(experiment, p, opts)))  # fmt: skip
+    from .. import __version__
+
+    shared = {k: v for k, v in base_options.items() if k not in axes and k not in dists and k != "seed"}
     config = {
         "kind": KIND,
         "experiment": experiment,
+        "version": __version__,
         "params": dataclasses.asdict(base),
-        "options": given,
+        "options": shared,
         "grid": axes,
         "sample": {k: d.text() for k, d in dists.items()},
         "n": n,
         "sample_seed": sample_seed if dists else None,
         "seeds": coords.get("seed"),
-        "quick": quick,
     }
     config = json.loads(json.dumps(config, default=_json_value))
     return SweepPlan(experiment, tuple(dims), coords, tuple(cases), config, population)
@@ -295,6 +309,8 @@ class _Progress:
         self.label, self.total, self.start_done = label, total, done
         self.done, self.failed = done, 0
         self.t0 = time.monotonic()
+        self.t_first: float | None = None  # the first case finished now: workers' start-up is not in the ETA
+        self.first_done = done
         self._last = 0.0
         try:
             self.tty = sys.stderr.isatty()
@@ -303,6 +319,9 @@ class _Progress:
         self.enabled = enabled
 
     def update(self, failed: bool) -> None:
+        if self.t_first is None:
+            self.t_first = time.monotonic()
+            self.first_done = self.done + 1
         self.done += 1
         self.failed += int(failed)
         now = time.monotonic()
@@ -311,12 +330,15 @@ class _Progress:
             self.draw(now)
 
     def text(self, now: float) -> str:
-        new = self.done - self.start_done
         left = self.total - self.done
-        eta = (now - self.t0) / new * left if new else float("nan")
+        since = self.done - self.first_done
+        if self.t_first is not None and since > 0:
+            eta = (now - self.t_first) / since * left
+        else:
+            eta = 0.0 if left == 0 else float("nan")
         fail = f", {self.failed} failed" if self.failed else ""
         eta_text = format_seconds(eta) if eta == eta else "?"
-        return f"{self.label} {self.done}/{self.total} cases{fail}, ETA {eta_text}"
+        return f"{self.label} {self.done}/{self.total} {_cases(self.total)}{fail}, ETA {eta_text}"
 
     def draw(self, now: float) -> None:
         with contextlib.suppress(OSError, ValueError):
@@ -327,6 +349,11 @@ class _Progress:
             else:
                 sys.stderr.write(self.text(now) + "\n")
             sys.stderr.flush()
+
+    def clear(self) -> None:
+        if self.enabled and self.tty:
+            with contextlib.suppress(OSError, ValueError):
+                sys.stderr.write("\r" + " " * 100 + "\r")
 
     def close(self) -> None:
         if self.enabled and self.tty:
@@ -361,6 +388,8 @@ def _run_cases(
     queue = list(reversed(todo))
     suspects: list[Case] = []  # were running when a local pool broke: rerun alone
     running: dict[cf.Future, Case] = {}
+    restarts = 0  # pool restarts in a row with no case finished in between
+    progressed = False
 
     def submit(case: Case) -> None:
         try:
@@ -385,7 +414,16 @@ def _run_cases(
                     continue
                 except Exception as err:  # e.g. Dask's KilledWorker: this case is lost, the sweep goes on
                     record = _lost(f"{type(err).__name__}: {err}")
+                progressed = True
                 on_done(case, record)
+            if broken and own:
+                restarts = 0 if progressed else restarts + 1
+                progressed = False
+                if restarts >= 3:  # the workers die before finishing anything: not one bad case
+                    raise RuntimeError(
+                        "the local worker processes died 3 times in a row before finishing any case; if a "
+                        "script calls stickslip.sweep, it needs  if __name__ == '__main__':  around the call"
+                    )
             if broken and not own:  # a caller's pool: it cannot be restarted here
                 for case in broken:
                     on_done(case, _lost("the executor's worker process died (BrokenProcessPool)"))
@@ -442,7 +480,17 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
         ids[case.index] = case.case_id
         elapsed[case.index] = executors.decode_metric(rec.get("elapsed"))
     dims = plan.dims
-    variables: dict[str, Any] = {name: (dims, arr, {"long_name": name}) for name, arr in data.items()}
+    from ..params import param_unit
+    from ..sweep_plots import unit_of
+
+    variables: dict[str, Any] = {
+        name: (dims, arr, {"long_name": name, **({"units": unit_of(name)} if unit_of(name) else {})})
+        for name, arr in data.items()
+    }
+    n_warn = np.zeros(shape, dtype=np.int32)
+    for case in plan.cases:
+        n_warn[case.index] = len(records[case.case_id].get("warnings", []))
+    variables["n_warnings"] = (dims, n_warn, {"long_name": "distinct warnings of the case (in its record)"})
     variables["status"] = (dims, status.astype(str), {"long_name": "case status (complete or failed)"})
     variables["error"] = (dims, error.astype(str), {"long_name": "last line of the case's error, if it failed"})
     variables["case_id"] = (dims, ids.astype(str), {"long_name": "case record cases/<case_id>.json"})
@@ -451,11 +499,14 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
     for d in dims:
         values = plan.coords[d]
         numeric = all(isinstance(v, float | int) and not isinstance(v, bool) for v in values)
-        coords[d] = (d, np.asarray(values, dtype=float if d not in ("seed", "sample") else int) if numeric
-                     else np.asarray(values, dtype=str))  # fmt: skip
+        unit = param_unit(d)
+        coords[d] = (d, np.asarray(values, dtype=float if d not in ("seed", "sample") else np.int32) if numeric
+                     else np.asarray(values, dtype=str), {"units": unit} if unit else {})  # fmt: skip
     for name, pop in plan.population.items():
+        unit = param_unit(name)
         coords[name] = ("sample", np.asarray(pop, dtype=float),
-                        {"long_name": f"sampled {name} ({plan.config['sample'][name]})"})  # fmt: skip
+                        {"long_name": f"sampled {name} ({plan.config['sample'][name]})",
+                         **({"units": unit} if unit else {})})  # fmt: skip
     from .. import __version__
 
     attrs = {
@@ -490,6 +541,9 @@ def _prepare_folder(out: Path, plan: SweepPlan, resume: bool, force: bool) -> No
         if not force:
             raise ParameterError(f"--out {out}: {err}; use --force to replace it, or another folder") from None
         manifest = None
+    if (out / CASES).exists() and not (out / CASES).is_dir():
+        raise ParameterError(f"--out {out}: {out / CASES} is a file, where the sweep keeps its case records; "
+                             "allowed: a folder without it, or remove it")  # fmt: skip
     case_files = list((out / CASES).glob("*.json")) if (out / CASES).is_dir() else []
     if force:
         for path in [*case_files, out / DATASET, *out.glob("sweep_*.png"), out / MANIFEST]:
@@ -576,6 +630,7 @@ def sweep(
         raise ParameterError("--force and --resume: give one (replace the sweep, or keep its finished cases)")
     if out is None and (resume or force):
         raise ParameterError("resume/force need an output folder (out=, --out)")
+    executors.refuse_nested(executor, workers)
     n_workers = executors.worker_count(workers) if executor is None else 1
     if executor is not None:
         executors.as_executor(executor)  # refuse a wrong type before any work
@@ -589,44 +644,78 @@ def sweep(
         kept = _read_records(folder, plan) if resume else {}
         records.update({k: r for k, r in kept.items() if r["status"] == "complete"})
         todo = [c for c in plan.cases if c.case_id not in records]
+        n_workers = max(1, min(n_workers, len(todo)))
         record = RunRecord(folder, KIND, plan.config, list(command or ["stickslip.sweep", experiment]))
         record.data["seed"] = None
-        record.start()
         (folder / CASES).mkdir(exist_ok=True)
-        bar = _Progress(f"[sweep {experiment}]", len(plan.cases), len(records), show_progress)
-        if show_progress:
-            kept_note = f", {len(records)} kept from the earlier run" if records else ""
-            print(f"[sweep {experiment}] {len(todo)} of {len(plan.cases)} cases to run on "
-                  f"{_where(executor, n_workers)}{kept_note}", file=sys.stderr, flush=True)  # fmt: skip
-        written: list[Path] = []
-
-        def on_done(case: Case, rec: dict[str, Any]) -> None:
-            full = _case_record(plan, case, rec)
-            written.append(write_json(folder / CASES / f"{case.case_id}.json", full))
-            records[case.case_id] = full
-            bar.update(rec["status"] != "complete")
-
+        record.start()
+        warned: dict[str, int] = {}
         try:
-            _run_cases(plan, todo, executor, n_workers, on_done)
+            ds = _run_into(folder, plan, todo, records, executor, n_workers, show_progress, figures, record,
+                           warned)  # fmt: skip
         except KeyboardInterrupt:
-            bar.close()
             with contextlib.suppress(OSError):
-                record.fail("interrupted (KeyboardInterrupt)", [])
+                record.fail("interrupted (KeyboardInterrupt)", [], list(warned))
             raise
-        bar.close()
-        ds = _collect(plan, records)
-        files = [folder / CASES / f"{c.case_id}.json" for c in plan.cases]
-        files.append(write_netcdf(ds, folder / DATASET))
-        if figures:
-            from ..sweep_plots import sweep_figures
-            from .atomic import save_figure
-
-            for name, fig in sweep_figures(ds, _default_metrics(plan.experiment, ds)):
-                files.append(save_figure(fig, folder / f"sweep_{name}.png"))
-        failed = int(ds.attrs["n_failed"])
-        record.data["cases"] = {"total": len(plan.cases), "failed": failed, "computed": len(todo)}
-        record.complete(files)
+        except BaseException:
+            with contextlib.suppress(OSError):  # e.g. a full disk: the folder says failed, --resume continues
+                record.fail(traceback.format_exc(), [], list(warned))
+            raise
     return SweepResult(ds, records, folder, computed=len(todo))
+
+
+def _run_into(
+    folder: Path,
+    plan: SweepPlan,
+    todo: list[Case],
+    records: dict[str, dict[str, Any]],
+    executor: Any,
+    n_workers: int,
+    show_progress: bool,
+    figures: bool,
+    record: RunRecord,
+    warned: dict[str, int],
+) -> xr.Dataset:
+    """Run ``todo`` into ``folder``: a case file as each finishes, then the dataset, figures and manifest."""
+    bar = _Progress(f"[sweep {plan.experiment}]", len(plan.cases), len(records), show_progress)
+    if show_progress:
+        kept_note = f", {len(records)} kept from the earlier run" if records else ""
+        print(f"[sweep {plan.experiment}] {len(todo)} of {len(plan.cases)} {_cases(len(plan.cases))} to run on "
+              f"{_where(executor, n_workers)}{kept_note}", file=sys.stderr, flush=True)  # fmt: skip
+
+    def on_done(case: Case, rec: dict[str, Any]) -> None:
+        full = _case_record(plan, case, rec)
+        write_json(folder / CASES / f"{case.case_id}.json", full)
+        records[case.case_id] = full
+        for text in rec.get("warnings", []):
+            if text not in warned and show_progress:
+                bar.clear()
+                print(f"stickslip: warning: {text.partition(': ')[2] or text} (first at {case.label()}; cases "
+                      f"with it are counted in run.json)", file=sys.stderr, flush=True)  # fmt: skip
+            warned[text] = warned.get(text, 0) + 1
+        bar.update(rec["status"] != "complete")
+
+    try:
+        _run_cases(plan, todo, executor, n_workers, on_done)
+    finally:
+        bar.close()
+    ds = _collect(plan, records)
+    files = [folder / CASES / f"{c.case_id}.json" for c in plan.cases]
+    files.append(write_netcdf(ds, folder / DATASET))
+    if figures:
+        from ..sweep_plots import sweep_figures
+        from .atomic import save_figure
+
+        for name, fig in sweep_figures(ds, _default_metrics(plan.experiment, ds)):
+            files.append(save_figure(fig, folder / f"sweep_{name}.png"))
+    record.data["cases"] = {"total": len(plan.cases), "failed": int(ds.attrs["n_failed"]), "computed": len(todo)}
+    record.data["warning_cases"] = dict(warned)
+    record.complete(files, [f"{text} ({n} {_cases(n)})" for text, n in warned.items()])
+    return ds
+
+
+def _cases(n: int) -> str:
+    return "case" if n == 1 else "cases"
 
 
 def _run_in_memory(plan: SweepPlan, executor: Any, workers: int, show: bool) -> SweepResult:
@@ -647,7 +736,8 @@ def _run_in_memory(plan: SweepPlan, executor: Any, workers: int, show: bool) -> 
 def _where(executor: Any, workers: int) -> str:
     if executor is None:
         return "this process" if workers == 1 else f"{workers} local worker processes"
-    return type(executor).__name__
+    address = getattr(getattr(executor, "scheduler", None), "address", None)
+    return f"the Dask scheduler at {address}" if address else type(executor).__name__
 
 
 def _default_metrics(experiment: str, ds: xr.Dataset) -> list[str]:
