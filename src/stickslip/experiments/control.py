@@ -19,7 +19,7 @@ from ..loop import N_LOG
 from ..metrics import BANDS
 from ..report import LOOP_UNITS
 from ..runs.atomic import write_json, write_netcdf
-from ..studies.design import TS, default_design
+from ..studies.design import DESIGNS, TS, design_named
 from ..studies.scenarios import SCENARIOS, Scenario, ScenarioOutcome, run_scenario, scenario_settings
 from ..studies.seeds import design_study, seed_study
 from ..validation import ParameterError
@@ -129,6 +129,8 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
         **({"tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, quick=4)}
            if scenario.tune_loop else {}),
         "seed": Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0),
+        "design": Option("neural", "named design of the neural controllers (README default, or the paper's)",
+                         choices=tuple(DESIGNS)),
         "ts": Option(TS, "controller period T_c [s] (a whole multiple of 1e-5 s)", low=1e-4, high=1.0),
         "allocation": Option(scenario.allocation, "allocation to the motors",
                              choices=("phase", "mixer", "primitives")),
@@ -149,7 +151,7 @@ def _outcome(scenario: Scenario, params: Any, o: dict[str, Any]) -> ScenarioOutc
     """Run ``scenario`` on robot ``params`` with parsed options ``o`` (tuning, both controllers, metrics)."""
     t_end = float(o["t_end"]) or scenario.t_end
     evals = int(o.get("tune_evals", 0))
-    design = default_design(seed=int(o["seed"]), ts=float(o["ts"]))
+    design = design_named(str(o.get("design", "neural")), seed=int(o["seed"]), ts=float(o["ts"]))
     plant_params = scenario.plant(params)
     settings = scenario_settings(
         scenario, plant_params, design.ts, allocation=str(o["allocation"]), deadzone=float(o["deadzone"]),

@@ -3,13 +3,23 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass
 
 from ..controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
 from ..identifier import NeuralIdentifier, NeuralIdentifierConfig
 from ..validation import ParameterError
 
-__all__ = ["TS", "ControlDesign", "default_design", "make_controllers", "make_identifiers"]
+__all__ = [
+    "DESIGNS",
+    "TS",
+    "ControlDesign",
+    "default_design",
+    "design_named",
+    "make_controllers",
+    "make_identifiers",
+    "paper_design",
+]
 
 TS = 1e-2
 """Controller period T_c [s] of the scenarios (a choice; spec control.md §3 suggests 1–10 ms)."""
@@ -75,6 +85,39 @@ def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:
         seed=seed + 3,
     )  # fmt: skip
     return ControlDesign(neural_t, neural_r, ident_t, ident_r, HAND_T, HAND_R)
+
+
+def paper_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The paper's design kept as it is (issue 9, item 5): what the paper states, nothing we added.
+
+    The paper (§2-2) gives the learning rate η = 0.01 (eqs 11–15, "determined by trial and error"), the cost
+    E = ½ e_c² (eq 10) and the plant Jacobian J_p ≈ J_m from the identifier (eq 16), and nothing else. So,
+    against :func:`default_design`: η = 0.01 in both loops (ours: 1 in translation) and no known sign of the plant
+    gain (``jacobian_sign`` = 0: every sample is learned from, whatever the sign of J_m). "Eqs 10–16 literally"
+    is read as control.md §1 reads them: the gradient of E through J_m by the full chain rule (eqs 12–15 as
+    printed drop ∂u/∂K and f′, which spec control.md calls a misprint); the compiled law is the same as ours.
+    Sampling: the paper gives no controller period (its Simulink model is continuous); it learns on every
+    controller sample, as ours does, at the same T_c = ``ts`` [s]. Where the paper is silent (hidden units, K_max,
+    input normalisation, the identifier) the choices are ours and the same as the default, so that a table row
+    of ``paper`` against ``neural`` shows what η and the sign bought.
+    """
+    d = default_design(seed=seed, ts=ts)
+    return dataclasses.replace(
+        d,
+        neural_t=dataclasses.replace(d.neural_t, eta=0.01, jacobian_sign=0),
+        neural_r=dataclasses.replace(d.neural_r, eta=0.01, jacobian_sign=0),
+    )
+
+
+DESIGNS: dict[str, Callable[..., ControlDesign]] = {"neural": default_design, "paper": paper_design}
+"""The named designs (``--opt design=NAME``): ``neural`` (the README default) and ``paper`` (the paper's)."""
+
+
+def design_named(name: str, seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The design called ``name`` (see :data:`DESIGNS`); an unknown name is refused listing the allowed ones."""
+    if name not in DESIGNS:
+        raise ParameterError(f"option design = {name!r}; allowed: {', '.join(DESIGNS)}")
+    return DESIGNS[name](seed=seed, ts=ts)
 
 
 def with_gain_scale(design: ControlDesign, multiplier: float, eta: float) -> ControlDesign:
