@@ -1,0 +1,389 @@
+"""The fair benchmark (issue 9, item 1) as ``stickslip run benchmark --out DIR``; protocol in
+:mod:`stickslip.studies.benchmark`.
+
+Steps: tune the nominal PID (nominal robot) and the robust PID (training robots) at once on a pool of local
+processes; then three sweeps (:func:`stickslip.sweep`, same pool) of the one-run experiment ``benchmark-case``
+over the test conditions: the neural designs × seeds, the two fixed baselines, and the oracle (re-tuned per
+condition). Writes ``summary.json`` ``{variant: {iae_ratio_mean, iae_ratio_worst, divergences, nominal_ratio}}``,
+``benchmark.nc`` (every run's IAE and the table), ``benchmark.json`` (training, robots, change runs, targets,
+timing), ``benchmark_iae_mu.png`` and the sweeps' folders ``sweeps/{neural,fixed,oracle}`` (resumable).
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import dataclasses
+import functools
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from .. import plots
+from ..params import RobotParams
+from ..runs import executors
+from ..runs.atomic import write_json, write_netcdf
+from ..studies import benchmark as bm
+from ..studies.design import DESIGNS, HAND_T, default_design
+from ..tuning import tune_gains
+from ..validation import ParameterError
+from . import Context, Option, register
+
+__all__ = ["VARIANTS", "benchmark_tables", "measure_case"]
+
+VARIANTS = ("neural", "paper", "nominal_pid", "robust_pid", "oracle_pid")
+"""Every controller of the benchmark: the named neural designs and the three fixed-PID baselines."""
+FIXED = ("nominal_pid", "robust_pid")
+
+
+def _population_options(quick_robots: int | None = None) -> dict[str, Option]:
+    d = bm.Population()
+    opts = {
+        "robots": Option(64, "test robots in the population", low=1, high=4096, quick=quick_robots),
+        "population_seed": Option(0, "seed of the test population (PCG64)", low=0),
+    }
+    units = {"mu": "[-]", "mass": "[x nominal M]", "k": "[N/m]", "motor_gain": "[x eq 20]", "mismatch": "[-]",
+             "tau_m": "[s]"}  # fmt: skip
+    for name in bm.Population.LIMITS:
+        a, b = getattr(d, name)
+        opts[f"{name}_low"] = Option(a, f"population: lowest {name} {units[name]}")
+        opts[f"{name}_high"] = Option(b, f"population: highest {name} {units[name]}")
+    return opts
+
+
+def _gains(o: dict[str, Any], which: str) -> tuple[float, float, float]:
+    return float(o[f"{which}_kp"]), float(o[f"{which}_ki"]), float(o[f"{which}_kd"])
+
+
+def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
+    """One benchmark run: ``variant`` on ``condition`` (robot ``params`` is the nominal one), scored.
+
+    Metrics: ``iae``, ``iae_after_change`` [m s], ``max_error`` [m], ``diverged`` (0/1), the robot's parameters
+    (``mu``, ``M`` [kg], ``k`` [N/m], ``motor_gain``, ``mismatch``, ``tau_m`` [s]); the oracle adds its gains
+    (``kp``, ``ki``, ``kd``) and ``evaluations``.
+    """
+    pop = bm.Population.from_options(o)
+    code = int(o["condition"])
+    robot = bm.condition_robot(code, params, pop, int(o["robots"]), int(o["population_seed"]))
+    settings = bm.settings_for(bm.nominal_map(params), params)
+    t_end = float(o["t_end"])
+    variant = str(o["variant"])
+    extra: dict[str, float] = {}
+    if variant in DESIGNS:
+        design, pair = bm.neural_pair(variant, int(o["seed"]), settings.ts)
+        s = bm.run_condition(code, robot, pair, design, settings, t_end)
+    else:
+        design = default_design()
+
+        def run(g: tuple[float, float, float]) -> bm.RunScore:
+            return bm.run_condition(code, robot, bm.fixed_pair(g, settings.ts), design, settings, t_end)
+
+        if variant in FIXED:
+            s = run(_gains(o, variant.removesuffix("_pid")))
+        else:  # the oracle: tuned on this condition itself, from the better of the two baselines
+            starts = [_gains(o, "nominal"), _gains(o, "robust")]
+            start = min(starts, key=lambda g: run(g).iae)
+            tuned = tune_gains(lambda g: run(g).iae, start, max_evals=int(o["oracle_evals"]))
+            s = run(tuned.gains)
+            extra = {"kp": tuned.gains[0], "ki": tuned.gains[1], "kd": tuned.gains[2],
+                     "evaluations": float(tuned.evaluations)}  # fmt: skip
+    fields = ("mu", "M", "k", "motor_gain", "mismatch", "tau_m")
+    return {"iae": s.iae, "iae_after_change": s.iae_after_change, "max_error": s.max_error,
+            "diverged": float(s.diverged), **{f: float(getattr(robot, f)) for f in fields}, **extra}  # fmt: skip
+
+
+def _case_validate(params: RobotParams, o: dict[str, Any]) -> None:
+    pop = bm.Population.from_options(o)
+    bm.condition_robot(int(o["condition"]), params, pop, int(o["robots"]), int(o["population_seed"]))
+
+
+def _gain_options() -> dict[str, Option]:
+    out = {}
+    for which in ("nominal", "robust"):
+        for name, g, unit in zip(("kp", "ki", "kd"), HAND_T, ("V/m", "V/(m s)", "V s/m"), strict=True):
+            out[f"{which}_{name}"] = Option(g, f"{which} PID's {name} [{unit}] (from the benchmark's tuning)",
+                                            low=0.0, high=1e9)  # fmt: skip
+    return out
+
+
+@register(
+    "benchmark-case",
+    "one run of the fair benchmark (a controller on one test condition); the sweep case of 'benchmark'",
+    figures="(issue 9)",
+    measure=measure_case,
+    validate=_case_validate,
+    variant=Option("neural", "controller", choices=VARIANTS),
+    condition=Option(-1, "test robot index, or -1 nominal, -2 mu step, -3 mu drift, -4 payload", low=0,
+                     special=(-1.0, -2.0, -3.0, -4.0)),
+    seed=Option(0, "seed of the neural design's initial weights", low=0),
+    t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
+    oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000),
+    **_population_options(),
+    **_gain_options(),
+)
+def run_case(ctx: Context) -> list[Path]:
+    """Write one case's metrics as ``benchmark-case.json`` and ``benchmark-case.nc`` (scalars)."""
+    metrics = measure_case(ctx.params, dict(ctx.options))
+    print("    " + ", ".join(f"{k} {v:.4g}" for k, v in metrics.items()))
+    ds = xr.Dataset({k: ((), v) for k, v in metrics.items()}, attrs={"variant": str(ctx.options["variant"]),
+                                                                       "condition": int(ctx.options["condition"])})
+    return [write_json(ctx.out / "benchmark-case.json", metrics),
+            write_netcdf(ds, ctx.out / "benchmark-case.nc", params=ctx.params)]
+
+
+def _train_eval(nominal: RobotParams, t_end: float | None, gains: tuple[float, float, float], robot: RobotParams,
+                scenario: str) -> float:  # fmt: skip
+    """One training run (module level, for the process pool): the nominal map, ``robot``, ``scenario``."""
+    return bm.training_iae(gains, robot, scenario, bm.settings_for(bm.nominal_map(nominal), nominal), t_end)
+
+
+def _validate(params: RobotParams, o: dict[str, Any]) -> None:
+    bm.Population.from_options(o)
+    if int(o["train_seed"]) == int(o["population_seed"]):
+        raise ParameterError(
+            f"option train_seed = {o['train_seed']} equals population_seed: the robust PID's training robots "
+            "would be test robots; allowed: train_seed != population_seed"
+        )
+    if int(o["oracle_robots"]) > int(o["robots"]):
+        raise ParameterError(f"option oracle_robots = {o['oracle_robots']}; allowed: -1 (all) or 0 … "
+                             f"{o['robots']} (robots)")  # fmt: skip
+
+
+def _stats(ratios: np.ndarray) -> tuple[float, float]:
+    r = ratios[np.isfinite(ratios)]
+    return (float(np.mean(r)), float(np.max(r))) if r.size else (float("nan"), float("nan"))
+
+
+def benchmark_tables(ds: xr.Dataset) -> dict[str, Any]:
+    """``summary`` (summary.json) and ``changes`` from the collected runs ``ds`` (:func:`collect`).
+
+    Ratios per robot (and seed) to the robust PID's IAE on the same robot; mean and worst over the runs with a
+    finite IAE; divergences counted over every run of the variant (population, nominal and changes, all seeds);
+    nominal_ratio: the variant's IAE on the nominal robot (mean over seeds) over the nominal PID's.
+    """
+    robots = [c for c in ds.condition.values if str(c).startswith("robot-")]
+    pop = ds.iae.sel(condition=robots)
+    robust = pop.sel(variant="robust_pid").isel(seed=0)
+    nominal_pid = float(ds.iae.sel(variant="nominal_pid", condition="nominal").isel(seed=0))
+    summary: dict[str, Any] = {}
+    changes: dict[str, Any] = {}
+    for v in ("neural", "paper", "nominal_pid", "oracle_pid", "robust_pid"):
+        seeds = slice(None) if v in DESIGNS else slice(0, 1)
+        ratio = (pop.sel(variant=v) / robust).isel(seed=seeds).values
+        mean, worst = _stats(ratio)
+        div = ds.diverged.sel(variant=v).isel(seed=seeds).values
+        nom = float(ds.iae.sel(variant=v, condition="nominal").isel(seed=seeds).mean())
+        if v != "robust_pid":
+            summary[v] = {"iae_ratio_mean": mean, "iae_ratio_worst": worst,
+                          "divergences": int(np.nansum(div)), "nominal_ratio": nom / nominal_pid}  # fmt: skip
+        for c in bm.CHANGES.values():
+            if c == "nominal":
+                continue
+            sel = ds.sel(variant=v, condition=c).isel(seed=seeds)
+            after = float(sel.iae_after_change.mean())
+            ref = float(ds.iae_after_change.sel(variant="nominal_pid", condition=c).isel(seed=0))
+            changes.setdefault(c, {})[v] = {"iae": float(sel.iae.mean()), "iae_after_change": after,
+                                            "after_change_ratio_to_nominal_pid": after / ref,
+                                            "divergences": int(np.nansum(sel.diverged.values))}  # fmt: skip
+    n_oracle = int(np.isfinite(pop.sel(variant="oracle_pid").isel(seed=0).values).sum())
+    return {"summary": summary, "changes": changes, "oracle_robots": n_oracle}
+
+
+def collect(parts: dict[str, xr.Dataset], n_seeds: int, conditions: list[int]) -> xr.Dataset:
+    """One dataset over (variant, condition, seed) from the three sweeps (fixed PIDs and the oracle do not
+    depend on the seed: their one run is repeated along ``seed``; NaN where a variant was not run)."""
+    names = [bm.condition_name(c) for c in conditions]
+    shape = (len(VARIANTS), len(conditions), n_seeds)
+    metrics = ("iae", "iae_after_change", "max_error", "diverged")
+    data = {m: np.full(shape, np.nan) for m in metrics}
+    for key, ds in parts.items():
+        for vi, v in enumerate(VARIANTS):
+            if key == "oracle":
+                if v != "oracle_pid":
+                    continue
+                sub = ds
+            else:
+                if v not in [str(x) for x in ds.variant.values]:
+                    continue
+                sub = ds.sel(variant=v)
+            for ci, c in enumerate(conditions):
+                if str(c) not in [str(x) for x in sub.condition.values]:
+                    continue
+                row = sub.sel(condition=next(x for x in sub.condition.values if str(x) == str(c)))
+                for m in metrics:
+                    vals = np.atleast_1d(row[m].values).astype(float) if m in row else np.array([np.nan])
+                    data[m][vi, ci, :] = vals if vals.size == n_seeds else vals[0]
+    out = xr.Dataset(
+        {
+            "iae": (("variant", "condition", "seed"), data["iae"], {"units": "m s", "long_name": "IAE of x"}),
+            "iae_after_change": (("variant", "condition", "seed"), data["iae_after_change"],
+                                 {"units": "m s", "long_name": "IAE of x from the change on"}),
+            "max_error": (("variant", "condition", "seed"), data["max_error"], {"units": "m"}),
+            "diverged": (("variant", "condition", "seed"), data["diverged"],
+                         {"long_name": f"NaN/inf, or |e| > {bm.DIVERGENCE_ERROR:g} m"}),
+        },
+        coords={"variant": list(VARIANTS), "condition": names, "seed": list(range(n_seeds))},
+    )
+    return out
+
+
+def _figure(ds: xr.Dataset, mu: np.ndarray) -> Any:
+    from matplotlib.figure import Figure
+
+    fig = Figure(figsize=(7.5, 4.5))
+    ax = fig.add_subplot(1, 1, 1)
+    robots = [c for c in ds.condition.values if str(c).startswith("robot-")]
+    styles = {"neural": "o", "paper": "x", "nominal_pid": "s", "robust_pid": "^", "oracle_pid": "v"}
+    for v, mk in styles.items():
+        y = ds.iae.sel(variant=v, condition=robots).mean("seed").values * 1e3
+        ok = np.isfinite(y)
+        if ok.any():
+            ax.scatter(mu[ok], y[ok], marker=mk, s=18, label=v, alpha=0.8)
+    ax.set_yscale("log")
+    ax.set_xlabel("μ of the test robot [-]")
+    ax.set_ylabel("IAE of x [mm s] (neural: mean over seeds)")
+    ax.set_title("benchmark: held-out staircase on robots unknown to the controllers")
+    ax.legend(fontsize=8)
+    ax.grid(True, which="both", alpha=0.3)
+    return fig
+
+
+@register(
+    "benchmark",
+    "fair benchmark: controllers designed on the nominal robot, scored on a population of unknown robots",
+    figures="(issue 9)",
+    quick_in_options=True,
+    validate=_validate,
+    seeds=Option(3, "seeds of the neural designs' initial weights", low=1, high=100),
+    train_seed=Option(1, "seed of the robust PID's training robots (must differ from population_seed)", low=0),
+    tune_evals=Option(40, "cost evaluations of the nominal and robust PIDs' tuning", low=1, high=10_000),
+    oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000),
+    oracle_robots=Option(-1, "test robots the oracle is re-tuned on (the first N; -1: all)", low=0,
+                         special=(-1.0,)),
+    t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
+    train_t_end=Option(0.0, "horizon of the training scenarios [s] (0: their own 20 s)", low=0.0, high=1e4),
+    workers=Option(0, "local worker processes (0: every core)", low=0, high=256),
+    resume=Option(0, "1: keep the finished cases of an interrupted benchmark in --out", low=0, high=1),
+    **_population_options(quick_robots=16),
+)
+def run_benchmark(ctx: Context) -> list[Path]:
+    """Tune the baselines on the nominal robot (and the training robots), sweep the test conditions, score."""
+    from ..runs.sweep import sweep
+
+    t0 = time.perf_counter()
+    o = dict(ctx.options)
+    nominal = ctx.params
+    pop = bm.Population.from_options(o)
+    n, n_seeds = int(o["robots"]), int(o["seeds"])
+    train = pop.draw(bm.N_TRAIN, int(o["train_seed"]), nominal)
+    test = pop.draw(n, int(o["population_seed"]), nominal)
+    train_t = float(o["train_t_end"]) or None
+    workers = executors.worker_count(int(o["workers"]) or None)
+    pool = executors.local_pool(workers) if workers > 1 else None
+    mapper = pool.map if pool is not None else map
+    evaluate = functools.partial(_train_eval, nominal, train_t)
+    written: list[Path] = []
+    try:
+        print(f"    tuning the nominal PID (nominal robot) and the robust PID ({bm.N_TRAIN} training robots) ...",
+              flush=True)  # fmt: skip
+        with cf.ThreadPoolExecutor(2) as threads:
+            f_nom = threads.submit(bm.tune_pid, [nominal], evaluate, int(o["tune_evals"]), mapper)
+            f_rob = threads.submit(bm.tune_pid, train, evaluate, int(o["tune_evals"]), mapper)
+            tuned_nominal, tuned_robust = f_nom.result(), f_rob.result()
+        t_train = time.perf_counter() - t0
+        g_nom = tuple(round(g, 4) for g in tuned_nominal.gains)
+        g_rob = tuple(round(g, 4) for g in tuned_robust.gains)
+        print(f"    nominal PID {g_nom} (cost {tuned_nominal.cost:.4g} m s), robust PID {g_rob} (cost "
+              f"{tuned_robust.cost:.4g} m s), {t_train:.0f} s", flush=True)  # fmt: skip
+        common: dict[str, Any] = {**pop.options(), "robots": n, "population_seed": int(o["population_seed"]),
+                                  "t_end": float(o["t_end"])}  # fmt: skip
+        for which, res in (("nominal", tuned_nominal), ("robust", tuned_robust)):
+            for name, g in zip(("kp", "ki", "kd"), res.gains, strict=True):
+                common[f"{which}_{name}"] = g
+        conditions = list(range(n)) + sorted(bm.CHANGES, reverse=True)
+        k_oracle = n if int(o["oracle_robots"]) < 0 else int(o["oracle_robots"])
+        oracle_conditions = list(range(k_oracle)) + sorted(bm.CHANGES, reverse=True)
+        run_kw: dict[str, Any] = {"executor": pool} if pool is not None else {"workers": 1}
+        resume = bool(int(o["resume"]))
+        parts: dict[str, xr.Dataset] = {}
+        specs = {
+            "neural": ({"condition": [str(c) for c in conditions], "variant": list(DESIGNS)}, n_seeds, {}),
+            "fixed": ({"condition": [str(c) for c in conditions], "variant": list(FIXED)}, None, {}),
+            "oracle": ({"condition": [str(c) for c in oracle_conditions]}, None,
+                       {"variant": "oracle_pid", "oracle_evals": int(o["oracle_evals"])}),
+        }  # fmt: skip
+        for key, (grid, seeds, extra) in specs.items():
+            res = sweep(
+                "benchmark-case", grid=grid, seeds=seeds, params=nominal, options={**common, **extra},
+                out=ctx.out / "sweeps" / key, resume=resume, force=not resume, figures=False, **run_kw,
+            )  # fmt: skip
+            if res.failed:
+                print(f"    {key}: {len(res.failed)} case(s) failed: {res.failed[0]['error'].splitlines()[-1]}")
+            ds = res.dataset
+            ds = ds.assign_coords(condition=[str(int(float(c))) for c in ds.condition.values])
+            parts[key] = ds
+    finally:
+        if pool is not None:
+            executors.stop_executor(pool, kill=False)
+    ds = collect(parts, n_seeds, conditions)
+    mu = np.array([r.mu for r in test])
+    for f in ("mu", "M", "k", "motor_gain", "mismatch", "tau_m"):
+        vals = [getattr(r, f) for r in test] + [getattr(nominal, f)] * len(bm.CHANGES)
+        ds = ds.assign_coords({f: ("condition", np.asarray(vals, dtype=float))})
+    tables = benchmark_tables(ds)
+    for stat in ("iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio"):
+        col = [tables["summary"][v][stat] if v in tables["summary"] else np.nan for v in VARIANTS]
+        ds[f"table_{stat}"] = ("variant", np.asarray(col, dtype=float), {"long_name": f"summary.json {stat}"})
+    elapsed = time.perf_counter() - t0
+    ds.attrs.update(
+        protocol="issue 9 fair benchmark (README 'The fair benchmark'); ratios to the robust PID per robot",
+        robots=n, seeds=n_seeds, population_seed=int(o["population_seed"]), train_seed=int(o["train_seed"]),
+        oracle_robots=tables["oracle_robots"], elapsed_s=elapsed, workers=workers,
+    )  # fmt: skip
+    written.append(write_netcdf(ds, ctx.out / "benchmark.nc", params=nominal))
+    written.append(write_json(ctx.out / "summary.json", tables["summary"]))
+    s = tables["summary"]
+    after = tables["changes"]["mu-step"]
+    targets = {
+        "neural mean IAE <= 0.85 x robust PID": s["neural"]["iae_ratio_mean"] <= 0.85,
+        "neural worst IAE <= 1.0 x robust PID": s["neural"]["iae_ratio_worst"] <= 1.0,
+        "neural 0 divergences": s["neural"]["divergences"] == 0,
+        "neural on the nominal robot within 3 % of the nominal PID": s["neural"]["nominal_ratio"] <= 1.03,
+        "neural IAE after a mu step <= 0.8 x nominal PID": after["neural"]["after_change_ratio_to_nominal_pid"]
+        <= 0.8,
+        "64 robots x 3 seeds in <= 10 min (this run's size and time)": n >= 64 and n_seeds >= 3 and elapsed <= 600,
+    }
+    record = {
+        "summary": s,
+        "changes": tables["changes"],
+        "targets": targets,
+        "training": {
+            "scenarios": list(bm.TRAIN_SCENARIOS),
+            "nominal_pid": dataclasses.asdict(tuned_nominal),
+            "robust_pid": dataclasses.asdict(tuned_robust),
+            "training_robots": [dataclasses.asdict(r) for r in train],
+        },
+        "test_robots": [dataclasses.asdict(r) for r in test],
+        "options": o,
+        "phase_map": "the nominal robot's (every controller), tau_model = nominal tau_m",
+        "divergence": f"a NaN/inf in the loop, or |x_d - x| > {bm.DIVERGENCE_ERROR:g} m",
+        "oracle_robots": tables["oracle_robots"],
+        "elapsed_s": elapsed,
+        "training_s": t_train,
+        "workers": workers,
+    }
+    written.append(write_json(ctx.out / "benchmark.json", record))
+    written.append(plots.save(_figure(ds, mu), ctx.out / "benchmark_iae_mu.png"))
+    print("    variant       IAE ratio to robust PID: mean / worst   divergences   nominal ratio")
+    for v, row in s.items():
+        stats = f"{row['iae_ratio_mean']:.3f} / {row['iae_ratio_worst']:.3f}"
+        print(f"    {v:<12}  {stats:>32}   {row['divergences']:>11}   {row['nominal_ratio']:.3f}")
+    print(f"    after the mu step: neural / nominal PID IAE after change = "
+          f"{after['neural']['after_change_ratio_to_nominal_pid']:.3f}; paper "
+          f"{after['paper']['after_change_ratio_to_nominal_pid']:.3f}")
+    for name, ok in targets.items():
+        print(f"    {'met   ' if ok else 'MISSED'} {name}")
+    print(f"    {n} robots x {n_seeds} seeds, {workers} workers: {elapsed:.0f} s (training {t_train:.0f} s)")
+    return written
