@@ -1,0 +1,199 @@
+"""The fair benchmark (issue 9, items 1 and 5): population, training on the nominal robot only, the pipeline's
+files, bad input, and the paper's design."""
+
+import dataclasses
+import json
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from stickslip.cli import main
+from stickslip.closed_loop import run_closed_loop
+from stickslip.experiments import get
+from stickslip.metrics import loop_metrics
+from stickslip.params import RobotParams
+from stickslip.studies import benchmark as bm
+from stickslip.studies.design import DESIGNS, HAND_T, default_design, design_named, paper_design
+from stickslip.tuning import TuningResult
+from stickslip.validation import ParameterError
+
+NOMINAL = RobotParams()
+
+
+def test_population_is_reproducible_and_within_bounds():
+    pop = bm.Population()
+    a = pop.draw(200, 0, NOMINAL)
+    assert a == pop.draw(200, 0, NOMINAL)
+    assert a != pop.draw(200, 7, NOMINAL)
+    arr = {f: np.array([getattr(r, f) for r in a]) for f in ("mu", "M", "k", "motor_gain", "mismatch", "tau_m")}
+    assert arr["mu"].min() >= 0.15 and arr["mu"].max() <= 0.45
+    assert arr["M"].min() >= 0.7 * NOMINAL.M and arr["M"].max() <= 1.3 * NOMINAL.M
+    assert arr["k"].min() >= 1e4 and arr["k"].max() <= 1e5
+    assert np.median(np.log10(arr["k"])) == pytest.approx(4.5, abs=0.15)  # log-uniform
+    assert arr["motor_gain"].min() >= 0.9 and arr["motor_gain"].max() <= 1.1
+    assert np.abs(arr["mismatch"]).max() <= 0.01
+    assert arr["tau_m"].min() >= 0.0 and arr["tau_m"].max() <= 0.05
+    # the other fields are the nominal robot's
+    assert {r.I for r in a} == {NOMINAL.I} and {r.l for r in a} == {NOMINAL.l}
+
+
+def test_training_and_test_robots_are_disjoint():
+    pop = bm.Population()
+    test = pop.draw(64, 0, NOMINAL)
+    train = pop.draw(bm.N_TRAIN, 1, NOMINAL)
+    assert not set(test) & set(train)
+    assert NOMINAL not in set(test) | set(train)
+    # the benchmark's defaults use these two seeds
+    opts = get("benchmark").parse_options({})
+    assert (opts["population_seed"], opts["train_seed"]) == (0, 1) and opts["robots"] == 64 and opts["seeds"] == 3
+    assert get("benchmark").parse_options({}, quick=True)["robots"] == 16
+
+
+def test_tuning_on_the_nominal_robot_runs_only_nominal_cases():
+    seen = []
+
+    def evaluate(gains, robot, scenario):
+        seen.append((robot, scenario))
+        return float(np.sum(np.log(gains)))
+
+    res = bm.tune_pid([NOMINAL], evaluate, max_evals=5)
+    assert res.evaluations <= 5
+    assert {r for r, _ in seen} == {NOMINAL}
+    assert {s for _, s in seen} == set(bm.TRAIN_SCENARIOS) == {"translate", "track-staircase"}
+
+
+def test_mu_step_as_a_schedule_is_bit_for_bit_the_loops_own_change():
+    settings = bm.settings_for(bm.nominal_map(NOMINAL), NOMINAL)
+    design = default_design()
+    t_end = 1.0
+    s = bm.run_condition(-2, NOMINAL, bm.fixed_pair(HAND_T), design, settings, t_end)
+    x_d = bm._reference(t_end, settings.ts)
+    res = run_closed_loop(NOMINAL, x_d, np.zeros_like(x_d), *bm.fixed_pair(HAND_T), *exp_ids(design), settings,
+                          t_end=t_end, params_after=dataclasses.replace(NOMINAL, mu=0.25), t_change=0.5)
+    assert s.iae == loop_metrics(res)["translation"]["iae"]
+    assert not s.diverged and s.max_error < bm.DIVERGENCE_ERROR
+
+
+def exp_ids(design):
+    from stickslip.studies.design import make_identifiers
+
+    return make_identifiers(design)
+
+
+def test_change_schedules():
+    n = 2000
+    drift = bm.schedule(-3, NOMINAL, n)
+    ks = [k for k, _ in drift]
+    mus = [p.mu for _, p in drift]
+    assert ks[0] == 0 and ks[1] == n // 4 and ks[-1] < 3 * n // 4 and ks == sorted(ks)
+    assert mus[0] == NOMINAL.mu and mus[-1] == pytest.approx(bm.MU_AFTER) and np.all(np.diff(mus) < 0)
+    step = bm.schedule(-2, NOMINAL, n)
+    assert [k for k, _ in step] == [0, n // 2] and step[1][1].mu == bm.MU_AFTER
+    pay = bm.schedule(-4, NOMINAL, n)
+    assert pay[1][1].M == pytest.approx(1.3 * NOMINAL.M) and pay[1][1].mu == NOMINAL.mu
+    assert bm.schedule(3, NOMINAL, n) == [(0, NOMINAL)]
+    assert bm.condition_name(3) == "robot-3" and bm.condition_name(-3) == "mu-drift"
+
+
+def test_paper_design_is_the_papers_learning_rate_without_a_sign():
+    p, d = paper_design(), default_design()
+    for cfg in (p.neural_t, p.neural_r):
+        assert cfg.eta == 0.01 and cfg.jacobian_sign == 0
+    assert d.neural_t.jacobian_sign == 1 and d.neural_t.eta == 1.0
+    # everything else (where the paper is silent) is the default design's
+    assert dataclasses.replace(p.neural_t, eta=d.neural_t.eta, jacobian_sign=1) == d.neural_t
+    assert p.ident_t == d.ident_t and p.ts == d.ts
+    assert set(DESIGNS) == {"neural", "paper"}
+    assert design_named("paper", seed=3).neural_t.seed == 3
+    with pytest.raises(ParameterError, match=r"option design = 'foo'; allowed: neural, paper$"):
+        design_named("foo")
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["benchmark", "--opt", "mu_low=0.5", "--opt", "mu_high=0.2"],
+         "option mu_low = 0.5, mu_high = 0.2: an empty or inverted population range; allowed: mu_low < mu_high"),
+        (["benchmark", "--opt", "tau_m_low=0.02", "--opt", "tau_m_high=0.02"], "an empty or inverted population"),
+        (["benchmark", "--opt", "mismatch_high=0.7"], "outside the population's limits; allowed: mismatch_low <"),
+        (["benchmark", "--opt", "train_seed=0"], "option train_seed = 0 equals population_seed"),
+        (["benchmark", "--opt", "oracle_robots=100"], "option oracle_robots = 100; allowed: -1 (all) or 0"),
+        (["translate", "--opt", "design=foo"], "option design = 'foo'; allowed: neural, paper"),
+        (["benchmark-case", "--opt", "variant=pid"], "option variant = 'pid'; allowed: neural, paper, nominal"),
+        (["benchmark-case", "--opt", "condition=70"], "option condition = 70; allowed: 0 … 63 (robots)"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
+    assert main(["run", *argv, "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and err.count("\n") == 1
+    assert not (tmp_path / "o").exists() or not list((tmp_path / "o").iterdir())
+
+
+@pytest.fixture(scope="module")
+def tiny_benchmark(tmp_path_factory):
+    """The whole pipeline on 2 robots, 1 seed, 1 s horizons, with the tuning recorded (not run)."""
+    out = tmp_path_factory.mktemp("bm")
+    calls = []
+
+    def fake_tune(robots, evaluate, max_evals=40, mapper=map):
+        calls.append(list(robots))
+        g = HAND_T if len(robots) == 1 else tuple(0.5 * v for v in HAND_T)
+        return TuningResult(g, 1.0, HAND_T, 1.0, 1)
+
+    mp = pytest.MonkeyPatch()
+    mp.setattr(bm, "tune_pid", fake_tune)
+    argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",
+            "--opt", "oracle_evals=2", "--opt", "workers=1"]
+    try:
+        assert main(argv) == 0
+    finally:
+        mp.undo()
+    return out, calls
+
+
+def test_benchmark_tunes_the_nominal_pid_on_the_nominal_robot_only(tiny_benchmark):
+    _, calls = tiny_benchmark
+    assert len(calls) == 2
+    nominal_call = [c for c in calls if len(c) == 1]
+    robust_call = [c for c in calls if len(c) == bm.N_TRAIN]
+    assert nominal_call == [[NOMINAL]]
+    test = bm.Population().draw(2, 0, NOMINAL)
+    assert len(robust_call) == 1 and not set(robust_call[0]) & (set(test) | {NOMINAL})
+
+
+def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
+    out, _ = tiny_benchmark
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {"neural", "paper", "nominal_pid", "oracle_pid"}
+    for row in summary.values():
+        assert set(row) == {"iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio"}
+        assert isinstance(row["divergences"], int) and row["iae_ratio_mean"] > 0
+        assert row["iae_ratio_worst"] >= row["iae_ratio_mean"]
+    assert summary["nominal_pid"]["nominal_ratio"] == 1.0
+    ds = xr.open_dataset(out / "benchmark.nc", engine="scipy")
+    assert list(ds.condition.values) == ["robot-0", "robot-1", "nominal", "mu-step", "mu-drift", "payload"]
+    assert ds.iae.attrs["units"] == "m s" and np.all(np.isfinite(ds.iae.values))
+    # the ratios in summary.json are those of the runs in the NetCDF
+    r = ds.iae.sel(variant="neural", condition=["robot-0", "robot-1"]) / ds.iae.sel(
+        variant="robust_pid", condition=["robot-0", "robot-1"])
+    assert float(r.mean()) == pytest.approx(summary["neural"]["iae_ratio_mean"])
+    assert float(ds.mu[0]) == bm.Population().draw(2, 0, NOMINAL)[0].mu
+    # the oracle is at least as good as both baselines on every condition it was tuned on
+    orc = ds.iae.sel(variant="oracle_pid").isel(seed=0)
+    assert np.all(orc <= ds.iae.sel(variant="nominal_pid").isel(seed=0) + 1e-15)
+    assert np.all(orc <= ds.iae.sel(variant="robust_pid").isel(seed=0) + 1e-15)
+    record = json.loads((out / "benchmark.json").read_text())
+    assert record["training"]["nominal_pid"]["gains"] == list(HAND_T)
+    assert set(record["changes"]) == {"mu-step", "mu-drift", "payload"}
+    assert (out / "benchmark_iae_mu.png").stat().st_size > 10_000
+
+
+@pytest.mark.slow
+def test_quick_benchmark_runs(tmp_path):
+    assert main(["run", "benchmark", "--quick", "--out", str(tmp_path)]) == 0
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert set(summary) == {"neural", "paper", "nominal_pid", "oracle_pid"}
+    ds = xr.open_dataset(tmp_path / "benchmark.nc", engine="scipy")
+    assert ds.condition.size == 16 + 4 and ds.seed.size == 3
