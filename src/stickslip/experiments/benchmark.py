@@ -22,6 +22,7 @@ import numpy as np
 import xarray as xr
 
 from .. import plots
+from ..maps import cached_phase_map
 from ..params import RobotParams
 from ..runs import executors
 from ..runs.atomic import write_json, write_netcdf
@@ -36,6 +37,10 @@ __all__ = ["VARIANTS", "benchmark_tables", "measure_case"]
 VARIANTS = ("neural", "paper", "nominal_pid", "robust_pid", "oracle_pid")
 """Every controller of the benchmark: the named neural designs and the three fixed-PID baselines."""
 FIXED = ("nominal_pid", "robust_pid")
+_MAP_NOTE = {
+    "nominal": "the nominal robot's (every controller), tau_model = nominal tau_m",
+    "own": "each test robot's own (diagnostic; tuning on the nominal map), tau_model = nominal tau_m",
+}
 
 
 def _population_options(quick_robots: int | None = None) -> dict[str, Option]:
@@ -60,14 +65,16 @@ def _gains(o: dict[str, Any], which: str) -> tuple[float, float, float]:
 def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
     """One benchmark run: ``variant`` on ``condition`` (robot ``params`` is the nominal one), scored.
 
-    Metrics: ``iae``, ``iae_after_change`` [m s], ``max_error`` [m], ``diverged`` (0/1), the robot's parameters
+    Metrics: ``iae``, ``iae_after_change`` [m s], ``max_error`` [m], ``diverged`` (0/1), ``max_phi`` [rad],
+    ``final_x`` [m], the robot's parameters
     (``mu``, ``M`` [kg], ``k`` [N/m], ``motor_gain``, ``mismatch``, ``tau_m`` [s]); the oracle adds its gains
     (``kp``, ``ki``, ``kd``) and ``evaluations``.
     """
     pop = bm.Population.from_options(o)
     code = int(o["condition"])
     robot = bm.condition_robot(code, params, pop, int(o["robots"]), int(o["population_seed"]))
-    settings = bm.settings_for(bm.nominal_map(params), params)
+    own = str(o.get("phase_map", "nominal")) == "own"
+    settings = bm.settings_for(cached_phase_map(robot) if own else bm.nominal_map(params), params)
     t_end = float(o["t_end"])
     variant = str(o["variant"])
     extra: dict[str, float] = {}
@@ -90,8 +97,9 @@ def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
             extra = {"kp": tuned.gains[0], "ki": tuned.gains[1], "kd": tuned.gains[2],
                      "evaluations": float(tuned.evaluations)}  # fmt: skip
     fields = ("mu", "M", "k", "motor_gain", "mismatch", "tau_m")
-    return {"iae": s.iae, "iae_after_change": s.iae_after_change, "max_error": s.max_error,
-            "diverged": float(s.diverged), **{f: float(getattr(robot, f)) for f in fields}, **extra}  # fmt: skip
+    scores = {"iae": s.iae, "iae_after_change": s.iae_after_change, "max_error": s.max_error,
+              "diverged": float(s.diverged), "max_phi": s.max_phi, "final_x": s.final_x}  # fmt: skip
+    return {**scores, **{f: float(getattr(robot, f)) for f in fields}, **extra}
 
 
 def _case_validate(params: RobotParams, o: dict[str, Any]) -> None:
@@ -120,6 +128,8 @@ def _gain_options() -> dict[str, Option]:
     seed=Option(0, "seed of the neural design's initial weights", low=0),
     t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
     oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000),
+    phase_map=Option("nominal", "map the allocation uses: the nominal robot's (the benchmark's, fair) or the "
+                     "robot's own (a diagnostic: what knowing its map is worth)", choices=("nominal", "own")),
     **_population_options(),
     **_gain_options(),
 )
@@ -265,6 +275,8 @@ def _figure(ds: xr.Dataset, mu: np.ndarray) -> Any:
     t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
     train_t_end=Option(0.0, "horizon of the training scenarios [s] (0: their own 20 s)", low=0.0, high=1e4),
     workers=Option(0, "local worker processes (0: every core)", low=0, high=256),
+    phase_map=Option("nominal", "map the test runs allocate from: the nominal robot's (fair), or each robot's own "
+                     "(a diagnostic; tuning stays nominal)", choices=("nominal", "own")),
     resume=Option(0, "1: keep the finished cases of an interrupted benchmark in --out", low=0, high=1),
     **_population_options(quick_robots=16),
 )
@@ -298,7 +310,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
         print(f"    nominal PID {g_nom} (cost {tuned_nominal.cost:.4g} m s), robust PID {g_rob} (cost "
               f"{tuned_robust.cost:.4g} m s), {t_train:.0f} s", flush=True)  # fmt: skip
         common: dict[str, Any] = {**pop.options(), "robots": n, "population_seed": int(o["population_seed"]),
-                                  "t_end": float(o["t_end"])}  # fmt: skip
+                                  "t_end": float(o["t_end"]), "phase_map": str(o["phase_map"])}  # fmt: skip
         for which, res in (("nominal", tuned_nominal), ("robust", tuned_robust)):
             for name, g in zip(("kp", "ki", "kd"), res.gains, strict=True):
                 common[f"{which}_{name}"] = g
@@ -339,6 +351,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
     elapsed = time.perf_counter() - t0
     ds.attrs.update(
         protocol="issue 9 fair benchmark (README 'The fair benchmark'); ratios to the robust PID per robot",
+        phase_map=str(o["phase_map"]),
         robots=n, seeds=n_seeds, population_seed=int(o["population_seed"]), train_seed=int(o["train_seed"]),
         oracle_robots=tables["oracle_robots"], elapsed_s=elapsed, workers=workers,
     )  # fmt: skip
@@ -367,7 +380,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
         },
         "test_robots": [dataclasses.asdict(r) for r in test],
         "options": o,
-        "phase_map": "the nominal robot's (every controller), tau_model = nominal tau_m",
+        "phase_map": _MAP_NOTE[str(o["phase_map"])],
         "divergence": f"a NaN/inf in the loop, or |x_d - x| > {bm.DIVERGENCE_ERROR:g} m",
         "oracle_robots": tables["oracle_robots"],
         "elapsed_s": elapsed,

@@ -235,13 +235,16 @@ def settings_for(nominal_map: xr.Dataset, nominal: RobotParams, ts: float = TS) 
 
 @dataclass(frozen=True)
 class RunScore:
-    """One scored run: translation IAE [m s] (whole run, and from the change on), max |e_t| [m], divergence."""
+    """One scored run: translation IAE [m s] (whole run, and from the change on), max |e_t| [m], divergence,
+    max |φ| [rad] and the final x [m]."""
 
     iae: float
     iae_after_change: float
     max_error: float
     diverged: bool
     fault: str = ""
+    max_phi: float = float("nan")
+    final_x: float = float("nan")
 
 
 def _reference(t_end: float, ts: float) -> np.ndarray:
@@ -283,7 +286,8 @@ def score(res: ClosedLoopResult, fault: str, t_change: float | None) -> RunScore
     after = loop_metrics(res, t_from=t_change)["translation"]["iae"] if t_change is not None else float("nan")
     max_err = float(np.max(np.abs(res["e_t"])))
     diverged = bool(fault) or not np.isfinite(max_err) or max_err > DIVERGENCE_ERROR
-    return RunScore(float(m["iae"]), float(after), max_err, diverged, fault)
+    return RunScore(float(m["iae"]), float(after), max_err, diverged, fault, float(np.max(np.abs(res["phi"]))),
+                    float(res["x"][-1]))  # fmt: skip
 
 
 def run_condition(
