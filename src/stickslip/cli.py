@@ -159,10 +159,21 @@ def _noticing_ctrl_c() -> Iterator[None]:
     except ValueError:  # not the main thread
         yield
         return
+    previous_hook = sys.unraisablehook
+
+    def quiet(unraisable: Any) -> None:
+        # A Ctrl-C that landed inside a callback Python cannot raise from (a weakref or GC callback) is printed as
+        # "Exception ignored in ..." with a traceback; it is ours and already noticed through _interrupt.
+        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _interrupt["seen"]:
+            return
+        previous_hook(unraisable)
+
+    sys.unraisablehook = quiet
     try:
         yield
     finally:
         signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = previous_hook
 
 
 def _from_interrupt(err: BaseException) -> bool:
