@@ -127,7 +127,7 @@ def local_pool(workers: int) -> cf.ProcessPoolExecutor:
     methods = multiprocessing.get_all_start_methods()
     ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
     if "forkserver" in methods:
-        ctx.set_forkserver_preload(["stickslip.experiments"])
+        ctx.set_forkserver_preload(["stickslip.runs.warm"])
     return cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
                                   initargs=(os.getpid(),))  # fmt: skip
 
