@@ -41,8 +41,12 @@ def test_run_friction_writes_netcdf_with_units_and_figures(tmp_path):
 @pytest.mark.slow
 def test_run_all_nests_outputs(tmp_path):
     assert main(["run", "all", "--out", str(tmp_path), "--quick"]) == 0
-    for name in experiments.REGISTRY:
-        assert list((tmp_path / name).glob("*.nc")), name
+    for name, exp in experiments.REGISTRY.items():
+        if exp.in_all:
+            assert list((tmp_path / name).glob("*.nc")), name
+        else:  # the fair benchmark runs on its own
+            assert not (tmp_path / name).exists(), name
+    assert {n for n, e in experiments.REGISTRY.items() if not e.in_all} == {"benchmark", "benchmark-case"}
 
 
 @pytest.mark.parametrize(

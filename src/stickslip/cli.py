@@ -124,7 +124,7 @@ def _cmd_list() -> int:
     width = max(len(n) for n in REGISTRY)
     for exp in REGISTRY.values():
         fig = f" [{exp.figures}]" if exp.figures else ""
-        mark = " (sweepable)" if exp.measure is not None else ""
+        mark = (" (sweepable)" if exp.measure is not None else "") + ("" if exp.in_all else " (not in 'run all')")
         print(f"{exp.name:<{width}}  {exp.summary}{fig}{mark}")
         for opt_name, opt in exp.options.items():
             print(f"{'':<{width}}    --opt {opt_name}={opt.default}: {opt.help}")
@@ -320,7 +320,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         raise ParameterError("--force and --resume: give one (replace the results, or keep the complete ones)")
     params, overridden = parse_overrides(args.set)
     phase = check_real("--phase-mismatch", args.phase_mismatch)
-    names = list(REGISTRY) if args.names == ["all"] else args.names
+    names = [n for n, e in REGISTRY.items() if e.in_all] if args.names == ["all"] else args.names
     if len(set(names)) != len(names):
         twice = sorted({n for n in names if names.count(n) > 1})
         raise ParameterError(f"experiment {twice[0]} named twice; allowed: each experiment once")

@@ -151,6 +151,8 @@ class Experiment:
             cannot honour (a path that is not one, a phase map that cannot reach a demand), before any work.
         measure: ``measure(params, options) -> {metric: value}``, the run's scalar results without writing any
             file: one case of a sweep (:mod:`stickslip.runs.sweep`). None: the experiment cannot be swept.
+        in_all: part of ``stickslip run all`` (False for the long fair benchmark and its building block, which
+            are run on their own).
     """
 
     name: str
@@ -166,6 +168,7 @@ class Experiment:
     estimate: Estimator | None = None
     validate: Callable[[RobotParams, dict[str, Any]], None] | None = None
     measure: Measure | None = None
+    in_all: bool = True
 
     def parse_options(self, given: dict[str, Any], quick: bool = False) -> dict[str, float | int | str]:
         """Defaults, then ``--quick`` values for the options not given, then ``given`` (checked).
@@ -260,6 +263,7 @@ def register(
     estimate: Estimator | None = None,
     validate: Callable[[RobotParams, dict[str, Any]], None] | None = None,
     measure: Measure | None = None,
+    in_all: bool = True,
     quick_in_options: bool = False,
     quick_fixes: tuple[str, ...] = (),
     **options: Option,
@@ -272,7 +276,7 @@ def register(
         REGISTRY[name] = Experiment(
             name, summary, figures, func, dict(options), fixes=fixes or {}, phase_mismatch=phase_mismatch,
             quick_in_options=quick_in_options, quick_fixes=quick_fixes, variants=variants, estimate=estimate,
-            validate=validate, measure=measure,
+            validate=validate, measure=measure, in_all=in_all,
         )  # fmt: skip
         return func
 
