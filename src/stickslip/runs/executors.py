@@ -180,6 +180,7 @@ def connect_scheduler(address: str, timeout: float = 10.0) -> Any:
             f"--scheduler {address}: Dask is not installed; allowed: install the extra, pip install "
             "'stickslip[dask]', or leave --scheduler out to use the local cores"
         ) from None
+    given = address
     text = address.strip()
     if "://" not in text:
         text = "tcp://" + text
@@ -195,8 +196,8 @@ def connect_scheduler(address: str, timeout: float = 10.0) -> Any:
             socket.create_connection((host.strip("[]"), int(port)), timeout=timeout).close()
         except OSError as err:
             raise ParameterError(
-                f"--scheduler {address}: cannot reach a Dask scheduler there ({err.strerror or err}); allowed: "
-                "the address of a running scheduler, e.g. tcp://127.0.0.1:8786"
+                f"--scheduler {given}: cannot reach a Dask scheduler at {address} ({err.strerror or err}); "
+                "allowed: the address of a running scheduler, e.g. tcp://127.0.0.1:8786"
             ) from None
     try:
         return Client(address, timeout=f"{timeout}s", set_as_default=False)
