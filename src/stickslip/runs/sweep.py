@@ -391,17 +391,24 @@ def _run_cases(
     restarts = 0  # pool restarts in a row with no case finished in between
     progressed = False
 
+    pool_broke = False  # our pool refused a submission: it broke; restart it once its futures have reported
+
     def submit(case: Case) -> None:
+        nonlocal pool_broke
         try:
             running[_submit(ex, plan, case)] = case
-        except (cf.process.BrokenProcessPool, RuntimeError) as err:  # a caller's executor that broke or shut
-            on_done(case, _lost(f"the executor cannot run it ({type(err).__name__}: {err})"))
+        except (cf.process.BrokenProcessPool, RuntimeError) as err:
+            if own:  # the case never ran: it goes back in the queue
+                queue.append(case)
+                pool_broke = True
+            else:  # a caller's executor that broke or was shut down
+                on_done(case, _lost(f"the executor cannot run it ({type(err).__name__}: {err})"))
 
     try:
         while queue or suspects or running:
-            if suspects and not running:
+            if suspects and not running and not pool_broke:
                 submit(suspects.pop())
-            while not suspects and queue and len(running) < window:
+            while not pool_broke and not suspects and queue and len(running) < window:
                 submit(queue.pop())
             done, _ = cf.wait(list(running), timeout=0.5, return_when=cf.FIRST_COMPLETED)
             broken: list[Case] = []
@@ -416,7 +423,10 @@ def _run_cases(
                     record = _lost(f"{type(err).__name__}: {err}")
                 progressed = True
                 on_done(case, record)
-            if broken and own:
+            if broken and not own:  # a caller's pool: it cannot be restarted here
+                for case in broken:
+                    on_done(case, _lost("the executor's worker process died (BrokenProcessPool)"))
+            elif own and (broken or (pool_broke and not running)):
                 restarts = 0 if progressed else restarts + 1
                 progressed = False
                 if restarts >= 3:  # the workers die before finishing anything: not one bad case
@@ -424,11 +434,7 @@ def _run_cases(
                         "the local worker processes died 3 times in a row before finishing any case; if a "
                         "script calls stickslip.sweep, it needs  if __name__ == '__main__':  around the call"
                     )
-            if broken and not own:  # a caller's pool: it cannot be restarted here
-                for case in broken:
-                    on_done(case, _lost("the executor's worker process died (BrokenProcessPool)"))
-            elif broken:
-                alone = len(broken) == 1 and not running and not suspects
+                alone = len(broken) == 1 and not running and not suspects and not pool_broke
                 for fut, case in list(running.items()):  # a broken pool fails every pending future
                     broken.append(case)
                     running.pop(fut)
@@ -438,6 +444,7 @@ def _run_cases(
                     suspects.extend(broken)
                 executors.stop_executor(ex, kill=True)
                 ex = executors.local_pool(workers)
+                pool_broke = False
     except BaseException:
         executors.stop_executor(ex, kill=True) if own else _cancel(running)
         raise
