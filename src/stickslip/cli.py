@@ -376,7 +376,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
     from .runs.executors import connect_scheduler
-    from .runs.sweep import DATASET, plan_sweep, sweep
+    from .runs.sweep import DATASET, plan_sweep, run_plan
 
     params, overridden = parse_overrides(args.set)
     grid = _pairs(args.grid, "--grid")
@@ -388,25 +388,14 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         raise ParameterError(f"--set {both[0]} and {flag} {both[0]}: give it once (the sweep sets it)")
     if args.scheduler is not None and args.workers is not None:
         raise ParameterError("--workers with --scheduler: the Dask cluster's workers run the cases; give one")
-    if args.force and args.resume:
-        raise ParameterError("--force and --resume: give one (replace the sweep, or keep its finished cases)")
     plan = plan_sweep(args.name, grid, seeds=args.seeds, sample=sample, n=args.n, sample_seed=args.sample_seed,
                       params=params, options=options, quick=args.quick)  # fmt: skip
     client = connect_scheduler(args.scheduler) if args.scheduler is not None else None
     try:
-        check_folder(args.out)
-    except ParameterError:
-        if client is not None:
-            client.close()
-        raise
-    try:
         with _noticing_ctrl_c():
             try:
-                result = sweep(
-                    args.name, grid, seeds=args.seeds, sample=sample, n=args.n, sample_seed=args.sample_seed,
-                    params=params, options=options, quick=args.quick, executor=client, workers=args.workers,
-                    out=args.out, resume=args.resume, force=args.force, command=["stickslip", *args.argv],
-                )  # fmt: skip
+                result = run_plan(plan, executor=client, workers=args.workers, out=args.out, resume=args.resume,
+                                  force=args.force, command=["stickslip", *args.argv])  # fmt: skip
             except KeyboardInterrupt:
                 print(f"[sweep {args.name}] interrupted; the finished cases are kept in {args.out / 'cases'} "
                       "(--resume computes only the others)", file=sys.stderr)  # fmt: skip

@@ -15,6 +15,7 @@ import multiprocessing
 import os
 import signal
 import socket
+import sys
 import threading
 import time
 import traceback
@@ -136,8 +137,6 @@ def refuse_nested(executor: Any, workers: int | None) -> None:
     """Refuse a sweep on local processes started from inside a worker process: what a script without the
     ``if __name__ == "__main__":`` guard does when its workers import it (else every worker would start a
     sweep of its own)."""
-    import sys
-
     frame = sys._getframe(1)
     importing_main = False  # a worker runs the main script under the name "__mp_main__" while it starts
     while frame is not None and not importing_main:

@@ -43,7 +43,7 @@ from .atomic import remove_temporaries, write_json, write_netcdf
 from .grid import MAX_CASES, MAX_SEED, Distribution, draw_population, parse_axis, parse_distribution, parse_seeds
 from .store import MANIFEST, FolderLock, RunRecord, check_folder, config_difference, read_manifest
 
-__all__ = ["Case", "SweepPlan", "SweepResult", "load_sweep", "plan_sweep", "sweep"]
+__all__ = ["Case", "SweepPlan", "SweepResult", "load_sweep", "plan_sweep", "run_plan", "sweep"]
 
 CASES = "cases"
 """Sub-folder of a sweep's output with one JSON record per finished case."""
@@ -68,7 +68,11 @@ class Case:
 
     def label(self) -> str:
         """The swept values, e.g. ``mu=0.2 k=1e+04 seed=1``."""
-        return " ".join(f"{k}={short(v) if isinstance(v, float) else v}" for k, v in self.values.items())
+        return _label(self.values)
+
+
+def _label(values: Mapping[str, Any]) -> str:
+    return " ".join(f"{k}={short(v) if isinstance(v, float) else v}" for k, v in values.items())
 
 
 @dataclass(frozen=True)
@@ -268,7 +272,6 @@ def plan_sweep(
             else:
                 values[d] = coords[d][i]
                 (p_changes if kinds[d] == "param" else o_changes)[d] = coords[d][i]
-        where = " ".join(f"{k}={short(v) if isinstance(v, float) else v}" for k, v in values.items())
         try:
             p = base.replace(**p_changes)
             opts = exp.parse_options({**given, **o_changes}, quick=quick)
@@ -277,7 +280,7 @@ def plan_sweep(
             if deep:
                 deep_done.append(opts)
         except ParameterError as err:
-            raise ParameterError(f"sweep case {where}: {err}") from None
+            raise ParameterError(f"sweep case {_label(values)}: {err}") from None
         cases.append(Case(tuple(int(i) for i in index), values, p, opts,
                           _case_id(experiment, p, opts)))  # fmt: skip
     from .. import __version__
@@ -306,9 +309,8 @@ class _Progress:
     """Cases done out of the total, with failures and an ETA: a bar on a terminal, else a line every 10 s."""
 
     def __init__(self, label: str, total: int, done: int, enabled: bool) -> None:
-        self.label, self.total, self.start_done = label, total, done
+        self.label, self.total = label, total
         self.done, self.failed = done, 0
-        self.t0 = time.monotonic()
         self.t_first: float | None = None  # the first case finished now: workers' start-up is not in the ETA
         self.first_done = done
         self._last = 0.0
@@ -477,8 +479,10 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
     error = np.full(shape, "", dtype=object)
     ids = np.full(shape, "", dtype=object)
     elapsed = np.full(shape, np.nan)
+    n_warn = np.zeros(shape, dtype=np.int32)
     for case in plan.cases:
         rec = records[case.case_id]
+        n_warn[case.index] = len(rec.get("warnings", []))
         for name, value in rec.get("metrics", {}).items():
             data[name][case.index] = executors.decode_metric(value)
         status[case.index] = rec["status"]
@@ -494,9 +498,6 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
         name: (dims, arr, {"long_name": name, **({"units": unit_of(name)} if unit_of(name) else {})})
         for name, arr in data.items()
     }
-    n_warn = np.zeros(shape, dtype=np.int32)
-    for case in plan.cases:
-        n_warn[case.index] = len(records[case.case_id].get("warnings", []))
     variables["n_warnings"] = (dims, n_warn, {"long_name": "distinct warnings of the case (in its record)"})
     variables["status"] = (dims, status.astype(str), {"long_name": "case status (complete or failed)"})
     variables["error"] = (dims, error.astype(str), {"long_name": "last line of the case's error, if it failed"})
@@ -521,13 +522,13 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
         "sweep_config": json.dumps(plan.config, sort_keys=True),
         "stickslip_version": __version__,
         "n_cases": len(plan.cases),
-        "n_failed": int(sum(1 for c in plan.cases if records[c.case_id]["status"] != "complete")),
+        "n_failed": int(np.sum(status != "complete")),
     }
     return xr.Dataset(variables, coords=coords, attrs=attrs)
 
 
 def _read_records(folder: Path, plan: SweepPlan) -> dict[str, dict[str, Any]]:
-    """The complete (and, separately counted, failed) case records already in ``folder/cases``."""
+    """The complete case records of ``plan`` already in ``folder/cases`` (failed ones are run again)."""
     found: dict[str, dict[str, Any]] = {}
     wanted = {c.case_id for c in plan.cases}
     for path in sorted((folder / CASES).glob("*.json")):
@@ -535,7 +536,7 @@ def _read_records(folder: Path, plan: SweepPlan) -> dict[str, dict[str, Any]]:
             rec = json.loads(path.read_text(encoding="utf-8"))
         except (OSError, ValueError):
             continue  # cannot happen for files written atomically; such a case is simply run again
-        if path.stem in wanted and rec.get("case_id") == path.stem and rec.get("status") in ("complete", "failed"):
+        if path.stem in wanted and rec.get("case_id") == path.stem and rec.get("status") == "complete":
             found[path.stem] = rec
     return found
 
@@ -624,13 +625,30 @@ def sweep(
         resume: keep the finished cases of an interrupted (or partly failed) sweep of the same config in
             ``out`` and compute only the others.
         force: replace whatever ``out`` holds.
-        figures: write the default figures (:func:`stickslip.plots.sweep_figure`) into ``out``.
+        figures: write the default figure (:func:`stickslip.sweep_plots.sweep_figures`) into ``out``.
         show_progress: the case count with ETA on standard error.
 
     A Ctrl-C stops the workers at once; the finished cases are kept (``resume`` continues).
     """
     plan = plan_sweep(experiment, grid, seeds=seeds, sample=sample, n=n, sample_seed=sample_seed, params=params,
                       options=options, quick=quick)  # fmt: skip
+    return run_plan(plan, executor=executor, workers=workers, out=out, resume=resume, force=force,
+                    figures=figures, show_progress=show_progress, command=command)  # fmt: skip
+
+
+def run_plan(
+    plan: SweepPlan,
+    *,
+    executor: Any = None,
+    workers: int | None = None,
+    out: str | Path | None = None,
+    resume: bool = False,
+    force: bool = False,
+    figures: bool = True,
+    show_progress: bool = True,
+    command: Sequence[str] | None = None,
+) -> SweepResult:
+    """Run a sweep already checked by :func:`plan_sweep` (the arguments are those of :func:`sweep`)."""
     if executor is not None and workers is not None:
         raise ParameterError(f"workers = {workers!r} with an executor: the executor decides; give one of them")
     if resume and force:
@@ -648,11 +666,10 @@ def sweep(
     check_folder(folder)
     with FolderLock(folder):
         _prepare_folder(folder, plan, resume, force)
-        kept = _read_records(folder, plan) if resume else {}
-        records.update({k: r for k, r in kept.items() if r["status"] == "complete"})
+        records.update(_read_records(folder, plan) if resume else {})
         todo = [c for c in plan.cases if c.case_id not in records]
         n_workers = max(1, min(n_workers, len(todo)))
-        record = RunRecord(folder, KIND, plan.config, list(command or ["stickslip.sweep", experiment]))
+        record = RunRecord(folder, KIND, plan.config, list(command or ["stickslip.sweep", plan.experiment]))
         record.data["seed"] = None
         (folder / CASES).mkdir(exist_ok=True)
         record.start()
