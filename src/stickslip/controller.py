@@ -16,10 +16,28 @@ printed drop ∂u/∂K and f′). Signals are normalised (ũ = u / u_scale, J̃ 
 dimensionless:  ∂E/∂o2_j = −(e(k+1)/y_scale) · J̃ · (term_j / u_scale) · K_max,j / 2.
 While the output is saturated ∂u/∂K = 0 and the network does not learn; optionally it waits ``learn_after``
 samples for the identifier to learn first.
+
+Safe adaptation (issue 9, item 4; each an option of :class:`NeuralPIDConfig`, all off by default, so the default
+and the paper's design are unchanged):
+
+- gain bounds: K = K_min + (K_max − K_min) ⊙ (1 + o2)/2 ∈ [K_min, K_max], with K_min ≥ 0 (e.g. Kp_min > 0 so the
+  loop never loses its proportional action); the gradient uses ∂K/∂o2 = (K_max − K_min)/2;
+- normalised gradient: ∂E/∂o2 divided by 1 + ‖φ‖², φ_j = J̃ · (term_j / u_scale) · (K_max − K_min)_j / 2, the
+  normalised-LMS step that bounds the update whatever the size of the error's regressor;
+- leakage (σ-modification): W ← W − η (∂E/∂W + σ (W − W₀)), pulling the weights back to their initial values W₀
+  (so the gains drift back to the design's start when the error carries no information);
+- dead band: no learning while |e(k+1)| < ``dead_band`` [y] (noise and the ripple left by the filter are not
+  learned from);
+- gain-rate limit: each gain moves by at most ``gain_rate`` × K_max,j per sample; a gain held by the limit gets
+  no gradient that sample (∂K/∂o2 = 0 there).
+
+The law records for each sample the largest gain change as a fraction of K_max (``pid_gain_jump``) and the
+largest |o2| (``pid_output_peak``): the issue's safety measures, logged by the closed loop.
 """
 
 from __future__ import annotations
 
+import math
 from collections import namedtuple
 from dataclasses import dataclass
 from typing import Any
@@ -40,16 +58,20 @@ __all__ = [
     "PIDState",
     "pid_block_control",
     "pid_block_learn",
+    "pid_gain_jump",
     "pid_limit",
+    "pid_output_peak",
     "pid_saturated",
 ]
 
 # Packed configuration vector of the compiled law.
 _TS, _ULIM, _ETA, _ESC, _ISC, _DSC, _KP, _KI, _KD, _YSC, _USC, _JSC, _WARM, _JSIGN = range(14)
-N_CFG = 14
+_KMIN, _NORM, _LEAK, _DEADB, _RATE = 14, 17, 18, 19, 20  # K_min occupies 14..16 (Kp, Ki, Kd)
+N_CFG = 21
 # Memory vector.
 _EPREV, _INTEG, _DERIV, _E, _URAW, _U, _SAT, _STARTED, _COUNT = range(9)
-N_MEM = 9
+_HELD, _JUMP, _OPEAK = 9, 12, 13  # _HELD occupies 9..11: gain j held by the rate limit this sample
+N_MEM = 14
 
 
 @njit(cache=True)
@@ -65,8 +87,26 @@ def pid_control(cfg, mem, gains, W1, W2, x, o1, o2, adaptive, e):  # type: ignor
         x[1] = integ / cfg[_ISC]
         x[2] = deriv / cfg[_DSC]
         nn.forward(W1, W2, x, o1, o2, False)
+        jump = 0.0
+        peak = 0.0
         for j in range(3):
-            gains[j] = cfg[_KP + j] * 0.5 * (1.0 + o2[j])
+            k_max = cfg[_KP + j]
+            k_new = cfg[_KMIN + j] + (k_max - cfg[_KMIN + j]) * 0.5 * (1.0 + o2[j])
+            mem[_HELD + j] = 0.0
+            if cfg[_RATE] > 0.0:
+                step = cfg[_RATE] * k_max
+                if k_new > gains[j] + step:
+                    k_new = gains[j] + step
+                    mem[_HELD + j] = 1.0
+                elif k_new < gains[j] - step:
+                    k_new = gains[j] - step
+                    mem[_HELD + j] = 1.0
+            if k_max > 0.0 and mem[_STARTED] > 0.0:
+                jump = max(jump, abs(k_new - gains[j]) / k_max)
+            peak = max(peak, abs(o2[j]))
+            gains[j] = k_new
+        mem[_JUMP] = jump
+        mem[_OPEAK] = peak
     u_raw = gains[0] * e + gains[1] * integ + gains[2] * deriv
     lim = cfg[_ULIM]
     u = u_raw
@@ -89,27 +129,47 @@ def pid_control(cfg, mem, gains, W1, W2, x, o1, o2, adaptive, e):  # type: ignor
 
 
 @njit(cache=True)
-def pid_learn(cfg, mem, W1, W2, x, o1, o2, scratch3, delta2, dW1, dW2, e_next, jac):  # type: ignore[no-untyped-def]
-    """Gradient step on ½ (e(k+1)/y_scale)² for the last control sample, with plant Jacobian ``jac`` [y/u]."""
+def _leak(W, W0, dW, sigma):  # type: ignore[no-untyped-def]
+    for a in range(W.shape[0]):
+        for b in range(W.shape[1]):
+            dW[a, b] += sigma * (W[a, b] - W0[a, b])
+
+
+@njit(cache=True)
+def pid_learn(cfg, mem, W1, W2, x, o1, o2, scratch3, delta2, dW1, dW2, e_next, jac, W1_0, W2_0):  # type: ignore[no-untyped-def]
+    """Gradient step on ½ (e(k+1)/y_scale)² for the last control sample, with plant Jacobian ``jac`` [y/u]
+    (with the safe-adaptation options of the module docstring; ``W1_0``, ``W2_0``: the initial weights)."""
     if mem[_STARTED] == 0.0 or mem[_SAT] > 0.0 or mem[_COUNT] <= cfg[_WARM]:
         return
     if cfg[_JSIGN] != 0.0 and jac * cfg[_JSIGN] < 0.0:
         return  # the Jacobian contradicts the known sign of the plant gain: do not learn from it
-    g = -(e_next / cfg[_YSC]) * (jac / cfg[_JSC])  # ∂E/∂ũ with ũ = u / u_scale and J̃ = J / jacobian_scale
-    terms0 = mem[_E]
-    terms1 = mem[_INTEG]
-    terms2 = mem[_DERIV]
-    scratch3[0] = g * (terms0 / cfg[_USC]) * 0.5 * cfg[_KP]  # ∂E/∂o2_j = ∂E/∂ũ · ∂ũ/∂K_j · ∂K_j/∂o2_j
-    scratch3[1] = g * (terms1 / cfg[_USC]) * 0.5 * cfg[_KI]
-    scratch3[2] = g * (terms2 / cfg[_USC]) * 0.5 * cfg[_KD]
+    if abs(e_next) < cfg[_DEADB]:
+        return  # inside the dead band: nothing to learn
+    jt = jac / cfg[_JSC]  # J̃ = J / jacobian_scale
+    g = -(e_next / cfg[_YSC]) * jt  # ∂E/∂ũ with ũ = u / u_scale
+    norm = 1.0
+    for j in range(3):
+        span = cfg[_KP + j] - cfg[_KMIN + j]
+        term = mem[_E] if j == 0 else (mem[_INTEG] if j == 1 else mem[_DERIV])
+        # ∂ũ/∂o2_j = ∂ũ/∂K_j · ∂K_j/∂o2_j (0 for a gain held by the rate limit)
+        d = 0.0 if mem[_HELD + j] > 0.0 else (term / cfg[_USC]) * 0.5 * span
+        scratch3[j] = g * d  # ∂E/∂o2_j
+        norm += (jt * d) * (jt * d)
+    if cfg[_NORM] > 0.0:
+        for j in range(3):
+            scratch3[j] /= norm
     nn.gradients(W1, W2, x, o1, o2, False, scratch3, delta2, dW1, dW2)
+    if cfg[_LEAK] > 0.0:
+        _leak(W1, W1_0, dW1, cfg[_LEAK])
+        _leak(W2, W2_0, dW2, cfg[_LEAK])
     nn.sgd(W1, dW1, cfg[_ETA])
     nn.sgd(W2, dW2, cfg[_ETA])
 
 
-PIDBlock = namedtuple("PIDBlock", "cfg mem gains W1 W2 x o1 o2 adaptive d3 delta2 dW1 dW2")
+PIDBlock = namedtuple("PIDBlock", "cfg mem gains W1 W2 x o1 o2 adaptive d3 delta2 dW1 dW2 W1_0 W2_0")
 """A PID as one record for the compiled loops: packed config, the state arrays (shared with the controller,
-so the loop updates its state in place), ``adaptive`` and scratch buffers. Build it with ``controller.block()``."""
+so the loop updates its state in place), ``adaptive``, scratch buffers and the initial weights (the leakage's
+target). Build it with ``controller.block()``."""
 
 
 @njit(cache=True)
@@ -122,7 +182,8 @@ def pid_block_control(b, e):  # type: ignore[no-untyped-def]
 def pid_block_learn(b, e_next, jac):  # type: ignore[no-untyped-def]
     """:func:`pid_learn` on a :data:`PIDBlock` (no-op for a fixed PID)."""
     if b.adaptive:
-        pid_learn(b.cfg, b.mem, b.W1, b.W2, b.x, b.o1, b.o2, b.d3, b.delta2, b.dW1, b.dW2, e_next, jac)
+        pid_learn(b.cfg, b.mem, b.W1, b.W2, b.x, b.o1, b.o2, b.d3, b.delta2, b.dW1, b.dW2, e_next, jac, b.W1_0,
+                  b.W2_0)
 
 
 @njit(cache=True)
@@ -137,13 +198,26 @@ def pid_saturated(b):  # type: ignore[no-untyped-def]
     return b.mem[_SAT]
 
 
+@njit(cache=True)
+def pid_gain_jump(b):  # type: ignore[no-untyped-def]
+    """The largest |ΔK_j| / K_max,j of the last sample of a :data:`PIDBlock` [1] (0 for a fixed PID)."""
+    return b.mem[_JUMP]
+
+
+@njit(cache=True)
+def pid_output_peak(b):  # type: ignore[no-untyped-def]
+    """The largest |o2_j| of the network's last output [1]; NaN for a fixed PID (it has no network)."""
+    return b.mem[_OPEAK] if b.adaptive else math.nan
+
+
 @dataclass
 class PIDState:
     """Explicit, copyable state of a PID (weights, memory, last gains and the network's last pass).
 
     Attributes:
         W1, W2: network weights (neural PID; empty for the fixed one).
-        mem: [e(k−1), Σe, Δe, e, u_raw, u, saturated, started, samples].
+        mem: [e(k−1), Σe, Δe, e, u_raw, u, saturated, started, samples, 3 × gain held by the rate limit,
+            largest |ΔK|/K_max of the last sample, largest |o2| of the last sample].
         gains: last (Kp, Ki, Kd).
         x, o1, o2: the network's last input, hidden and output vectors (needed by the next learning step).
     """
@@ -189,6 +263,7 @@ class FixedPIDConfig:
     def packed(self) -> NDArray[np.float64]:
         """Configuration vector of the compiled law."""
         cfg = np.ones(N_CFG)
+        cfg[_KMIN:] = 0.0  # no gain bounds, no safe-adaptation options: a fixed PID does not learn
         cfg[_TS], cfg[_ULIM], cfg[_ETA] = self.ts, self.u_limit, 0.0
         cfg[_KP], cfg[_KI], cfg[_KD] = self.kp, self.ki, self.kd
         return cfg
@@ -215,6 +290,11 @@ class NeuralPIDConfig:
             comes). With a sign, samples whose J_m has the other sign are not learned from.
         init_scale: initial weights uniform in ±init_scale.
         seed: seed of the numpy Generator that draws the initial weights.
+        kp_min, ki_min, kd_min: lower gain bounds K_min (0 ≤ K_min < K_max); gains lie in (K_min, K_max).
+        normalised: normalised-gradient learning (∂E/∂o2 divided by 1 + ‖φ‖², module docstring).
+        leakage: σ of the leakage (σ-modification) towards the initial weights [1] (0: off).
+        dead_band: no learning while |e(k+1)| is below this [y] (0: off).
+        gain_rate: largest change of each gain per sample, as a fraction of its K_max [1] (0: no limit).
     """
 
     kp_max: float
@@ -234,6 +314,13 @@ class NeuralPIDConfig:
     jacobian_sign: int = 0
     init_scale: float = 0.5
     seed: int = 0
+    kp_min: float = 0.0
+    ki_min: float = 0.0
+    kd_min: float = 0.0
+    normalised: bool = False
+    leakage: float = 0.0
+    dead_band: float = 0.0
+    gain_rate: float = 0.0
 
     def __post_init__(self) -> None:
         if self.jacobian_scale is not None:
@@ -247,6 +334,14 @@ class NeuralPIDConfig:
         check_int("NeuralPIDConfig.learn_after", self.learn_after, low=0)
         check_int("NeuralPIDConfig.jacobian_sign", self.jacobian_sign, low=-1, high=1)
         check_int("NeuralPIDConfig.seed", self.seed, low=0)
+        for low, high in (("kp_min", "kp_max"), ("ki_min", "ki_max"), ("kd_min", "kd_max")):
+            k_max = getattr(self, high)
+            check_real(f"NeuralPIDConfig.{low}", getattr(self, low), low=0.0, high=k_max, high_open=k_max > 0)
+        if not isinstance(self.normalised, bool):
+            raise ParameterError(f"NeuralPIDConfig.normalised = {self.normalised!r}; allowed: True or False")
+        check_real("NeuralPIDConfig.leakage", self.leakage, low=0.0, high=1e6)
+        check_real("NeuralPIDConfig.dead_band", self.dead_band, low=0.0)
+        check_real("NeuralPIDConfig.gain_rate", self.gain_rate, low=0.0, high=1.0)
 
     def packed(self) -> NDArray[np.float64]:
         """Configuration vector of the compiled law."""
@@ -258,6 +353,9 @@ class NeuralPIDConfig:
         cfg[_JSC] = self.y_scale / self.u_scale if self.jacobian_scale is None else self.jacobian_scale
         cfg[_WARM] = self.learn_after
         cfg[_JSIGN] = self.jacobian_sign
+        cfg[_KMIN], cfg[_KMIN + 1], cfg[_KMIN + 2] = self.kp_min, self.ki_min, self.kd_min
+        cfg[_NORM] = float(self.normalised)
+        cfg[_LEAK], cfg[_DEADB], cfg[_RATE] = self.leakage, self.dead_band, self.gain_rate
         return cfg
 
 
@@ -269,6 +367,7 @@ class _PIDBase:
         self._cfg = self.config.packed()
         self.state = self.initial_state()
         self._scratch = (np.zeros(3), np.zeros(3), np.zeros_like(self.state.W1), np.zeros_like(self.state.W2))
+        self._w0 = (self.state.W1.copy(), self.state.W2.copy())
 
     def initial_state(self) -> PIDState:  # pragma: no cover - overridden
         raise NotImplementedError
@@ -276,6 +375,7 @@ class _PIDBase:
     def reset(self, seed: int | None = None) -> None:
         """Start again from the initial state (neural: weights redrawn from ``seed``, default the config's)."""
         self.state = self.initial_state() if seed is None else self._initial_state_for(seed)
+        self._w0 = (self.state.W1.copy(), self.state.W2.copy())
 
     def _initial_state_for(self, seed: int) -> PIDState:
         return self.initial_state()
@@ -297,7 +397,8 @@ class _PIDBase:
     def block(self) -> PIDBlock:
         """This controller as a :data:`PIDBlock` for the compiled loops (its arrays are the live state)."""
         s = self.state
-        return PIDBlock(self._cfg, s.mem, s.gains, s.W1, s.W2, s.x, s.o1, s.o2, self.adaptive, *self._scratch)
+        return PIDBlock(self._cfg, s.mem, s.gains, s.W1, s.W2, s.x, s.o1, s.o2, self.adaptive, *self._scratch,
+                        *self._w0)
 
     @property
     def ts(self) -> float:
@@ -363,5 +464,6 @@ class NeuralPID(_PIDBase):
         W1, W2 = nn.init_weights(np.random.default_rng(seed), 3, c.hidden, 3, c.init_scale)
         state = PIDState(W1, W2, np.zeros(N_MEM), np.zeros(3), np.zeros(3), np.zeros(c.hidden), np.zeros(3))
         nn.forward(W1, W2, state.x, state.o1, state.o2, False)
-        state.gains[:] = np.array([c.kp_max, c.ki_max, c.kd_max]) * 0.5 * (1.0 + state.o2)
+        k_min = np.array([c.kp_min, c.ki_min, c.kd_min])
+        state.gains[:] = k_min + (np.array([c.kp_max, c.ki_max, c.kd_max]) - k_min) * 0.5 * (1.0 + state.o2)
         return state

@@ -29,7 +29,14 @@ from numba import njit
 
 from .actuator import motor_speed_scalar
 from .allocation import allocate, allocation_entry
-from .controller import pid_block_control, pid_block_learn, pid_limit, pid_saturated
+from .controller import (
+    pid_block_control,
+    pid_block_learn,
+    pid_gain_jump,
+    pid_limit,
+    pid_output_peak,
+    pid_saturated,
+)
 from .guidance import guide
 from .identifier import id_block_jacobian, id_block_observe, id_block_predict
 from .measurement import (
@@ -90,6 +97,10 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "sat_t": ("1", "translation controller output saturated (1) or not (0)"),
     "sat_r": ("1", "rotation controller output saturated (1) or not (0)"),
     "entry": ("1", "allocation entry in use: primitive or phase-map row (-1: motors off, or the mixer)"),
+    "jump_t": ("1", "largest change of a translation gain this sample, as a fraction of its K_max"),
+    "jump_r": ("1", "largest change of a rotation gain this sample, as a fraction of its K_max"),
+    "o_t": ("1", "largest |o2| of the translation network's outputs (NaN: fixed PID)"),
+    "o_r": ("1", "largest |o2| of the rotation network's outputs (NaN: fixed PID)"),
 }
 """Every logged signal: name → (unit, description). One row of the log per controller sample."""
 LOG_COLUMNS = tuple(SIGNALS)
@@ -238,6 +249,10 @@ def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidan
         row[COL.sat_t] = pid_saturated(ctl_t)
         row[COL.sat_r] = pid_saturated(ctl_r)
         row[COL.entry] = allocation_entry(alloc)
+        row[COL.jump_t] = pid_gain_jump(ctl_t)
+        row[COL.jump_r] = pid_gain_jump(ctl_r)
+        row[COL.o_t] = pid_output_peak(ctl_t)
+        row[COL.o_r] = pid_output_peak(ctl_r)
 
         plant_advance(plant, p, filt, enc, v_e, v_d)
     return k1, 0

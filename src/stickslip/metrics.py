@@ -16,6 +16,9 @@ iae_after_arrival      ∫ |e| dt from the first sample with |e| inside the loop
 arrival_time           first time |e| is inside the band and stays there to the end (NaN: never) [s]
 gains_tv               total variation Σ |ΔK| of Kp, Ki and Kd, each divided by its largest value
                        (0 for fixed gains; 3 would be one full swing of every gain)   [1]
+gain_jump_max          largest change of one gain in one sample, as a fraction of its K_max (0: fixed) [1]
+output_free_fraction   fraction of samples with every network output |o2| < 0.95, i.e. not pinned at a
+                       gain bound (NaN for a fixed PID)                               [1]
 =====================  ==============================================================================
 
 Whole-run metrics, the same for both loops (under the key ``run``):
@@ -163,6 +166,11 @@ def loop_metrics(result: ClosedLoopResult, t_from: float = 0.0) -> dict[str, dic
         m = tracking_metrics(result.t, result[r], result[y], result[u], result[s], t_from)
         m["iae_after_arrival"], m["arrival_time"] = _arrival(result.t[sel], result[e][sel], BANDS[loop])
         m["gains_tv"] = float(sum(_total_variation(result[g][sel]) for g in _GAINS[loop]))
+        jump, peak = result[f"jump_{loop[0]}"][sel], result[f"o_{loop[0]}"][sel]
+        m["gain_jump_max"] = float(np.max(jump)) if jump.size else math.nan
+        m["output_free_fraction"] = (
+            float(np.mean(peak < 0.95)) if peak.size and np.all(np.isfinite(peak)) else math.nan
+        )
         out[loop] = m
     out["run"] = run_metrics(result)
     return out

@@ -292,4 +292,4 @@ def get(name: str) -> Experiment:
 
 
 # Importing the modules registers their experiments, in this order.
-from . import sweeps, motion_map, drive, control, identifier_check, siso_suite, benchmark  # noqa: E402, F401, I001
+from . import sweeps, motion_map, drive, control, identifier_check, siso_suite, benchmark, safety  # noqa: E402, F401, I001

@@ -34,8 +34,9 @@ from . import Context, Option, register
 
 __all__ = ["VARIANTS", "benchmark_tables", "measure_case"]
 
-VARIANTS = ("neural", "paper", "nominal_pid", "robust_pid", "oracle_pid")
-"""Every controller of the benchmark: the named neural designs and the three fixed-PID baselines."""
+VARIANTS = (*DESIGNS, "nominal_pid", "robust_pid", "oracle_pid")
+"""Every controller of the benchmark: the named neural designs (:data:`~stickslip.studies.design.DESIGNS`) and
+the three fixed-PID baselines."""
 FIXED = ("nominal_pid", "robust_pid")
 _MAP_NOTE = {
     "nominal": "the nominal robot's (every controller), tau_model = nominal tau_m",
@@ -180,7 +181,7 @@ def benchmark_tables(ds: xr.Dataset) -> dict[str, Any]:
     nominal_pid = float(ds.iae.sel(variant="nominal_pid", condition="nominal").isel(seed=0))
     summary: dict[str, Any] = {}
     changes: dict[str, Any] = {}
-    for v in ("neural", "paper", "nominal_pid", "oracle_pid", "robust_pid"):
+    for v in (*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"):
         seeds = slice(None) if v in DESIGNS else slice(0, 1)
         ratio = (pop.sel(variant=v) / robust).isel(seed=seeds).values
         mean, worst = _stats(ratio)
@@ -246,7 +247,8 @@ def _figure(ds: xr.Dataset, mu: np.ndarray) -> Any:
     fig = Figure(figsize=(7.5, 4.5))
     ax = fig.add_subplot(1, 1, 1)
     robots = [c for c in ds.condition.values if str(c).startswith("robot-")]
-    styles = {"neural": "o", "paper": "x", "nominal_pid": "s", "robust_pid": "^", "oracle_pid": "v"}
+    marks = iter("oxDP*hd+")
+    styles = {**{v: next(marks) for v in DESIGNS}, "nominal_pid": "s", "robust_pid": "^", "oracle_pid": "v"}
     for v, mk in styles.items():
         y = ds.iae.sel(variant=v, condition=robots).mean("seed").values * 1e3
         ok = np.isfinite(y)
@@ -395,9 +397,8 @@ def run_benchmark(ctx: Context) -> list[Path]:
     for v, row in s.items():
         stats = f"{row['iae_ratio_mean']:.3f} / {row['iae_ratio_worst']:.3f}"
         print(f"    {v:<12}  {stats:>32}   {row['divergences']:>11}   {row['nominal_ratio']:.3f}")
-    print(f"    after the mu step: neural / nominal PID IAE after change = "
-          f"{after['neural']['after_change_ratio_to_nominal_pid']:.3f}; paper "
-          f"{after['paper']['after_change_ratio_to_nominal_pid']:.3f}")
+    ratios = ", ".join(f"{v} {after[v]['after_change_ratio_to_nominal_pid']:.3f}" for v in DESIGNS)
+    print(f"    after the mu step, IAE after the change / the nominal PID's: {ratios}")
     for name, ok in targets.items():
         print(f"    {'met   ' if ok else 'MISSED'} {name}")
     print(f"    {n} robots x {n_seeds} seeds, {workers} workers: {elapsed:.0f} s (training {t_train:.0f} s)")

@@ -19,6 +19,7 @@ __all__ = [
     "make_controllers",
     "make_identifiers",
     "paper_design",
+    "safe_design",
 ]
 
 TS = 1e-2
@@ -109,8 +110,36 @@ def paper_design(seed: int = 0, ts: float = TS) -> ControlDesign:
     )
 
 
-DESIGNS: dict[str, Callable[..., ControlDesign]] = {"neural": default_design, "paper": paper_design}
-"""The named designs (``--opt design=NAME``): ``neural`` (the README default) and ``paper`` (the paper's)."""
+SAFE_T = {"normalised": True, "leakage": 0.1, "dead_band": 2e-5, "gain_rate": 0.05, "kp_min": 0.1 * HAND_T[0]}
+"""The safe-adaptation settings of the translation loop (:func:`safe_design`; units: dead band [m], Kp_min
+[V/m], leakage and gain rate [1])."""
+SAFE_R = {"normalised": True, "leakage": 0.1, "dead_band": 1e-3, "gain_rate": 0.05, "kp_min": 0.1 * HAND_R[0]}
+"""The same for the rotation loop (dead band [rad], Kp_min [V/rad])."""
+
+
+def safe_design(seed: int = 0, ts: float = TS, only: tuple[str, ...] | None = None) -> ControlDesign:
+    """The default design with safe adaptation (issue 9, item 4; :mod:`stickslip.controller`): normalised
+    gradient, leakage σ = 0.1 towards the initial weights, a dead band of 20 µm (1e-3 rad), gains moving at most
+    5 % of K_max a sample, and Kp ≥ 0.1 × the hand design's Kp. ``only``: just these of the settings
+    (:data:`SAFE_T` keys; the ablation). The values were chosen on the nominal robot (translate and
+    track-staircase, 3 seeds): the 5 % rate is the issue's target on a gain jump, the others the smallest round
+    values that keep every network output off its bounds there (``stickslip run safe-adaptation``)."""
+    d = default_design(seed=seed, ts=ts)
+    keys = tuple(SAFE_T) if only is None else only
+    unknown = [k for k in keys if k not in SAFE_T]
+    if unknown:
+        raise ParameterError(f"safe-adaptation setting {unknown[0]!r}; allowed: {', '.join(SAFE_T)}")
+    return dataclasses.replace(
+        d,
+        neural_t=dataclasses.replace(d.neural_t, **{k: SAFE_T[k] for k in keys}),
+        neural_r=dataclasses.replace(d.neural_r, **{k: SAFE_R[k] for k in keys}),
+    )
+
+
+DESIGNS: dict[str, Callable[..., ControlDesign]] = {"neural": default_design, "paper": paper_design,
+                                                    "safe": safe_design}  # fmt: skip
+"""The named designs (``--opt design=NAME``): ``neural`` (the README default), ``paper`` (the paper's) and
+``safe`` (the default with safe adaptation)."""
 
 
 def design_named(name: str, seed: int = 0, ts: float = TS) -> ControlDesign:
