@@ -20,6 +20,7 @@ from ..metrics import BANDS
 from ..report import LOOP_UNITS
 from ..runs.atomic import write_json, write_netcdf
 from ..studies.design import DESIGNS, TS, design_named
+from ..studies.premise import cycle_period
 from ..studies.scenarios import SCENARIOS, Scenario, ScenarioOutcome, run_scenario, scenario_settings
 from ..studies.seeds import design_study, seed_study
 from ..validation import ParameterError
@@ -132,6 +133,8 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
         "design": Option("neural", "named design of the neural controllers (README default, or the paper's)",
                          choices=tuple(DESIGNS)),
         "ts": Option(TS, "controller period T_c [s] (a whole multiple of 1e-5 s)", low=1e-4, high=1.0),
+        "cycles": Option(0, "sample every N motor revolutions at 3 V, T_c = N 2pi/Omega(3 V) = N x 40.6 ms "
+                         "(eq 20); 0: T_c = ts", low=0, high=20),
         "allocation": Option(scenario.allocation, "allocation to the motors",
                              choices=("phase", "mixer", "primitives")),
         "deadzone": Option(scenario.deadzone, "mixer dead-zone inverse V_min [V], 0 = off (mixer only)",
@@ -147,11 +150,19 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
     return opts
 
 
+def period(o: dict[str, Any]) -> float:
+    """The controller period T_c [s] of parsed scenario options: ``ts``, or ``cycles`` motor revolutions at 3 V
+    (:func:`~stickslip.studies.premise.cycle_period`; issue 9 item 2: at two revolutions the plant's one-sample
+    gain has the sign of its steady gain in 98 % of checks, at 10 ms in 76 %)."""
+    n = int(o.get("cycles", 0))
+    return cycle_period(3.0, n) if n > 0 else float(o["ts"])
+
+
 def _outcome(scenario: Scenario, params: Any, o: dict[str, Any]) -> ScenarioOutcome:
     """Run ``scenario`` on robot ``params`` with parsed options ``o`` (tuning, both controllers, metrics)."""
     t_end = float(o["t_end"]) or scenario.t_end
     evals = int(o.get("tune_evals", 0))
-    design = design_named(str(o.get("design", "neural")), seed=int(o["seed"]), ts=float(o["ts"]))
+    design = design_named(str(o.get("design", "neural")), seed=int(o["seed"]), ts=period(o))
     plant_params = scenario.plant(params)
     settings = scenario_settings(
         scenario, plant_params, design.ts, allocation=str(o["allocation"]), deadzone=float(o["deadzone"]),
@@ -202,7 +213,12 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
     def validate(params: Any, options: dict[str, Any]) -> None:
         """Build what the run would build (path, loop settings, controllers' period) so bad input fails now."""
         t_end = float(options["t_end"])
-        ts = float(options["ts"])
+        if int(options["cycles"]) > 0 and float(options["ts"]) != TS:
+            raise ParameterError(
+                f"option cycles = {options['cycles']} sets the controller period itself "
+                f"({period(options):g} s); allowed: --opt cycles or --opt ts, not both"
+            )
+        ts = period(options)
         if t_end != 0.0 and t_end < max(0.1, 10 * ts):
             raise ParameterError(
                 f"option t_end = {t_end!r} s is too short; allowed: 0 (the scenario's {scenario.t_end:g} s) or "
@@ -223,7 +239,7 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
             scenario.path(options)
         pp = scenario.plant(params)
         settings = scenario_settings(
-            scenario, pp, float(options["ts"]), allocation=str(options["allocation"]),
+            scenario, pp, ts, allocation=str(options["allocation"]),
             deadzone=float(options["deadzone"]), encoder=str(options["encoder"]),
         )  # fmt: skip
         if settings.dt > pp.max_stable_dt:
@@ -247,12 +263,12 @@ _FIX_REASONS = {"mu": "runs on a mu = 0.1 surface"}
 def _scenario_estimate(scenario: Scenario) -> Callable[[Any, dict[str, Any], bool], Estimate]:
     def estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
         t_end = float(options["t_end"]) or scenario.t_end
-        samples = t_end / float(options["ts"])
+        samples = t_end / period(options)
         runs = int(options.get("tune_evals", 0)) + 3
         steps = runs * t_end / PLANT_DT
         if options.get("allocation") == "primitives":
             steps += _PRIMITIVE_STEPS
-        per_second = 6 * _LOG_BYTES / float(options["ts"])  # kernel log + signal copies, for 3 runs held
+        per_second = 6 * _LOG_BYTES / period(options)  # kernel log + signal copies, for 3 runs held
         return Estimate(
             steps, samples * 6 * _LOG_BYTES, ticks=True,
             shrink=f"a shorter --opt t_end (each simulated second keeps {per_second / 1e6:.2g} MB) or a longer "

@@ -12,6 +12,7 @@ jump. The identifier's J_m(k) of the same run is set beside it.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -20,6 +21,7 @@ from .. import plots
 from ..params import RobotParams
 from ..runs.atomic import write_netcdf
 from ..studies.design import default_design, make_controllers
+from ..studies.premise import premise_study
 from ..studies.scenarios import SCENARIOS, scenario_settings, start_loop
 from ..studies.scenarios import SCENARIOS as _SC
 from ..validation import ParameterError
@@ -114,9 +116,12 @@ def _check_fixes(options: dict) -> dict[str, str]:
     scenario_index=Option(0, "0: translate, 1: track-ramp, 2: track-sine, 3: rotate-low-friction", 0, 3),
     checks=Option(20, "checkpoints along the run", low=2, quick=3),
     allocation=Option("phase", "allocation of the replayed run", choices=("phase", "mixer", "primitives")),
+    premise=Option(1, "1: also check the premise of eq 16, the plant's one-sample sign over V 2.1-2.95 V and mu "
+                   "0.15-0.45 at 10 ms and at whole motor revolutions (0: skip)", low=0, high=1),
+    premise_phases=Option(12, "motor phases per (V, mu) cell of the premise check", low=1, high=360, quick=2),
 )
 def run_identifier_check(ctx: Context) -> list[Path]:
-    """Write the Jacobian check as NetCDF and a figure, and print how often the signs agree."""
+    """Write the Jacobian check as NetCDF and a figure, and print how often the signs agree; then the premise."""
     name = CHECK_SCENARIOS[int(ctx.options["scenario_index"])]
     n = int(ctx.options["checks"])
     ds = jacobian_check(ctx.params, name, n_checks=n, allocation=str(ctx.options["allocation"]))
@@ -128,4 +133,41 @@ def run_identifier_check(ctx: Context) -> list[Path]:
         print(f"    {name}, loop {loop}: plant's J > 0 in {positive:.0%} of {moving.sum()} checks; sign of J_m "
               f"agrees in {agree:.0%}")  # fmt: skip
     nc = write_netcdf(ds, ctx.out / "identifier-check.nc", params=ctx.params)
-    return [nc, plots.save(plots.jacobian_check(ds), ctx.out / "identifier-check.png")]
+    paths = [nc, plots.save(plots.jacobian_check(ds), ctx.out / "identifier-check.png")]
+    if int(ctx.options["premise"]):
+        paths += _premise(ctx)
+    return paths
+
+
+PREMISE_TARGET = 0.95
+"""Issue 9: the plant's sign consistent in at least 95 % of the checks."""
+
+
+def _premise(ctx: Context) -> list[Path]:
+    ds = premise_study(ctx.params, phases=int(ctx.options["premise_phases"]))
+    print("    premise of eq 16 (mixer, V 2.1-2.95 V x mu 0.15-0.45): one-sample gain with the steady sign in")
+    for name in ds.sampling.values:
+        frac = float(ds.consistent_fraction.sel(sampling=name))
+        verdict = "met" if frac >= PREMISE_TARGET else "not met"
+        print(f"      {name:<14} (T = {float(ds.period.sel(sampling=name)) * 1e3:5.1f} ms): {frac:6.1%} of checks "
+              f"({verdict}: >= {PREMISE_TARGET:.0%})")  # fmt: skip
+    return [write_netcdf(ds, ctx.out / "premise.nc", params=ctx.params),
+            plots.save(_premise_figure(ds), ctx.out / "premise.png")]  # fmt: skip
+
+
+def _premise_figure(ds: xr.Dataset) -> Any:
+    from matplotlib.figure import Figure
+
+    names = [str(n) for n in ds.sampling.values]
+    fig = Figure(figsize=(3.2 * len(names) + 1, 3.6))
+    axes = fig.subplots(1, len(names), sharey=True)
+    for ax, name in zip(np.atleast_1d(axes), names, strict=True):
+        frac = ds.consistent.sel(sampling=name).mean("phase") * 100
+        im = ax.pcolormesh(ds.voltage.values, ds.mu.values, frac.values, vmin=0, vmax=100, cmap="RdYlGn",
+                           shading="nearest")  # fmt: skip
+        ax.set_title(f"{name}: {float(ds.consistent_fraction.sel(sampling=name)):.0%}", fontsize=9)
+        ax.set_xlabel("V [V]")
+    np.atleast_1d(axes)[0].set_ylabel("mu [-]")
+    fig.colorbar(im, ax=axes, label="checks with the steady sign [%]")
+    fig.suptitle("premise of eq 16: sign of the one-sample gain dx(k+1)/du(k) over motor phases", fontsize=10)
+    return fig
