@@ -104,9 +104,9 @@ def test_paper_design_is_the_papers_learning_rate_without_a_sign():
     # everything else (where the paper is silent) is the default design's
     assert dataclasses.replace(p.neural_t, eta=d.neural_t.eta, jacobian_sign=1) == d.neural_t
     assert p.ident_t == d.ident_t and p.ts == d.ts
-    assert set(DESIGNS) == {"neural", "paper"}
+    assert {"neural", "paper"} <= set(DESIGNS)
     assert design_named("paper", seed=3).neural_t.seed == 3
-    with pytest.raises(ParameterError, match=r"option design = 'foo'; allowed: neural, paper$"):
+    with pytest.raises(ParameterError, match=r"option design = 'foo'; allowed: neural, paper, "):
         design_named("foo")
 
 
@@ -120,7 +120,7 @@ def test_paper_design_is_the_papers_learning_rate_without_a_sign():
         (["benchmark", "--opt", "train_seed=0"], "option train_seed = 0 equals population_seed"),
         (["benchmark", "--opt", "oracle_robots=100"], "option oracle_robots = 100; allowed: -1 (all) or 0"),
         (["translate", "--opt", "design=foo"], "option design = 'foo'; allowed: neural, paper"),
-        (["benchmark-case", "--opt", "variant=pid"], "option variant = 'pid'; allowed: neural, paper, nominal"),
+        (["benchmark-case", "--opt", "variant=pid"], "option variant = 'pid'; allowed: neural, paper, "),
         (["benchmark-case", "--opt", "condition=70"], "option condition = 70; allowed: 0 … 63 (robots)"),
     ],
 )
@@ -166,7 +166,7 @@ def test_benchmark_tunes_the_nominal_pid_on_the_nominal_robot_only(tiny_benchmar
 def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     out, _ = tiny_benchmark
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"neural", "paper", "nominal_pid", "oracle_pid"}
+    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid"}
     for row in summary.values():
         assert set(row) == {"iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio"}
         assert isinstance(row["divergences"], int) and row["iae_ratio_mean"] > 0
@@ -194,6 +194,18 @@ def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
 def test_quick_benchmark_runs(tmp_path):
     assert main(["run", "benchmark", "--quick", "--out", str(tmp_path)]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert set(summary) == {"neural", "paper", "nominal_pid", "oracle_pid"}
+    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid"}
     ds = xr.open_dataset(tmp_path / "benchmark.nc", engine="scipy")
     assert ds.condition.size == 16 + 4 and ds.seed.size == 3
+
+
+def test_benchmark_case_samples_at_whole_revolutions_when_asked():
+    from stickslip.experiments import get
+    from stickslip.experiments.benchmark import _period, measure_case
+
+    exp = get("benchmark-case")
+    fast = exp.parse_options({"condition": "-1", "t_end": "2"})
+    slow = exp.parse_options({"condition": "-1", "t_end": "2", "cycles": "2"})
+    assert _period(fast) == 1e-2 and _period(slow) == pytest.approx(0.0812, abs=1e-5)
+    a, b = measure_case(NOMINAL, fast), measure_case(NOMINAL, slow)
+    assert np.isfinite(a["iae"]) and np.isfinite(b["iae"]) and a["iae"] != b["iae"]

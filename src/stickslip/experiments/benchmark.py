@@ -28,6 +28,7 @@ from ..runs import executors
 from ..runs.atomic import write_json, write_netcdf
 from ..studies import benchmark as bm
 from ..studies.design import DESIGNS, HAND_T, default_design
+from ..studies.premise import cycle_period
 from ..tuning import tune_gains
 from ..validation import ParameterError
 from . import Context, Option, register
@@ -63,6 +64,16 @@ def _gains(o: dict[str, Any], which: str) -> tuple[float, float, float]:
     return float(o[f"{which}_kp"]), float(o[f"{which}_ki"]), float(o[f"{which}_kd"])
 
 
+def _period(o: dict[str, Any]) -> float:
+    """Controller period [s] of every benchmark run: 10 ms, or ``cycles`` motor revolutions at 3 V."""
+    n = int(o.get("cycles", 0))
+    return cycle_period(3.0, n) if n > 0 else bm.TS
+
+
+_CYCLES = Option(0, "every controller samples each N motor revolutions at 3 V (N x 40.6 ms), and is designed or "
+                 "tuned at that period; 0: 10 ms", low=0, high=20)  # fmt: skip
+
+
 def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
     """One benchmark run: ``variant`` on ``condition`` (robot ``params`` is the nominal one), scored.
 
@@ -75,7 +86,8 @@ def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
     code = int(o["condition"])
     robot = bm.condition_robot(code, params, pop, int(o["robots"]), int(o["population_seed"]))
     own = str(o.get("phase_map", "nominal")) == "own"
-    settings = bm.settings_for(cached_phase_map(robot) if own else bm.nominal_map(params), params)
+    settings = bm.settings_for(cached_phase_map(robot) if own else bm.nominal_map(params), params,
+                               _period(o))  # fmt: skip
     t_end = float(o["t_end"])
     variant = str(o["variant"])
     extra: dict[str, float] = {}
@@ -132,6 +144,7 @@ def _gain_options() -> dict[str, Option]:
     oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000),
     phase_map=Option("nominal", "map the allocation uses: the nominal robot's (the benchmark's, fair) or the "
                      "robot's own (a diagnostic: what knowing its map is worth)", choices=("nominal", "own")),
+    cycles=_CYCLES,
     **_population_options(),
     **_gain_options(),
 )
@@ -145,10 +158,11 @@ def run_case(ctx: Context) -> list[Path]:
             write_netcdf(ds, ctx.out / "benchmark-case.nc", params=ctx.params)]
 
 
-def _train_eval(nominal: RobotParams, t_end: float | None, gains: tuple[float, float, float], robot: RobotParams,
-                scenario: str) -> float:  # fmt: skip
-    """One training run (module level, for the process pool): the nominal map, ``robot``, ``scenario``."""
-    return bm.training_iae(gains, robot, scenario, bm.settings_for(bm.nominal_map(nominal), nominal), t_end)
+def _train_eval(nominal: RobotParams, t_end: float | None, ts: float, gains: tuple[float, float, float],
+                robot: RobotParams, scenario: str) -> float:  # fmt: skip
+    """One training run (module level, for the process pool): the nominal map, ``robot``, ``scenario``, at
+    controller period ``ts`` [s]."""
+    return bm.training_iae(gains, robot, scenario, bm.settings_for(bm.nominal_map(nominal), nominal, ts), t_end)
 
 
 def _validate(params: RobotParams, o: dict[str, Any]) -> None:
@@ -282,6 +296,7 @@ def _figure(ds: xr.Dataset, mu: np.ndarray) -> Any:
     phase_map=Option("nominal", "map the test runs allocate from: the nominal robot's (fair), or each robot's own "
                      "(a diagnostic; tuning stays nominal)", choices=("nominal", "own")),
     resume=Option(0, "1: keep the finished cases of an interrupted benchmark in --out", low=0, high=1),
+    cycles=_CYCLES,
     **_population_options(quick_robots=16),
 )
 def run_benchmark(ctx: Context) -> list[Path]:
@@ -299,7 +314,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
     workers = executors.worker_count(int(o["workers"]) or None)
     pool = executors.local_pool(workers) if workers > 1 else None
     mapper = pool.map if pool is not None else map
-    evaluate = functools.partial(_train_eval, nominal, train_t)
+    evaluate = functools.partial(_train_eval, nominal, train_t, _period(o))
     written: list[Path] = []
     try:
         print(f"    tuning the nominal PID (nominal robot) and the robust PID ({bm.N_TRAIN} training robots) ...",
@@ -314,7 +329,8 @@ def run_benchmark(ctx: Context) -> list[Path]:
         print(f"    nominal PID {g_nom} (cost {tuned_nominal.cost:.4g} m s), robust PID {g_rob} (cost "
               f"{tuned_robust.cost:.4g} m s), {t_train:.0f} s", flush=True)  # fmt: skip
         common: dict[str, Any] = {**pop.options(), "robots": n, "population_seed": int(o["population_seed"]),
-                                  "t_end": float(o["t_end"]), "phase_map": str(o["phase_map"])}  # fmt: skip
+                                  "t_end": float(o["t_end"]), "phase_map": str(o["phase_map"]),
+                                  "cycles": int(o["cycles"])}  # fmt: skip
         for which, res in (("nominal", tuned_nominal), ("robust", tuned_robust)):
             for name, g in zip(("kp", "ki", "kd"), res.gains, strict=True):
                 common[f"{which}_{name}"] = g
@@ -357,6 +373,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
         protocol="issue 9 fair benchmark (README 'The fair benchmark'); ratios to the robust PID per robot",
         phase_map=str(o["phase_map"]),
         robots=n, seeds=n_seeds, population_seed=int(o["population_seed"]), train_seed=int(o["train_seed"]),
+        ts=_period(o),
         oracle_robots=tables["oracle_robots"], elapsed_s=elapsed, workers=workers,
     )  # fmt: skip
     written.append(write_netcdf(ds, ctx.out / "benchmark.nc", params=nominal))
