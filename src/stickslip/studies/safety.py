@@ -45,11 +45,13 @@ ABLATION: dict[str, tuple[str, ...] | None] = {
 
 @dataclass(frozen=True)
 class Condition:
-    """A scenario on a robot: ``scenario`` name, RobotParams overrides, allocation (None: the scenario's)."""
+    """A scenario on a robot: ``scenario`` name, RobotParams overrides, allocation (None: the scenario's), the
+    mixer's dead-zone inverse [V] (None: the scenario's)."""
 
     scenario: str
     overrides: tuple[tuple[str, float], ...] = ()
     allocation: str | None = None
+    deadzone: float | None = None
     note: str = ""
 
 
@@ -57,8 +59,9 @@ CONDITIONS: dict[str, Condition] = {
     "translate": Condition("translate", note="design scenario, nominal robot"),
     "track-staircase": Condition("track-staircase", note="design scenario, nominal robot"),
     "robust-friction": Condition("robust-friction", note="mu 0.36 -> 0.25 at half-time (not designed on)"),
-    "translate-mu0.1-mixer": Condition("translate", (("mu", 0.1),), "mixer",
-                                       note="mu = 0.1 through the plain mixer (not designed on)"),
+    "translate-mu0.1-mixer": Condition("translate", (("mu", 0.1),), "mixer", 0.0,
+                                       note="mu = 0.1 through the plain mixer, no dead-zone inverse (not designed "
+                                       "on)"),
 }
 """The conditions of the ablation."""
 
@@ -74,7 +77,7 @@ def _score(variant: str, cond: Condition, params: RobotParams, seed: int) -> dic
     sc = SCENARIOS[cond.scenario]
     robot = sc.plant(replace(params, **dict(cond.overrides)))
     design = _design(variant, seed, 1e-2)
-    settings = scenario_settings(sc, robot, design.ts, allocation=cond.allocation)
+    settings = scenario_settings(sc, robot, design.ts, allocation=cond.allocation, deadzone=cond.deadzone)
     try:
         res = run_once(sc, robot, settings, design, make_controllers(design, "neural"), sc.t_end)
         diverged = 0.0
