@@ -1,0 +1,156 @@
+"""The Gymnasium environment (extra ``rl``): API checker, seeded determinism, the plant it runs, its episode
+ends and the refusal of bad arguments."""
+
+import warnings
+
+import numpy as np
+import pytest
+
+gym = pytest.importorskip("gymnasium")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+from stickslip import ParameterError, RobotParams, simulate  # noqa: E402
+from stickslip.envs import ENV_ID, StickSlipEnv  # noqa: E402
+
+
+def rollout(env, seed, n=60, action_seed=7):
+    """Observations, rewards and flags of ``n`` random-action steps after ``reset(seed=seed)``."""
+    rng = np.random.default_rng(action_seed)
+    obs, _ = env.reset(seed=seed)
+    out = [obs]
+    rewards = []
+    for _ in range(n):
+        obs, r, term, trunc, _ = env.step(rng.uniform(-1, 1, 2).astype(np.float32))
+        out.append(obs)
+        rewards.append((r, term, trunc))
+        if term or trunc:
+            break
+    return np.array(out), rewards
+
+
+def test_check_env_passes_without_warnings():
+    env = gym.make(ENV_ID)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    assert env.observation_space.dtype == np.float32 and env.action_space.dtype == np.float32
+    assert env.observation_space.shape == (14,) and env.action_space.shape == (2,)
+
+
+def test_make_by_module_path_and_kwargs():
+    env = gym.make("stickslip.envs:stickslip/StickSlip-v0", horizon=0.05)
+    env.reset(seed=0)
+    steps = 0
+    while True:
+        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        steps += 1
+        if term or trunc:
+            break
+    assert trunc and not term and steps == 5
+
+
+def test_same_seed_same_rollout_bit_for_bit_and_different_seeds_differ():
+    a_obs, a_rew = rollout(StickSlipEnv(randomize={"mu": (0.25, 0.45)}), seed=3)
+    b_obs, b_rew = rollout(StickSlipEnv(randomize={"mu": (0.25, 0.45)}), seed=3)
+    assert np.array_equal(a_obs, b_obs) and a_rew == b_rew
+    c_obs, _ = rollout(StickSlipEnv(randomize={"mu": (0.25, 0.45)}), seed=4)
+    assert not np.array_equal(a_obs[0], c_obs[0])  # another goal, other motor angles
+    assert not np.array_equal(a_obs[-1], c_obs[-1])
+
+
+def test_reset_reseeds_and_randomises_mu_within_its_range():
+    env = StickSlipEnv(randomize={"mu": (0.25, 0.45)})
+    mus = []
+    for seed in range(6):
+        _, info = env.reset(seed=seed)
+        mus.append(env.episode_params.mu)
+        assert info["params"]["mu"] == env.episode_params.mu
+    assert all(0.25 <= m <= 0.45 for m in mus) and len(set(mus)) == 6
+    env.reset(seed=2)
+    assert env.episode_params.mu == mus[2]
+
+
+def test_the_env_runs_the_compiled_plant_bit_for_bit():
+    """100 steps of (1, -1) from angles (0, 0) are 1 s of simulate(voltages=(3, -3)): the same plant code."""
+    env = StickSlipEnv(random_phases=False)
+    env.reset(seed=0)
+    for _ in range(100):
+        obs, *_ = env.step(np.array([1.0, -1.0], dtype=np.float32))
+    ref = simulate(RobotParams(), voltages=(3.0, -3.0), t_end=1.0)
+    assert np.array_equal(env.state[:14], ref.final_state[:14])
+    # and the filtered x moves at the plant's 3.42 mm/s (plant.md T6) after the start-up
+    assert 3.42e-3 * 0.9 < obs[4] < 3.42e-3 * 1.1
+
+
+def test_action_is_clipped_to_the_unit_box():
+    e1, e2 = StickSlipEnv(), StickSlipEnv()
+    e1.reset(seed=5)
+    e2.reset(seed=5)
+    for _ in range(10):
+        o1, r1, *_ , i1 = e1.step([7.0, -2.5])
+        o2, r2, *_ = e2.step([1.0, -1.0])
+    assert np.array_equal(o1, o2) and r1 == r2
+    assert (i1["V_e"], i1["V_d"]) == (3.0, -3.0)
+    with pytest.raises(ParameterError, match="action"):
+        e1.step([np.nan, 0.0])
+    with pytest.raises(ParameterError, match="action"):
+        e1.step([1.0, 0.0, 0.0])
+
+
+def test_goal_reached_at_rest_terminates_with_success():
+    env = StickSlipEnv()
+    env.reset(seed=0, options={"goal": (0.0, 0.0)})
+    _, r, term, trunc, info = env.step([0.0, 0.0])
+    assert term and not trunc and info["is_success"] and r == 0.0
+    # a goal away from the robot: not reached while the motors are off
+    env.reset(seed=0, options={"goal": (0.01, 0.0)})
+    _, r, term, _, info = env.step([0.0, 0.0])
+    assert not term and r == pytest.approx(-1.0) and info["e_x"] == pytest.approx(0.01)
+
+
+def test_reward_penalises_effort():
+    env = StickSlipEnv(effort_weight=0.5)
+    env.reset(seed=0, options={"goal": (0.0, 0.0), "phases": (0.0, np.pi)})
+    _, r, *_ = env.step([1.0, 1.0])  # equal spin at relation pi: hardly moves in one period
+    assert -0.5 * 1.01 < r < -0.5 * 0.5 * 2  # the effort, 0.5 (1 + 1) / 2, and a small distance
+
+
+def test_observation_lies_in_its_space_over_an_episode():
+    env = StickSlipEnv(params=RobotParams(mu=0.1), horizon=2.0)
+    obs_all, _ = rollout(env, seed=11, n=200)
+    assert all(env.observation_space.contains(o) for o in obs_all)
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "match"),
+    [
+        ({"ts": 1.5e-5}, r"ts = 1.5e-05; allowed: a whole multiple of dt"),
+        ({"dt": -1.0}, r"dt = -1.0 is out of range"),
+        ({"horizon": 0.0}, r"horizon = 0.0 is out of range"),
+        ({"v_limit": 5.0}, r"v_limit = 5.0 is out of range; allowed: a finite number > 0 and <= 3"),
+        ({"goal_x": (0.02, -0.02)}, r"goal_x = \(0.02, -0.02\); allowed: low <= high"),
+        ({"goal_x": 0.02}, r"goal_x = 0.02; allowed: a pair"),
+        ({"x_tol": 0.0}, r"x_tol = 0.0 is out of range"),
+        ({"randomize": {"friction": (0.1, 0.2)}}, r"unknown RobotParams field 'friction'"),
+        ({"randomize": {"mu": (-0.1, 0.2)}}, r"randomize\['mu'\] = \(-0.1, 0.2\): RobotParams.mu = -0.1"),
+        ({"randomize": {"k": (1e4, 1e9)}}, r"k = 1e9 makes the plant step"),
+        ({"params": {"mu": 0.2}}, r"params must be a RobotParams"),
+        ({"render_mode": "human"}, r"render_mode = 'human'; allowed: None"),
+        ({"random_phases": 1}, r"random_phases = 1; allowed: True or False"),
+    ],
+)
+def test_bad_constructor_arguments_are_refused_in_one_line(kwargs, match):
+    with pytest.raises(ParameterError, match=match) as err:
+        StickSlipEnv(**kwargs)
+    assert "\n" not in str(err.value)
+
+
+def test_bad_reset_options_are_refused():
+    env = StickSlipEnv()
+    with pytest.raises(ParameterError, match="allowed: 'goal', 'phases'"):
+        env.reset(seed=0, options={"gaol": (0.0, 0.0)})
+    with pytest.raises(ParameterError, match=r"goal x_d = 0\.5 is out of range"):
+        env.reset(seed=0, options={"goal": (0.5, 0.0)})
+    with pytest.raises(RuntimeError, match="before reset"):
+        StickSlipEnv().step([0.0, 0.0])
