@@ -96,7 +96,7 @@ def operating_point(
 
     Runs :func:`stickslip.maps.phase_map` on the 3 × 3 grid (|V| ± ``dv``) × (ψ ± ``dpsi``) (2 × 3 at 3 V,
     where eq 20 is clamped above: a backward difference) and takes central differences. The default point is
-    the phase map's fastest forward entry at Table 1 (equal spin, 3 V, ψ = 1.96 rad: 6.98 mm/s).
+    plant.md §1.7's fast forward relation (equal spin, 3 V, ψ = 1.9635 rad = 15 · 2π/48: 6.61 mm/s at Table 1).
     """
     params = RobotParams() if params is None else params
     if not isinstance(params, RobotParams):
