@@ -13,13 +13,15 @@ For each allocation (the phase-aware default and the plant.md mixer) this
    :func:`stickslip.run_closed_loop`, and prints the IAE against the repository's PID tuned offline on the
    scenario itself (Nelder–Mead, 40 closed-loop runs) and the hand design it starts from.
 
-Run: ``python examples/python_control_pid.py`` (about 40 s; ``--quick``: 6 s horizon, 4 tuning runs).
+Run: ``python examples/python_control_pid.py`` (about 45 s; ``--quick``: 6 s horizon, 4 tuning runs and the
+phase allocation on a coarse phase map of 2.6 and 3 V and 24 relations).
 Needs the extra ``stickslip[control]``.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import sys
 from dataclasses import dataclass
@@ -28,7 +30,7 @@ import control as ct
 import numpy as np
 from scipy.optimize import brentq
 
-from stickslip import LoopSettings, RobotParams, run_closed_loop
+from stickslip import LoopSettings, PhaseAllocator, RobotParams, run_closed_loop
 from stickslip.interop.lti import local_model, loop_model, operating_point
 from stickslip.metrics import loop_metrics
 from stickslip.studies.design import ControlDesign, default_design, make_controllers, make_identifiers
@@ -114,6 +116,8 @@ def main(argv: list[str] | None = None) -> dict[str, dict[str, float]]:
     out: dict[str, dict[str, float]] = {}
     for name in names:
         settings = scenario_settings(scenario, params, design.ts, allocation=name)
+        if args.quick and name == "phase":  # the parameter studies' coarse phase map: 2 s instead of 11 s
+            settings = dataclasses.replace(settings, allocation=PhaseAllocator(voltages=(2.6, 3.0), n_relation=24))
         G = loop_model(params, settings)
         pid = design_pid(G, design.ts, args.phase_margin)
         gain = float(ct.tf(G).num[0][0][-1] / ct.tf(G).den[0][0][-2])  # K of K e^(-s tau)/s
