@@ -38,6 +38,19 @@ def test_check_env_passes_without_warnings():
     assert env.observation_space.shape == (14,) and env.action_space.shape == (2,)
 
 
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"params": RobotParams(tau_m=0.02, mismatch=0.05, motor_gain=1.2)},
+        {"randomize": {"mu": (0.1, 0.5), "M": (6e-3, 9e-3)}, "ts": 5e-3, "random_phases": False},
+    ],
+)
+def test_check_env_passes_for_other_robots_and_randomisation(kwargs):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(StickSlipEnv(**kwargs), skip_render_check=True)
+
+
 def test_make_by_module_path_and_kwargs():
     env = gym.make("stickslip.envs:stickslip/StickSlip-v0", horizon=0.05)
     env.reset(seed=0)

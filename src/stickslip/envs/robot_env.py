@@ -139,8 +139,10 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     :class:`RobotParams` field can be given (``"M"``, ``"k"``, ``"tau_m"``, …); every corner of the ranges is
     validated (and checked for the stability of ``dt``) when the environment is built.
 
-    **Speed.** About 9 000 steps/s on one core at the defaults (1000 plant steps each; benchmark in the
-    README's "Interop" section); the first environment of a process pays the compile (or cache load).
+    **Speed.** About 10 000 steps/s on one core at the defaults (1000 plant steps each): measured 10 300 –
+    12 900 alone and 7 100 – 12 400 through ``gymnasium.make``, on a shared machine
+    (``python benchmarks/bench_env.py``); the plant period itself (:func:`~stickslip.loop.plant_advance`,
+    filter included) is about 85 % of it. The first environment of a process pays the compile (or cache load).
 
     Bad constructor arguments raise :class:`~stickslip.validation.ParameterError` in one line that names the
     parameter, the value and what is allowed.
