@@ -167,3 +167,18 @@ def test_bad_reset_options_are_refused():
         env.reset(seed=0, options={"goal": (0.5, 0.0)})
     with pytest.raises(RuntimeError, match="before reset"):
         StickSlipEnv().step([0.0, 0.0])
+
+
+def test_a_scripted_translation_policy_solves_the_task():
+    """Full ±3 V translation (plant.md §1.6) until within 0.2 mm, then motors off: 5 mm at 3.42 mm/s (T6) is
+    1.46 s; the episode ends with success once the filtered robot is at rest (measured 1.57 s)."""
+    env = StickSlipEnv(random_phases=False)
+    obs, _ = env.reset(seed=0, options={"goal": (0.005, 0.0)})
+    for _ in range(env.max_steps):
+        e_x = obs[12] - obs[0]
+        action = np.sign(e_x) * np.array([1.0, -1.0]) if abs(e_x) > 2e-4 else np.zeros(2)
+        obs, _, term, trunc, info = env.step(action)
+        if term or trunc:
+            break
+    assert term and info["is_success"] and 1.46 < info["t"] < 1.8
+    assert abs(info["e_x"]) <= env.x_tol
