@@ -189,12 +189,13 @@ def loop_model(
     the controller's zero-order hold (``control.c2d(G, settings.ts)``), which adds the half-period of the hold.
 
     - Phase allocation: a loop output u asks for the fraction u / u_limit of the phase map's largest forward
-      speed (:meth:`~stickslip.allocation.PhaseAllocator.reach`), so K = reach / u_limit [m/(s V)]; τ = one
+      speed (:meth:`~stickslip.allocation.PhaseAllocator.reach`), so K = reach / u_limit [m/(s V)] (``u_limit``:
+      the translation controller's output limit); τ = one
       controller period to steer the relation + half the filter's fixed window (the motors' speeds differ while
       steering, so the filter averages over ``settings.filter.period``).
     - Mixer: V_e = −V_d = |V| with the relation held at 0 (``+-`` spin, plant.md §1.6): K = ∂v/∂|V| at
       ``voltage`` (the operating point, :func:`operating_point` at ψ = 0, or ``point``) × the dead-zone inverse's
-      slope (3 − V_min) / 3; τ = half a motor period at that voltage (the adaptive filter's window).
+      slope (v_limit − V_min) / v_limit; τ = half a motor period at that voltage (the adaptive filter's window).
 
     The primitives allocation switches between a few voltage pairs and has no local linear model (refused).
     """
@@ -216,7 +217,7 @@ def loop_model(
             point = operating_point(params, spin="+-", voltage=voltage, relation=0.0)
         slope = point.jacobian[0][0]
         v_min = alloc.deadzone_inverse
-        gain = slope * ((settings.v_limit - v_min) / u_limit if v_min > 0 else 1.0)
+        gain = slope * ((settings.v_limit - v_min) / settings.v_limit if v_min > 0 else 1.0)
         window = 2.0 * math.pi / point.omega if filt.adaptive and point.omega > 0 else filt.period
         tau = 0.5 * min(window, filt.max_window)
     else:
