@@ -24,6 +24,7 @@ import argparse
 import dataclasses
 import math
 import sys
+import warnings
 from dataclasses import dataclass
 
 import control as ct
@@ -72,7 +73,9 @@ def design_pid(G: ct.StateSpace, ts: float, phase_margin: float = 60.0, ti: floa
 
     def margins(wc: float) -> tuple[float, float, float]:
         L = pid_tf(*gains(wc), ts) * Gd
-        gm, pm, _, _, wgc, _ = ct.stability_margins(L)
+        with warnings.catch_warnings():  # its note that it evaluates the margins on the frequency response
+            warnings.filterwarnings("ignore", message="stability_margins: Falling back", category=UserWarning)
+            gm, pm, _, _, wgc, _ = ct.stability_margins(L)
         return float(pm), float(gm), float(wgc)
 
     def excess(wc: float) -> float:
