@@ -15,6 +15,7 @@
         --quick               short, coarse runs (smoke test); explicit --opt values win
         --resume              keep the complete experiments already in DIR, rerun the incomplete ones
         --force               replace the complete results of an earlier run in DIR
+    stickslip animate RESULT_DIR --out robot.gif   the robot of a closed-loop result drawn from above
 
 Bad input prints one line naming the parameter, the value and the allowed range, and exits with code 2.
 Every experiment folder gets a manifest ``run.json`` (see :mod:`stickslip.runs.store`); DIR is locked while a
@@ -115,6 +116,9 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quick", action="store_true", help="short, coarse runs (explicit --opt values win)")
     run.add_argument("--resume", action="store_true", help="keep complete experiments in DIR, run the rest")
     run.add_argument("--force", action="store_true", help="replace complete results of an earlier run in DIR")
+    from .animate_cli import add_parser as add_animate
+
+    add_animate(sub)
     return parser
 
 
@@ -489,6 +493,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.command == "sweep":
             return _cmd_sweep(args)
+        if args.command == "animate":
+            from .animate_cli import cmd_animate
+
+            return cmd_animate(args)
         return _cmd_run(args)
     except ParameterError as err:
         print(f"stickslip: error: {err}", file=sys.stderr)

@@ -1,0 +1,266 @@
+"""``stickslip animate``: the drawing's geometry, the re-play of a logged run, refusals, a GIF end to end."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from stickslip import animation as geo
+from stickslip.cli import main
+from stickslip.params import RobotParams
+from stickslip.replay import LEG_STATES, RecordedRun, load_run, replay
+
+P = RobotParams()
+
+
+# -- geometry ----------------------------------------------------------------------------------------------------
+def test_legs_at_table_positions_and_rotate_with_phi() -> None:
+    legs0 = geo.leg_points(P, 0.01, -0.002, 0.0)
+    assert np.allclose(legs0, np.array(P.leg_positions) + np.array([0.01, -0.002]), rtol=0, atol=1e-15)
+    phi = 0.7
+    legs = geo.leg_points(P, 0.01, -0.002, phi)
+    rot = np.array([[math.cos(phi), -math.sin(phi)], [math.sin(phi), math.cos(phi)]])
+    assert np.allclose(legs - (0.01, -0.002), np.array(P.leg_positions) @ rot.T, rtol=0, atol=1e-15)
+    # a quarter turn takes leg a = (√3l/6, l/2) to (−l/2, √3l/6); every leg stays l/√3 from the centre
+    a = geo.leg_points(P, 0.0, 0.0, math.pi / 2)[0]
+    assert np.allclose(a, (-P.l / 2, math.sqrt(3) * P.l / 6), rtol=0, atol=1e-15)
+    assert np.allclose(np.hypot(*(legs - (0.01, -0.002)).T), P.l / math.sqrt(3), rtol=1e-12)
+
+
+def test_eccentric_masses_follow_theta() -> None:
+    # θ = 0: masses at the top, drawn outward from the centre line (e at −d1, d at +d1)
+    e, d = geo.eccentric_points(P, 0.0, 0.0, 0.0, 0.0, 0.0)
+    assert np.allclose(e, [[0.0, -P.d1 - P.r_e]], atol=1e-15)
+    assert np.allclose(d, [[0.0, P.d1 + P.r_d]], atol=1e-15)
+    # θ = π/2: the mass where its force points, F_xe = −F_e sin θ_e, F_xd = +F_d sin θ_d (plant.md §1.2)
+    e, d = geo.eccentric_points(P, 0.0, 0.0, 0.0, math.pi / 2, math.pi / 2, scale=2.0)
+    assert np.allclose(e, [[-2 * P.r_e, -P.d1]], atol=1e-15)
+    assert np.allclose(d, [[2 * P.r_d, P.d1]], atol=1e-15)
+    # the mass goes round its axis at radius r with the angle: its angle from "up" is θ
+    th = np.linspace(0, 2 * np.pi, 9)
+    e, _ = geo.eccentric_points(P, 0.0, 0.0, 0.0, th, 0.0)
+    rel = e - (0.0, -P.d1)
+    assert np.allclose(np.hypot(*rel.T), P.r_e)
+    assert np.allclose(rel, P.r_e * np.column_stack([-np.sin(th), -np.cos(th)]), rtol=0, atol=1e-15)
+    # translation (θ_e = ωt, θ_d = −ωt) draws mirror-symmetric about the body x axis, in any pose
+    for t in (0.3, 1.1, 2.5):
+        e, d = geo.eccentric_points(P, 0.0, 0.0, 0.0, t, -t)
+        assert np.allclose(e * (1, -1), d, atol=1e-15)
+    # and the masses move with the body
+    e1, d1 = geo.eccentric_points(P, 0.003, 0.004, 1.0, 0.4, 2.0)
+    e0, d0 = geo.eccentric_points(P, 0.0, 0.0, 0.0, 0.4, 2.0)
+    assert np.allclose(e1, geo.body_to_world(0.003, 0.004, 1.0, e0))
+    assert np.allclose(d1, geo.body_to_world(0.003, 0.004, 1.0, d0))
+
+
+def test_target_line_is_where_x_equals_x_d() -> None:
+    for phi in (0.0, 0.2, -1.3):
+        pts = geo.target_line(0.02, phi, 0.01)
+        assert np.allclose(pts[:, 0] * math.cos(phi) + pts[:, 1] * math.sin(phi), 0.02, atol=1e-15)
+        assert math.isclose(float(np.hypot(*(pts[1] - pts[0]))), 0.02)
+
+
+def test_heading_arrow_points_along_body_x() -> None:
+    a = geo.heading_arrow(P, 0.001, 0.002, 0.3, length=0.01)
+    assert np.allclose(a[0], (0.001, 0.002))
+    assert np.allclose(a[1] - a[0], (0.01 * math.cos(0.3), 0.01 * math.sin(0.3)))
+
+
+def test_frame_times_and_view() -> None:
+    t = geo.frame_times(1.0, 3.0, 2.0, 20)
+    assert t.size == 21 and np.allclose(np.diff(t), 0.1) and math.isclose(t[-1], 3.0)
+    assert geo.frame_times(0.0, 1.0, 1.0, 3).size == 4  # 0, 1/3, 2/3, 1
+    x0, x1, y0, y1 = geo.view_limits([[0, 0], [0.04, 0.01]], margin=0.0, aspect=1.6)
+    assert math.isclose((x1 - x0) / (y1 - y0), 1.6) and x0 <= 0 and x1 >= 0.04 and y0 <= 0 and y1 >= 0.01
+
+
+# -- re-play -------------------------------------------------------------------------------------------------
+def _constant_run(params: RobotParams, v_e: float, v_d: float, t_end: float = 0.3) -> RecordedRun:
+    """A made-up recorded run at constant voltages (no log to compare: X, Y, φ are NaN)."""
+    n = round(t_end / 0.01)
+    nan = np.full(n, np.nan)
+    sig = {"t": np.arange(n) * 0.01, "V_e": np.full(n, v_e), "V_d": np.full(n, v_d), "theta_e": np.zeros(n),
+           "theta_d": np.zeros(n), "X": nan, "Y": nan, "phi_raw": nan}  # fmt: skip
+    return RecordedRun(Path("."), "translate", "neural", sig, params, None, n + 1, 0.01, 1e-5, None, "")
+
+
+def test_leg_states_stick_slip_lifted() -> None:
+    times = np.array([0.1, 0.2, 0.3])
+    # at rest, and below the stick threshold (plant.md T5: ≈ 1.45 V), every leg sticks all the time (at 1.4 V
+    # the legs already slip for 2 % of the first 0.1 s and 0.002 % later: micro-slip, |X| stays below 1 µm)
+    for v in (0.0, 1.2):
+        rp = replay(_constant_run(P, v, -v), times)
+        assert np.all(rp.leg_fractions[:, :, 0] == 1.0), v
+    # frictionless: every leg slides all the time
+    rp = replay(_constant_run(P.replace(mu=0.0), 3.0, -3.0), times)
+    assert np.all(rp.leg_fractions[:, :, 1] == 1.0)
+    # at 3 V on Table 1 the legs stick part of each motor period and slip the rest (it moves: T6)
+    rp = replay(_constant_run(P, 3.0, -3.0), times)
+    slip = rp.leg_fractions[:, :, 1]
+    assert np.all((slip > 0.3) & (slip < 1.0)) and np.all(rp.leg_fractions[:, :, 2] == 0.0)
+    assert np.allclose(rp.leg_fractions.sum(axis=2), 1.0)
+    # eccentrics strong enough to lift the robot (m r ω² > M g / 2 each): legs leave the ground at times
+    rp = replay(_constant_run(P.replace(m_e=3e-3, m_d=3e-3), 3.0, -3.0), times)
+    assert np.all(rp.leg_fractions[:, :, 2] > 0.0)
+    assert LEG_STATES == ("stick", "slip", "lifted")
+
+
+def test_replay_motor_angles_and_speeds() -> None:
+    """The eccentrics turn at Ω(V) (eq 20: 154.76 rad/s at 3 V) from the logged start angle."""
+    run = _constant_run(P, 3.0, -3.0)
+    rp = replay(run, np.array([0.05, 0.25]))
+    assert np.allclose(rp.column("w_e"), 154.76, rtol=1e-3) and np.allclose(rp.column("w_d"), -154.76, rtol=1e-3)
+    assert np.allclose(rp.column("theta_e"), rp.column("w_e") * rp.times, rtol=1e-9)
+    assert np.allclose(rp.column("theta_d"), -rp.column("theta_e"), rtol=1e-12)
+
+
+def test_replay_refuses_times_outside_the_run() -> None:
+    from stickslip.validation import ParameterError
+
+    run = _constant_run(P, 3.0, -3.0)
+    with pytest.raises(ParameterError, match="allowed: 0"):
+        replay(run, np.array([0.1, 0.5]))
+    with pytest.raises(ParameterError, match="ascending"):
+        replay(run, np.array([0.2, 0.1]))
+
+
+@pytest.fixture(scope="module")
+def result_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A real closed-loop result, kept short: robust-mass (mass +30 % at half-time) for 0.3 s on the mixer."""
+    out = tmp_path_factory.mktemp("animate") / "robust-mass"
+    code = main(["run", "robust-mass", "--quick", "--opt", "t_end=0.3", "--opt", "tune_evals=1", "--opt",
+                 "allocation=mixer", "--out", str(out)])  # fmt: skip
+    assert code == 0
+    return out
+
+
+def test_replay_reproduces_the_log(result_dir: Path) -> None:
+    for controller in ("neural", "fixed"):
+        run = load_run(result_dir, controller)
+        assert run.params_after is not None and run.k_change == 15 and run.n == 30
+        assert math.isclose(run.params_after.M, 1.3 * run.params.M)
+        rp = replay(run, np.arange(1, 31) * 0.01)
+        moved = np.ptp(run.signals["X"])
+        assert moved > 1e-5  # the robot moved, so the comparison means something
+        assert rp.max_deviation == 0.0 and rp.max_deviation_phi == 0.0  # same build, same step: bit for bit
+        assert np.allclose(rp.column("X")[:-1], run.signals["X"][1:], rtol=0, atol=0)
+        # the change of robot matters: re-played without it, the trajectory departs after t_change
+        rp_wrong = replay(dataclasses.replace(run, params_after=None, k_change=run.n + 1), np.arange(1, 31) * 0.01)
+        assert rp_wrong.max_deviation > 1e-9
+
+
+# -- command line ----------------------------------------------------------------------------------------------
+def _refused(capsys: pytest.CaptureFixture[str], argv: list[str], *words: str) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    for w in words:
+        assert w in err, (w, err)
+    return err
+
+
+def test_refuses_folder_without_closed_loop_result(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = str(tmp_path / "a.gif")
+    _refused(capsys, ["animate", str(tmp_path), "--out", out], "no closed-loop result", "no run.json", "needs")
+    _refused(capsys, ["animate", str(tmp_path / "nope"), "--out", out], "not a folder", "needs")
+    drive = tmp_path / "drive"
+    drive.mkdir()
+    (drive / "run.json").write_text(json.dumps({"format": "stickslip-run/1", "experiment": "drive",
+                                                "status": "complete", "files": []}))  # fmt: skip
+    _refused(capsys, ["animate", str(drive), "--out", out], "drive run", "not a closed-loop scenario")
+    assert not (tmp_path / "a.gif").exists()
+
+
+def test_refuses_incomplete_result(result_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import shutil
+
+    broken = tmp_path / "broken"
+    shutil.copytree(result_dir, broken)
+    with open(broken / "neural.nc", "ab") as fh:
+        fh.write(b"x")
+    _refused(capsys, ["animate", str(broken), "--out", str(tmp_path / "a.gif")], "incomplete", "neural.nc")
+    # a run-all folder: the message names the results inside it
+    _refused(capsys, ["animate", str(result_dir.parent), "--out", str(tmp_path / "a.gif")],
+             str(result_dir))  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("flags", "words"),
+    [
+        (["--speed", "0"], ("--speed = 0.0", "allowed", ">= 0.1")),
+        (["--speed", "nan"], ("--speed = nan", "allowed")),
+        (["--speed", "1000"], ("--speed = 1000", "<= 100")),
+        (["--fps", "30"], ("--fps = 30", "GIF", "25")),
+        (["--fps", "0"], ("--fps = 0", ">= 1")),
+        (["--size", "641"], ("--size = 641", "even")),
+        (["--size", "100"], ("--size = 100", ">= 320")),
+        (["--start", "0.3"], ("--start = 0.3", "< 0.3")),
+        (["--start", "0.2", "--end", "0.1"], ("--end = 0.1", "> 0.2")),
+        (["--end", "9"], ("--end = 9", "<= 0.3")),
+        (["--controller", "pid"], ("--controller 'pid'", "neural, fixed")),
+    ],
+)
+def test_refuses_bad_options(result_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                             flags: list[str], words: tuple[str, ...]) -> None:  # fmt: skip
+    out = tmp_path / "a.gif"
+    _refused(capsys, ["animate", str(result_dir), "--out", str(out), *flags], *words)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_refuses_bad_out(result_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                         monkeypatch: pytest.MonkeyPatch) -> None:  # fmt: skip
+    _refused(capsys, ["animate", str(result_dir), "--out", str(tmp_path / "a.avi")], "'.avi'", ".gif")
+    _refused(capsys, ["animate", str(result_dir), "--out", str(tmp_path / "no" / "a.gif")], "does not exist")
+    _refused(capsys, ["animate", str(result_dir), "--out", str(tmp_path)], "is a folder")
+    empty = tmp_path / "bin"
+    empty.mkdir()
+    monkeypatch.setenv("PATH", str(empty))  # no ffmpeg anywhere
+    _refused(capsys, ["animate", str(result_dir), "--out", str(tmp_path / "a.mp4")], ".mp4 needs ffmpeg",
+             "not on PATH", "a.gif")  # fmt: skip
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bin"]
+
+
+def test_gif_end_to_end(result_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from PIL import Image
+
+    out = tmp_path / "robot.gif"
+    code = main(["animate", str(result_dir), "--out", str(out), "--speed", "1", "--fps", "20", "--start", "0.05",
+                 "--end", "0.25", "--size", "320"])  # fmt: skip
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "largest deviation from the log: 0 m" in text and "5 frames, 320×200 px" in text
+    with Image.open(out) as im:
+        assert im.format == "GIF" and im.size == (320, 200) and im.n_frames == 5
+        durations = []
+        for i in range(im.n_frames):
+            im.seek(i)
+            durations.append(im.info["duration"])
+            assert np.asarray(im.convert("RGB")).std() > 10  # something is drawn
+        assert durations == [50] * 5
+    assert [p.name for p in tmp_path.iterdir()] == ["robot.gif"]  # no temporary left
+    still = tmp_path / "frame.png"
+    assert main(["animate", str(result_dir), "--out", str(still), "--start", "0.2", "--size", "320"]) == 0
+    with Image.open(still) as im:
+        assert im.format == "PNG" and im.size == (320, 200)
+
+
+def test_interrupt_leaves_nothing(result_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                  capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    from stickslip import animate_render
+
+    real = animate_render.Scene.draw
+
+    def draw(self: animate_render.Scene, i: int) -> None:
+        if i == 2:
+            raise KeyboardInterrupt
+        real(self, i)
+
+    monkeypatch.setattr(animate_render.Scene, "draw", draw)
+    out = tmp_path / "robot.gif"
+    assert main(["animate", str(result_dir), "--out", str(out), "--size", "320", "--speed", "1"]) == 130
+    assert list(tmp_path.iterdir()) == []
