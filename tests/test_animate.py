@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -177,8 +178,6 @@ def test_refuses_folder_without_closed_loop_result(tmp_path: Path, capsys: pytes
 
 
 def test_refuses_incomplete_result(result_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    import shutil
-
     broken = tmp_path / "broken"
     shutil.copytree(result_dir, broken)
     with open(broken / "neural.nc", "ab") as fh:
@@ -264,3 +263,43 @@ def test_interrupt_leaves_nothing(result_dir: Path, tmp_path: Path, monkeypatch:
     out = tmp_path / "robot.gif"
     assert main(["animate", str(result_dir), "--out", str(out), "--size", "320", "--speed", "1"]) == 130
     assert list(tmp_path.iterdir()) == []
+
+
+def test_replay_at_frame_spacing_off_the_step_grid() -> None:
+    """Frames 2/30 s apart fall between plant steps: each interval is the time since the previous frame."""
+    times = geo.frame_times(0.0, 0.3, 2.0, 30)
+    rp = replay(_constant_run(P, 3.0, -3.0), times, window=2.0 / 30)
+    assert rp.times.size == times.size and np.allclose(rp.times, times, atol=0.5e-5)
+    assert np.allclose(rp.leg_fractions.sum(axis=2), 1.0)
+    assert np.all(rp.leg_fractions[0, :, 0] == 1.0)  # t = 0: at rest, every leg sticks
+
+
+_FFMPEG = shutil.which("ffmpeg") is not None
+
+
+@pytest.mark.skipif(not _FFMPEG, reason="ffmpeg is not on PATH")
+def test_mp4_end_to_end_and_interrupt(result_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                      capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    import subprocess
+
+    from stickslip import animate_render
+
+    out = tmp_path / "robot.mp4"
+    argv = ["animate", str(result_dir), "--out", str(out), "--speed", "1", "--fps", "30", "--size", "320"]
+    assert main(argv) == 0
+    probe = subprocess.run(["ffprobe", "-v", "error", "-count_frames", "-show_entries",
+                            "stream=width,height,nb_read_frames,codec_name", "-of", "csv=p=0", str(out)],
+                           capture_output=True, text=True, check=True).stdout.strip()  # fmt: skip
+    assert probe == "h264,320,200,10", probe  # 0 … 0.3 s at 1/30 s
+    assert [p.name for p in tmp_path.iterdir()] == ["robot.mp4"]
+    real = animate_render.Scene.draw
+
+    def draw(self: animate_render.Scene, i: int) -> None:
+        if i == 3:
+            raise KeyboardInterrupt
+        real(self, i)
+
+    monkeypatch.setattr(animate_render.Scene, "draw", draw)
+    again = tmp_path / "again.mp4"
+    assert main(["animate", str(result_dir), "--out", str(again), "--speed", "1", "--size", "320"]) == 130
+    assert [p.name for p in tmp_path.iterdir()] == ["robot.mp4"]  # neither the file nor its temporary

@@ -103,8 +103,8 @@ class Scene:
         ax.grid(True, alpha=0.25, lw=0.6)
         if run.path is not None:
             v = run.path * 1e3
-            ax.plot(v[:, 0], v[:, 1], color="0.35", lw=1.0, ls="--", zorder=1, label="path")
-            ax.plot(v[-1, 0], v[-1, 1], marker="*", color="0.35", ms=1.2 * fs, zorder=1)
+            ax.plot(v[:, 0], v[:, 1], color="0.2", lw=1.1, ls="--", zorder=4, label="path")
+            ax.plot(v[-1, 0], v[-1, 1], marker="*", color="0.2", ms=1.2 * fs, zorder=4)
             self.target = None
             self.target_dot = None
         else:
@@ -112,7 +112,7 @@ class Scene:
             (self.target_dot,) = ax.plot([], [], "+", color="#7b3294", ms=fs, mew=1.5, zorder=4)
         (self.trace,) = ax.plot([], [], color="#2166ac", lw=1.3, zorder=4, label="centre trace")
         self.body = Polygon(np.zeros((3, 2)), closed=True, facecolor="#d9d9d9", edgecolor="0.25", lw=1.0,
-                            alpha=0.85, zorder=3)  # fmt: skip
+                            alpha=0.6, zorder=3)  # fmt: skip
         ax.add_patch(self.body)
         leg_r = 0.05 * p.l * 1e3
         self.legs = [Circle((0, 0), leg_r, lw=1.0, edgecolor="0.1", zorder=6) for _ in range(3)]
@@ -130,7 +130,9 @@ class Scene:
         self.heading_d: FancyArrow | None = None
         for patch in self.legs + self.rotors:
             ax.add_patch(patch)
-        ax.legend(loc="upper left", fontsize=0.8 * fs, framealpha=0.8)
+        ax.plot([], [], color="0.1", lw=2.0, label="heading φ")
+        ax.plot([], [], color="#7b3294", lw=1.0, ls="--", label="φ_d")
+        ax.legend(loc="upper left", fontsize=0.75 * fs, framealpha=0.8)
         self._build_panel()
 
     def _build_panel(self) -> None:

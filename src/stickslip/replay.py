@@ -259,9 +259,10 @@ class Replay:
     Attributes:
         times: the instants [s] (whole plant steps).
         states: (n, len(:data:`FRAME_COLUMNS`)) plant state at each instant.
-        leg_fractions: (n, 3, 3) fraction of the steps in the interval before each instant (since the last
-            one; the instant itself when it is the start) that legs a, b, c spent in each :data:`LEG_STATES`.
-        window: length of that interval [s].
+        leg_fractions: (n, 3, 3) fraction of the steps in the interval before each instant (since the previous
+            one; ``window`` before the first; the instant itself at t = 0) that legs a, b, c spent in each
+            :data:`LEG_STATES`.
+        window: length of the first interval [s] (the others: the spacing of ``times``).
         max_deviation: largest |re-played − logged| of X, Y [m] over the logged samples up to the last instant.
         max_deviation_phi: the same for φ [rad].
     """
@@ -280,8 +281,8 @@ class Replay:
 
 def replay(run: RecordedRun, times: NDArray[np.float64] | list[float], window: float | None = None) -> Replay:
     """Re-play ``run`` and return its state at ``times`` [s] (ascending, within 0 … :attr:`RecordedRun.t_end`;
-    rounded to whole plant steps) and the legs' states over the ``window`` [s] before each (default: the
-    spacing of ``times``; clipped at t = 0)."""
+    rounded to whole plant steps) and the legs' states over the interval before each: since the previous
+    instant, and ``window`` [s] (default: the smallest spacing of ``times``) before the first, clipped at 0."""
     t = np.asarray(times, dtype=float)
     if t.ndim != 1 or t.size == 0 or np.any(np.diff(t) <= 0):
         raise ParameterError("replay times must be a non-empty ascending sequence")
@@ -295,8 +296,8 @@ def replay(run: RecordedRun, times: NDArray[np.float64] | list[float], window: f
     edges = np.empty(steps.size + 1, dtype=np.int64)
     edges[0] = max(0, int(steps[0]) - w)
     edges[1:] = steps
-    if np.any(np.diff(edges[1:]) < 1) or (steps.size > 1 and np.any(np.diff(steps) < w)):
-        raise ParameterError("replay times closer than the window (or than one plant step)")
+    if np.any(np.diff(steps) < 1):
+        raise ParameterError(f"replay times closer than one plant step ({run.dt:g} s)")
     s = plant.initial_state((float(run.signals["theta_e"][0]), float(run.signals["theta_d"][0])))
     p0 = plant.pack_params(run.params)
     p1 = p0 if run.params_after is None else plant.pack_params(run.params_after)
