@@ -101,15 +101,17 @@ class Scene:
         ax.set_ylabel("Y [mm]", fontsize=fs)
         ax.tick_params(labelsize=0.9 * fs)
         ax.grid(True, alpha=0.25, lw=0.6)
+        reference = []
         if run.path is not None:
             v = run.path * 1e3
-            ax.plot(v[:, 0], v[:, 1], color="0.2", lw=1.1, ls="--", zorder=4, label="path")
-            ax.plot(v[-1, 0], v[-1, 1], marker="*", color="0.2", ms=1.2 * fs, zorder=4)
+            reference += ax.plot(v[:, 0], v[:, 1], color="0.2", lw=1.1, ls="--", zorder=4, label="path")
+            reference += ax.plot(v[-1, 0], v[-1, 1], marker="*", color="0.2", ms=1.2 * fs, zorder=4)
             self.target = None
             self.target_dot = None
         else:
             (self.target,) = ax.plot([], [], color="#7b3294", lw=1.4, ls="--", zorder=4, label="x = x_d")
             (self.target_dot,) = ax.plot([], [], "+", color="#7b3294", ms=fs, mew=1.5, zorder=4)
+            reference += [self.target, self.target_dot]
         (self.trace,) = ax.plot([], [], color="#2166ac", lw=1.3, zorder=4, label="centre trace")
         self.body = Polygon(np.zeros((3, 2)), closed=True, facecolor="#d9d9d9", edgecolor="0.25", lw=1.0,
                             alpha=0.6, zorder=3)  # fmt: skip
@@ -134,6 +136,14 @@ class Scene:
         ax.plot([], [], color="#7b3294", lw=1.0, ls="--", label="φ_d")
         ax.legend(loc="upper left", fontsize=0.75 * fs, framealpha=0.8)
         self._build_panel()
+        # Blitting: the moving artists are drawn over a background rendered once, in this order.
+        self._plane = [self.body, *reference, self.trace, *self.rotors, *self.rods, *self.tails, *self.masses,
+                       *self.legs, *self.leg_labels, *self.motor_labels]  # fmt: skip
+        self._panel = [self.clock, self.readout, *(r for bars in self.bars for r in bars), self.bars_title]
+        for a in self._plane + self._panel:
+            a.set_animated(True)
+        self.speed_text.set_text("real time" if self.speed == 1.0 else f"played ×{self.speed:g}")
+        self._background = None
 
     def _build_panel(self) -> None:
         run, fs = self.run, self._fs
@@ -203,7 +213,6 @@ class Scene:
             self.target.set_data(line[:, 0], line[:, 1])
             self.target_dot.set_data([x_d * math.cos(phi) * mm], [x_d * math.sin(phi) * mm])  # type: ignore[union-attr]
         self.clock.set_text(f"t = {tf:6.2f} s")
-        self.speed_text.set_text("real time" if self.speed == 1.0 else f"played ×{self.speed:g}")
         self.readout.set_text(
             f"V_e {sig['V_e'][k]:+5.2f} V  V_d {sig['V_d'][k]:+5.2f} V\n"
             f"ω_e {w_e:+6.1f}  ω_d {w_d:+6.1f} rad/s\n"
@@ -234,12 +243,26 @@ class Scene:
         self.heading = FancyArrow(h[0, 0], h[0, 1], h[1, 0] - h[0, 0], h[1, 1] - h[0, 1], width=width,
                                   head_width=5 * width, length_includes_head=True, color="0.1",
                                   zorder=6)  # fmt: skip
-        self.ax.add_patch(self.heading_d)
-        self.ax.add_patch(self.heading)
+        for arrow in (self.heading_d, self.heading):
+            arrow.set_animated(True)
+            self.ax.add_patch(arrow)
 
     def rgba(self) -> NDArray[np.uint8]:
-        """The current frame as an (height, width, 4) RGBA array."""
-        self.canvas.draw()
+        """The current frame as an (height, width, 4) RGBA array (a view into the canvas, valid until the next
+        frame): the static background, rendered once, with the moving artists drawn over it."""
+        if self._background is None:
+            self.canvas.draw()
+            self._background = self.canvas.copy_from_bbox(self.fig.bbox)
+        else:
+            self.canvas.restore_region(self._background)
+        for a in (*self._plane, self.heading_d, self.heading):
+            if a is not None:
+                self.ax.draw_artist(a)
+        for a in self._panel:
+            if a.axes is not None:
+                a.axes.draw_artist(a)
+            else:
+                self.fig.draw_artist(a)
         return np.asarray(self.canvas.buffer_rgba())
 
 
@@ -252,7 +275,7 @@ def _gif_bytes(scene: Scene, fps: float, tick: Callable[[], None]) -> bytes:
     for i in range(scene.rp.times.size):
         scene.draw(i)
         img = Image.fromarray(scene.rgba(), "RGBA").convert("RGB")
-        frames.append(img.quantize(colors=255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE))
+        frames.append(img.quantize(colors=255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE))
         tick()
     buf = io.BytesIO()
     frames[0].save(buf, format="GIF", save_all=True, append_images=frames[1:], duration=1000.0 / fps, loop=0,
@@ -261,20 +284,33 @@ def _gif_bytes(scene: Scene, fps: float, tick: Callable[[], None]) -> bytes:
 
 
 def _write_mp4(scene: Scene, fps: float, out: Path, tick: Callable[[], None]) -> None:
-    from matplotlib.animation import FFMpegWriter
+    """Pipe every frame of ``scene`` as raw RGBA into ffmpeg (H.264, yuv420p), into a temporary name that is
+    renamed to ``out`` when ffmpeg has finished; on any error or Ctrl-C it is removed."""
+    import subprocess
 
     tmp = out.with_name(f".{out.name}{TEMP_MARK}{os.getpid()}-{secrets.token_hex(4)}{out.suffix}")
-    writer = FFMpegWriter(fps=fps, codec="libx264", extra_args=["-pix_fmt", "yuv420p"])
+    cmd = ["ffmpeg", "-nostdin", "-loglevel", "error", "-y", "-f", "rawvideo", "-pix_fmt", "rgba", "-s",
+           f"{scene.width}x{scene.height}", "-r", f"{fps:g}", "-i", "-", "-an", "-c:v", "libx264", "-pix_fmt",
+           "yuv420p", "-movflags", "+faststart", str(tmp)]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stderr=subprocess.PIPE)
     try:
-        with writer.saving(scene.fig, str(tmp), dpi=100):
-            for i in range(scene.rp.times.size):
-                scene.draw(i)
-                writer.grab_frame()
-                tick()
+        assert proc.stdin is not None
+        for i in range(scene.rp.times.size):
+            scene.draw(i)
+            proc.stdin.write(scene.rgba().tobytes())
+            tick()
+        proc.stdin.close()
+        err = proc.stderr.read().decode(errors="replace") if proc.stderr is not None else ""
+        if proc.wait() != 0:
+            raise RuntimeError(f"ffmpeg failed (exit {proc.returncode}): {err.strip().splitlines()[-1:]}")
         with open(tmp, "rb") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, out)
     except BaseException:
+        with contextlib.suppress(OSError):
+            proc.kill()
+        with contextlib.suppress(Exception):
+            proc.wait(timeout=5)
         with contextlib.suppress(OSError):
             os.unlink(tmp)
         raise
@@ -305,7 +341,7 @@ def write_animation(run: RecordedRun, rp: Replay, out: str | Path, *, speed: flo
         scene.draw(0)
         img = Image.fromarray(scene.rgba(), "RGBA").convert("RGB")
         buf = io.BytesIO()
-        img.quantize(colors=255, method=Image.Quantize.MEDIANCUT, dither=Image.Dither.NONE).save(
+        img.quantize(colors=255, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE).save(
             buf, format="PNG", optimize=True)  # fmt: skip
         tick()
         return write_bytes(out, buf.getvalue())
