@@ -132,10 +132,12 @@ def test_replay_refuses_times_outside_the_run() -> None:
 
 @pytest.fixture(scope="module")
 def result_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A real closed-loop result, kept short: robust-mass (mass +30 % at half-time) for 0.3 s on the mixer."""
+    """A real closed-loop result, kept short: robust-mass (mass +30 % at half-time) for 0.3 s on the mixer, with
+    motors that lag (5 ms) and differ (motor d 2 % faster), so that the re-play must follow every plant input."""
     out = tmp_path_factory.mktemp("animate") / "robust-mass"
-    code = main(["run", "robust-mass", "--quick", "--opt", "t_end=0.3", "--opt", "tune_evals=1", "--opt",
-                 "allocation=mixer", "--out", str(out)])  # fmt: skip
+    opts = ["--opt", "t_end=0.3", "--opt", "tune_evals=1", "--opt", "allocation=mixer"]
+    code = main(["run", "robust-mass", "--quick", *opts, "--set", "tau_m=0.005", "--set", "mismatch=0.02", "--out",
+                 str(out)])  # fmt: skip
     assert code == 0
     return out
 
@@ -144,7 +146,7 @@ def test_replay_reproduces_the_log(result_dir: Path) -> None:
     for controller in ("neural", "fixed"):
         run = load_run(result_dir, controller)
         assert run.params_after is not None and run.k_change == 15 and run.n == 30
-        assert math.isclose(run.params_after.M, 1.3 * run.params.M)
+        assert math.isclose(run.params_after.M, 1.3 * run.params.M) and run.params.tau_m == 0.005
         rp = replay(run, np.arange(1, 31) * 0.01)
         moved = np.ptp(run.signals["X"])
         assert moved > 1e-5  # the robot moved, so the comparison means something
