@@ -33,11 +33,16 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     an.add_argument("folder", type=Path, metavar="RESULT_DIR", help="folder of one closed-loop scenario's run")
     an.add_argument("--out", required=True, type=Path, metavar="FILE", help="robot.gif, robot.mp4 or frame.png")
     an.add_argument("--controller", default="neural", help="neural (default) or fixed")
-    an.add_argument("--speed", type=float, default=2.0, help="robot seconds per second of playback (1: real time)")
-    an.add_argument("--fps", type=float, default=20.0, help="frames per second of playback")
-    an.add_argument("--start", type=float, default=0.0, metavar="S", help="robot time of the first frame [s]")
-    an.add_argument("--end", type=float, default=None, metavar="S", help="robot time of the last frame [s]")
-    an.add_argument("--size", type=float, default=640, metavar="PX", help="frame width [px] (height 5/8 of it)")
+    an.add_argument("--speed", type=float, default=2.0,
+                    help="robot seconds per second of playback (1: real time; default 2)")
+    an.add_argument("--fps", type=float, default=20.0,
+                    help="frames per second (default 20; a GIF: 1, 2, 4, 5, 10, 20, 25 or 50)")
+    an.add_argument("--start", type=float, default=0.0, metavar="S",
+                    help="robot time of the first frame [s] (default 0; the .png still's time)")
+    an.add_argument("--end", type=float, default=None, metavar="S",
+                    help="robot time of the last frame [s] (default: the end of the run)")
+    an.add_argument("--size", type=float, default=640, metavar="PX",
+                    help="frame width [px], even (default 640; height 5/8 of it)")  # fmt: skip
 
 
 def check_options(args: argparse.Namespace, t_end: float) -> tuple[float, float, float, float, int]:
