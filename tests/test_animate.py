@@ -111,6 +111,33 @@ def test_leg_states_stick_slip_lifted() -> None:
     assert LEG_STATES == ("stick", "slip", "lifted")
 
 
+def test_slip_is_when_the_foot_moves_on_the_ground() -> None:
+    """Independent check of the classification: a leg's ground point (its attachment minus its deflection,
+    plant.md §1.5) stays put on a step when the leg sticks and moves when it slips."""
+    from stickslip import plant
+    from stickslip.actuator import motor_speed_scalar
+
+    rp = replay(_constant_run(P, 3.0, -3.0, t_end=0.1), np.array([0.08, 0.1]))
+    s, p, aux = plant.initial_state((0.0, 0.0)), plant.pack_params(P), np.zeros(plant.N_AUX)
+    w_e, w_d = motor_speed_scalar(3.0), motor_speed_scalar(-3.0)
+    s[16], s[17] = w_e, w_d
+
+    def ground_points() -> np.ndarray:
+        return geo.leg_points(P, s[0], s[1], s[2]) - s[8:14].reshape(3, 2)
+
+    for _ in range(8000):
+        plant.step(s, p, w_e, w_d, 1e-5, aux)
+    moved = np.zeros(3)
+    before = ground_points()
+    for _ in range(2000):
+        plant.step(s, p, w_e, w_d, 1e-5, aux)
+        after = ground_points()
+        moved += np.hypot(*(after - before).T) > 1e-12  # a slip step moves it by ~1e-8 m; rounding ~1e-17
+        before = after
+    assert np.array_equal(moved / 2000, rp.leg_fractions[1, :, 1]), (moved / 2000, rp.leg_fractions[1])
+    assert 0.5 < moved.min() / 2000 < 1.0
+
+
 def test_replay_motor_angles_and_speeds() -> None:
     """The eccentrics turn at Ω(V) (eq 20: 154.76 rad/s at 3 V) from the logged start angle."""
     run = _constant_run(P, 3.0, -3.0)
