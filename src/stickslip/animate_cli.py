@@ -34,13 +34,13 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     an.add_argument("--out", required=True, type=Path, metavar="FILE", help="robot.gif, robot.mp4 or frame.png")
     an.add_argument("--controller", default="neural", help="neural (default) or fixed")
     an.add_argument("--speed", type=float, default=2.0,
-                    help="robot seconds per second of playback (1: real time; default 2)")
+                    help="robot seconds per second of playback (1: real time; default 2)")  # fmt: skip
     an.add_argument("--fps", type=float, default=20.0,
-                    help="frames per second (default 20; a GIF: 1, 2, 4, 5, 10, 20, 25 or 50)")
+                    help="frames per second (default 20; a GIF: 1, 2, 4, 5, 10, 20, 25 or 50)")  # fmt: skip
     an.add_argument("--start", type=float, default=0.0, metavar="S",
-                    help="robot time of the first frame [s] (default 0; the .png still's time)")
+                    help="robot time of the first frame [s] (default 0; the .png still's time)")  # fmt: skip
     an.add_argument("--end", type=float, default=None, metavar="S",
-                    help="robot time of the last frame [s] (default: the end of the run)")
+                    help="robot time of the last frame [s] (default: the end of the run)")  # fmt: skip
     an.add_argument("--size", type=float, default=640, metavar="PX",
                     help="frame width [px], even (default 640; height 5/8 of it)")  # fmt: skip
 
