@@ -332,3 +332,12 @@ def test_mp4_end_to_end_and_interrupt(result_dir: Path, tmp_path: Path, monkeypa
     again = tmp_path / "again.mp4"
     assert main(["animate", str(result_dir), "--out", str(again), "--speed", "1", "--size", "320"]) == 130
     assert [p.name for p in tmp_path.iterdir()] == ["robot.mp4"]  # neither the file nor its temporary
+
+
+def test_refuses_a_gif_beyond_the_memory_limit(result_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                               capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
+    monkeypatch.setenv("STICKSLIP_MEMORY_LIMIT", "310M")
+    out = tmp_path / "a.gif"
+    _refused(capsys, ["animate", str(result_dir), "--out", str(out), "--speed", "0.1", "--fps", "50", "--size",
+                      "1920"], "frames of 1920×1200 px need about", "--speed")  # fmt: skip
+    assert not out.exists()

@@ -101,7 +101,9 @@ def cmd_animate(args: argparse.Namespace) -> int:
     from .animate_render import figure_height, write_animation
 
     height = figure_height(width)
-    need = times.size * width * height * 1.1 + 200e6  # GIF: one byte a pixel held per frame; matplotlib
+    # A GIF is assembled in memory: measured 0.59 MB a 640×400 frame (its palette image and the encoder's
+    # copies, 2.3 bytes a pixel) over about 270 MB for Python, matplotlib and the compiled plant.
+    need = times.size * width * height * 2.5 + 300e6
     if args.out.suffix.lower() == ".gif" and need > memory_limit():
         raise ParameterError(
             f"animate: {times.size} frames of {width}×{height} px need about {format_bytes(need)}, more than the "
