@@ -15,6 +15,9 @@
         --quick               short, coarse runs (smoke test); explicit --opt values win
         --resume              keep the complete experiments already in DIR, rerun the incomplete ones
         --force               replace the complete results of an earlier run in DIR
+    stickslip run --config FILE [flags]            a study file (TOML, see :mod:`stickslip.studyfile`): the same
+        settings by name; flags given on the command line override the file's (a file with [sweep] is a sweep)
+    stickslip sweep --config FILE [flags]          the same for a sweep
 
 Bad input prints one line naming the parameter, the value and the allowed range, and exits with code 2.
 Every experiment folder gets a manifest ``run.json`` (see :mod:`stickslip.runs.store`); DIR is locked while a
@@ -43,6 +46,7 @@ from .params import RobotParams
 from .runs import atomic
 from .runs.atomic import json_safe
 from .runs.store import MANIFEST, FolderLock, RunRecord, check_folder, clear_run, config_difference, folder_state
+from .studyfile import Study, resolve_run, resolve_sweep, sweep_namespace
 from .validation import ParameterError, check_real
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -80,6 +84,12 @@ def parse_overrides(items: Sequence[str]) -> tuple[RobotParams, tuple[str, ...]]
     return RobotParams().replace(**changes), tuple(changes)
 
 
+_CONFIG_HELP = (
+    "study file (TOML): experiment, out, quick, [robot] (--set), [options] (--opt), [sweep]; flags given on the "
+    "command line override the file's settings name by name"
+)
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="stickslip", description="Simulate and control a vibration-driven stick-slip micro-robot."
@@ -90,29 +100,34 @@ def _build_parser() -> argparse.ArgumentParser:
     summ = sub.add_parser("summary", help="Markdown table of the closed-loop results in a results folder")
     summ.add_argument("folder", type=Path, metavar="DIR", help="folder written by 'stickslip run all'")
     sw = sub.add_parser("sweep", help="run one experiment over a grid of parameters/options and seeds")
-    sw.add_argument("name", metavar="NAME", help="experiment to sweep (stickslip list: those with a measure)")
-    sw.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
+    sw.add_argument("name", nargs="?", metavar="NAME", help="experiment to sweep (stickslip list: those with a "
+                    "measure)")  # fmt: skip
+    sw.add_argument("--out", type=Path, metavar="DIR", help="output folder (created)")
+    sw.add_argument("--config", type=Path, metavar="FILE", help=_CONFIG_HELP)
     sw.add_argument("--grid", action="append", default=[], metavar="P=SPEC",
                     help="axis: start:stop:count, start:stop:count:log, a,b,c or one value")
     sw.add_argument("--sample", action="append", default=[], metavar="P=DIST",
                     help="random population: uniform:low:high, loguniform:low:high, normal:mean:sd")
     sw.add_argument("--n", type=int, default=None, metavar="N", help="size of the --sample population")
-    sw.add_argument("--sample-seed", type=int, default=0, metavar="S", help="seed of the population draws")
+    sw.add_argument("--sample-seed", type=int, default=None, metavar="S", help="seed of the population draws (0)")
     sw.add_argument("--seeds", default=None, metavar="N|a,b,c", help="seeds 0..N-1, or a list")
     sw.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a parameter")
     sw.add_argument("--opt", action="append", default=[], metavar="NAME=VALUE", help="experiment option")
-    sw.add_argument("--quick", action="store_true", help="the options' quick values (explicit --opt win)")
+    sw.add_argument("--quick", action=argparse.BooleanOptionalAction, default=None,
+                    help="the options' quick values (explicit --opt win)")  # fmt: skip
     sw.add_argument("--workers", type=int, default=None, metavar="N", help="local processes (default: all cores)")
     sw.add_argument("--scheduler", default=None, metavar="ADDRESS", help="Dask scheduler, e.g. tcp://host:8786")
     sw.add_argument("--resume", action="store_true", help="keep the finished cases in DIR, compute the rest")
     sw.add_argument("--force", action="store_true", help="replace what DIR holds")
     run = sub.add_parser("run", help="run experiments and write their figures and data")
-    run.add_argument("names", nargs="+", metavar="NAME", help="experiment names, or 'all'")
-    run.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
+    run.add_argument("names", nargs="*", metavar="NAME", help="experiment names, or 'all'")
+    run.add_argument("--out", type=Path, metavar="DIR", help="output folder (created)")
+    run.add_argument("--config", type=Path, metavar="FILE", help=_CONFIG_HELP)
     run.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a parameter")
     run.add_argument("--opt", action="append", default=[], metavar="NAME=VALUE", help="experiment option")
-    run.add_argument("--phase-mismatch", type=float, default=0.0, metavar="RAD", help="motor d phase [rad]")
-    run.add_argument("--quick", action="store_true", help="short, coarse runs (explicit --opt values win)")
+    run.add_argument("--phase-mismatch", type=float, default=None, metavar="RAD", help="motor d phase [rad] (0)")
+    run.add_argument("--quick", action=argparse.BooleanOptionalAction, default=None,
+                     help="short, coarse runs (explicit --opt values win)")  # fmt: skip
     run.add_argument("--resume", action="store_true", help="keep complete experiments in DIR, run the rest")
     run.add_argument("--force", action="store_true", help="replace complete results of an earlier run in DIR")
     return parser
@@ -269,6 +284,8 @@ def _run_one(
     clear_run(target)  # an earlier incomplete (or --force replaced) run's files and temporaries
     record = RunRecord(target, exp.name, config, ["stickslip", *args.argv])
     record.data["set"] = sorted(ctx.overridden)
+    if getattr(args, "study", None) is not None:
+        record.data["study"] = args.study.record()
     record.start()
     note = ""
     if est is not None:
@@ -316,6 +333,12 @@ def _run_one(
 def _cmd_run(args: argparse.Namespace) -> int:
     from .experiments import REGISTRY, Context, get
 
+    study = resolve_run(args)  # --config: the file's settings, under the command line's
+    if study is not None and study.is_sweep:
+        return _cmd_sweep(sweep_namespace(args), study)
+    args.study = study
+    if study is not None:
+        print(f"[study] {study.path}: {' '.join(study.command)}", flush=True)
     if args.force and args.resume:
         raise ParameterError("--force and --resume: give one (replace the results, or keep the complete ones)")
     params, overridden = parse_overrides(args.set)
@@ -374,9 +397,13 @@ def _cmd_run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_sweep(args: argparse.Namespace) -> int:
+def _cmd_sweep(args: argparse.Namespace, study: Study | None = None) -> int:
     from .runs.executors import connect_scheduler
     from .runs.sweep import DATASET, plan_sweep, run_plan
+
+    study = resolve_sweep(args, study)  # --config: the file's settings, under the command line's
+    if study is not None:
+        print(f"[study] {study.path}: {' '.join(study.command)}", flush=True)
 
     params, overridden = parse_overrides(args.set)
     grid = _pairs(args.grid, "--grid")
@@ -395,7 +422,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         with _noticing_ctrl_c():
             try:
                 result = run_plan(plan, executor=client, workers=args.workers, out=args.out, resume=args.resume,
-                                  force=args.force, command=["stickslip", *args.argv])  # fmt: skip
+                                  force=args.force, command=["stickslip", *args.argv],
+                                  manifest={"study": study.record()} if study is not None else None)  # fmt: skip
             except KeyboardInterrupt:
                 print(f"[sweep {args.name}] interrupted; the finished cases are kept in {args.out / 'cases'} "
                       "(--resume computes only the others)", file=sys.stderr)  # fmt: skip

@@ -647,8 +647,10 @@ def run_plan(
     figures: bool = True,
     show_progress: bool = True,
     command: Sequence[str] | None = None,
+    manifest: Mapping[str, Any] | None = None,
 ) -> SweepResult:
-    """Run a sweep already checked by :func:`plan_sweep` (the arguments are those of :func:`sweep`)."""
+    """Run a sweep already checked by :func:`plan_sweep` (the arguments are those of :func:`sweep`; ``manifest``
+    holds extra entries for the manifest, e.g. the study file the sweep came from)."""
     if executor is not None and workers is not None:
         raise ParameterError(f"workers = {workers!r} with an executor: the executor decides; give one of them")
     if resume and force:
@@ -671,6 +673,7 @@ def run_plan(
         n_workers = max(1, min(n_workers, len(todo)))
         record = RunRecord(folder, KIND, plan.config, list(command or ["stickslip.sweep", plan.experiment]))
         record.data["seed"] = None
+        record.data.update(manifest or {})
         (folder / CASES).mkdir(exist_ok=True)
         record.start()
         warned: dict[str, int] = {}
