@@ -180,9 +180,8 @@ def _known(study: Study, prefix: str, table: Mapping[str, Any], valid: Sequence[
             continue
         full = f"{prefix}{key}"
         close = difflib.get_close_matches(key, list(valid), n=1, cutoff=0.6)
-        hint = (
-            f" (did you mean '{prefix}{close[0]}'?)" if close else f"; valid {what}keys: {', '.join(valid) or '(none)'}"
-        )
+        listed = ", ".join(valid) or "(none)"
+        hint = f" (did you mean '{prefix}{close[0]}'?)" if close else f"; valid {what}keys: {listed}"
         raise ParameterError(f"{study.loc(full)}: unknown key '{full}'{hint}")
 
 
@@ -212,7 +211,7 @@ def _experiments(study: Study, names: Sequence[str]) -> list[str]:
     """The experiment names: the command line's if any, else the file's ``experiment``."""
     from .experiments import REGISTRY
 
-    if names:
+    if "experiment" not in study.data and names:
         return list(names)
     if "experiment" not in study.data:
         raise ParameterError(f"{study.path}: no experiment; allowed: experiment = \"NAME\" in the file (stickslip "
@@ -229,7 +228,7 @@ def _experiments(study: Study, names: Sequence[str]) -> list[str]:
             raise study.refuse("experiment", f"unknown experiment '{name}'{hint}")
     if "all" in listed and len(listed) > 1:
         raise study.refuse("experiment", f"= {value!r}: 'all' runs every experiment; allowed: 'all' alone")
-    return listed
+    return list(names) or listed  # the file's names are checked even when the command line replaces them
 
 
 def _robot(study: Study) -> dict[str, str]:
@@ -370,10 +369,11 @@ def _common(
     """Check the file's keys shared by run and sweep and fill ``args`` (command line first)."""
     robot = _robot(study)
     options = _options(study, experiments)
+    out = _string(study, "out", study.data["out"]) if "out" in study.data else None
     if args.out is None:
-        if "out" not in study.data:
+        if out is None:
             raise ParameterError(f'{study.path}: no output folder; allowed: out = "DIR" in the file, or --out DIR')
-        args.out = Path(_string(study, "out", study.data["out"]))
+        args.out = Path(out)
     quick = _bool(study, "quick")
     if args.quick is None:
         args.quick = bool(quick)
@@ -415,12 +415,12 @@ def resolve_run(args: argparse.Namespace) -> Study | None:
     args.names = names
     args.set = _merge(robot, args.set, set())
     args.opt = _merge(options, args.opt, set())
+    try:
+        phase = check_real("--phase-mismatch", study.data.get("phase_mismatch", 0.0))
+    except ParameterError as err:
+        raise study.refuse("phase_mismatch", str(err)) from None
     if args.phase_mismatch is None:
-        phase = study.data.get("phase_mismatch", 0.0)
-        try:
-            args.phase_mismatch = check_real("--phase-mismatch", phase)
-        except ParameterError as err:
-            raise study.refuse("phase_mismatch", str(err)) from None
+        args.phase_mismatch = phase
     cmd = _command("run", args, names)
     if args.phase_mismatch:
         cmd += ["--phase-mismatch", _number_text(float(args.phase_mismatch))]
