@@ -285,6 +285,13 @@ def test_missing_pieces_and_unreadable_files_are_refused(tmp_path, capsys):
     assert "run: no experiment; allowed: NAME ... (stickslip list), 'all', or --config FILE" in err
     assert main(["run", "translate"]) == 2
     assert "run: no output folder; allowed: --out DIR" in capsys.readouterr().err
+    assert main(["sweep", "--out", str(tmp_path / "o")]) == 2
+    assert "sweep: no experiment; allowed: NAME (stickslip list), or --config FILE" in capsys.readouterr().err
+    sweep = _write(tmp_path, SWEEP.format(out=tmp_path / "o"), "sweep.toml")
+    assert main(["run", "--config", str(sweep), "--phase-mismatch", "0.1"]) == 2
+    assert "the file is a sweep ([sweep]), and a sweep has no phase mismatch" in capsys.readouterr().err
+    assert main(["run", "drive", "translate", "--config", str(sweep)]) == 2
+    assert "is a sweep ([sweep]): it sweeps one experiment; allowed: one NAME" in capsys.readouterr().err
     assert not (tmp_path / "o").exists()
 
 
