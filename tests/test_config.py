@@ -2,7 +2,6 @@
 the example files in ``examples/`` (each checked fast; each run in its quick form in the slow test)."""
 
 import json
-import time
 from pathlib import Path
 from types import SimpleNamespace
 
@@ -325,18 +324,12 @@ def test_every_example_is_valid_in_full_and_quick_form(tmp_path, no_work, path):
 
 
 @pytest.mark.slow
-def test_every_example_runs_in_its_quick_form(tmp_path, capsys):
-    """What CI's slow job runs: every example file with --quick (the figure in the README comes from here)."""
-    times = {}
-    for path in EXAMPLE_FILES:
-        t0 = time.perf_counter()
-        out = tmp_path / path.stem
-        command = "sweep" if _is_sweep(path) else "run"
-        assert main([command, "--config", str(path), "--quick", "--out", str(out)]) == 0, path.name
-        manifests = [json.loads(p.read_text()) for p in out.rglob("run.json")]
-        assert manifests and all(m["status"] == "complete" for m in manifests), path.name
-        assert all(m["study"]["file"] == str(path) for m in manifests), path.name
-        times[path.stem] = time.perf_counter() - t0
-    with capsys.disabled():
-        print("\nquick examples [s]: " + ", ".join(f"{k} {v:.1f}" for k, v in times.items()))
-        print(f"total {sum(times.values()):.1f} s")
+@pytest.mark.parametrize("path", EXAMPLE_FILES, ids=lambda p: p.stem)
+def test_every_example_runs_in_its_quick_form(tmp_path, path):
+    """Every example file with --quick, as a user would run it (``-m slow --durations=0`` shows the times)."""
+    out = tmp_path / path.stem
+    command = "sweep" if _is_sweep(path) else "run"
+    assert main([command, "--config", str(path), "--quick", "--out", str(out)]) == 0
+    manifests = [json.loads(p.read_text()) for p in out.rglob("run.json")]
+    assert manifests and all(m["status"] == "complete" for m in manifests)
+    assert all(m["study"]["file"] == str(path) and m["study"]["text"] == path.read_text() for m in manifests)
