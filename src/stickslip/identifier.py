@@ -10,6 +10,10 @@ as the robot's position, ŷ(k+1) = y(k) + dy_scale · N(…) with Y(j) = (y(j) �
 (``residual=True``). Its Jacobian J_m(k) = ∂ŷ(k+1)/∂u(k) comes from the chain rule through the network every
 sample and feeds the controller's learning (eq 16).
 
+Other estimators of the plant gain (:mod:`stickslip.estimators`: compact-form MFAC, RLS with forgetting projected
+onto the known sign) run in the same record, chosen by ``estimator`` (``neural`` | ``mfac`` | ``rls``); the compiled
+functions below dispatch on its kind code, so the loops that call them do not change.
+
 Shape as an estimator: the config holds settings only; learning happens in :meth:`NeuralIdentifier.observe`;
 learned quantities end in ``_``; asking for a prediction before the first sample raises a clear error.
 """
@@ -24,6 +28,26 @@ from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from . import nn
+from .estimators import (
+    C_FLOOR,
+    C_KIND,
+    ESTIMATORS,
+    M_PHI,
+    M_RESETS,
+    M_TH0,
+    M_TH1,
+    M_THY,
+    M_U1,
+    M_U2,
+    N_EST_CFG,
+    N_EST_MEM,
+    GainEstimatorConfig,
+    est_init,
+    estimator_code,
+    mfac_update,
+    rls_project,
+    rls_update,
+)
 from .validation import ParameterError, check_int, check_real
 
 __all__ = [
@@ -38,9 +62,10 @@ __all__ = [
 ]
 
 _ETA, _USC, _YSC, _DYSC, _RESID, _NU, _NY = range(7)
-N_CFG = 7
+N_CFG = 7 + N_EST_CFG
 _YHAT, _JAC, _STARTED, _NSEEN, _ERR = range(5)
-N_MEM = 5
+N_MEM = 5 + N_EST_MEM
+NEURAL, MFAC, RLS = range(3)
 
 
 class NotFittedError(RuntimeError):
@@ -64,13 +89,23 @@ def _inputs(cfg, hist_u, hist_y, z):  # type: ignore[no-untyped-def]
 def id_observe(cfg, mem, hist_u, hist_y, W1, W2, z, o1, o2, d1, delta, dW1, dW2, y):  # type: ignore[no-untyped-def]
     """Take the plant's output ``y`` = y(k): learn from the prediction made at k−1, then shift it into history."""
     if mem[_STARTED] > 0.0:
-        out_scale = cfg[_DYSC] if cfg[_RESID] > 0.0 else cfg[_YSC]
+        resid = cfg[_RESID] > 0.0
+        out_scale = cfg[_DYSC] if resid else cfg[_YSC]
         err = mem[_YHAT] - y
         mem[_ERR] = err
-        d1[0] = err / out_scale
-        nn.gradients(W1, W2, z, o1, o2, True, d1, delta, dW1, dW2)
-        nn.sgd(W1, dW1, cfg[_ETA])
-        nn.sgd(W2, dW2, cfg[_ETA])
+        kind = int(cfg[C_KIND])
+        if kind == NEURAL:
+            d1[0] = err / out_scale
+            nn.gradients(W1, W2, z, o1, o2, True, d1, delta, dW1, dW2)
+            nn.sgd(W1, dW1, cfg[_ETA])
+            nn.sgd(W2, dW2, cfg[_ETA])
+        elif kind == MFAC:  # Δ of the level, or of the increment when residual
+            dy = (y - hist_y[0]) - (hist_y[0] - hist_y[1]) if resid else y - hist_y[0]
+            mfac_update(cfg, mem, dy)
+        else:  # RLS on Δy(k) (residual) or y(k), regressors from sample k−1
+            target = (y - hist_y[0]) / cfg[_DYSC] if resid else y / cfg[_YSC]
+            rls_update(cfg, mem, target, mem[M_U1] / cfg[_USC], hist_y[0] / cfg[_YSC], 2 if resid else 3)
+            rls_project(cfg, mem, cfg[C_FLOOR] * cfg[_USC] / out_scale)
         for i in range(hist_y.shape[0] - 1, 0, -1):
             hist_y[i] = hist_y[i - 1]
         hist_y[0] = y
@@ -86,6 +121,29 @@ def id_predict(cfg, mem, hist_u, hist_y, W1, W2, z, o1, o2, u):  # type: ignore[
     for i in range(hist_u.shape[0] - 1, 0, -1):
         hist_u[i] = hist_u[i - 1]
     hist_u[0] = u
+    kind = int(cfg[C_KIND])
+    if kind != NEURAL:
+        resid = cfg[_RESID] > 0.0
+        base = hist_y[0] + (hist_y[0] - hist_y[1] if resid else 0.0)
+        if kind == MFAC:
+            jac = mem[M_PHI]
+            yhat = base + jac * (u - mem[M_U1])
+        else:
+            out_scale = cfg[_DYSC] if resid else cfg[_YSC]
+            jac = mem[M_TH1] * out_scale / cfg[_USC]
+            pred = mem[M_TH1] * u / cfg[_USC] + mem[M_TH0]
+            if resid:
+                yhat = hist_y[0] + out_scale * pred
+            else:
+                yhat = out_scale * (pred + mem[M_THY] * hist_y[0] / cfg[_YSC])
+        mem[M_U2] = mem[M_U1]
+        mem[M_U1] = u
+        mem[_YHAT] = yhat
+        mem[_JAC] = jac
+        mem[_STARTED] = 1.0
+        return yhat
+    mem[M_U2] = mem[M_U1]
+    mem[M_U1] = u
     _inputs(cfg, hist_u, hist_y, z)
     nn.forward(W1, W2, z, o1, o2, True)
     if cfg[_RESID] > 0.0:
@@ -136,6 +194,9 @@ class NeuralIdentifierConfig:
         dy_scale: increment normalisation [y] (used when ``residual``).
         init_scale: initial weights uniform in ±init_scale.
         seed: seed of the numpy Generator that draws the initial weights.
+        estimator: ``"neural"`` (this network, the paper's), ``"mfac"`` or ``"rls"`` (:mod:`stickslip.estimators`;
+            they use ``u_scale``, ``y_scale``, ``dy_scale`` and ``residual`` too, and ignore the network's settings).
+        gain: the MFAC/RLS settings (None: :class:`~stickslip.estimators.GainEstimatorConfig` defaults).
     """
 
     n_u: int = 2
@@ -148,8 +209,14 @@ class NeuralIdentifierConfig:
     dy_scale: float = 1.0
     init_scale: float = 0.3
     seed: int = 0
+    estimator: str = "neural"
+    gain: GainEstimatorConfig | None = None
 
     def __post_init__(self) -> None:
+        if not isinstance(self.estimator, str) or self.estimator not in ESTIMATORS:
+            raise ParameterError(f"estimator = {self.estimator!r}; allowed: {', '.join(ESTIMATORS)}")
+        if self.gain is not None and not isinstance(self.gain, GainEstimatorConfig):
+            raise ParameterError(f"NeuralIdentifierConfig.gain must be a GainEstimatorConfig, got {self.gain!r}")
         check_int("NeuralIdentifierConfig.n_u", self.n_u, low=1, high=64)
         check_int("NeuralIdentifierConfig.n_y", self.n_y, low=1, high=64)
         check_int("NeuralIdentifierConfig.hidden", self.hidden, low=1, high=256)
@@ -163,17 +230,20 @@ class NeuralIdentifierConfig:
 
     def packed(self) -> NDArray[np.float64]:
         """Configuration vector of the compiled kernels."""
+        gain = GainEstimatorConfig() if self.gain is None else self.gain
         return np.array(
-            [self.eta, self.u_scale, self.y_scale, self.dy_scale, float(self.residual), self.n_u, self.n_y],
+            [self.eta, self.u_scale, self.y_scale, self.dy_scale, float(self.residual), self.n_u, self.n_y,
+             *gain.packed(estimator_code(self.estimator))],
             dtype=np.float64,
-        )
+        )  # fmt: skip
 
 
 @dataclass
 class IdentifierState:
     """Explicit, copyable state: weights, input/output history, last prediction and Jacobian, scratch of the pass.
 
-    ``mem`` = [ŷ(k+1), J_m(k), started, samples seen, last prediction error ŷ(k) − y(k)].
+    ``mem`` = [ŷ(k+1), J_m(k), started, samples seen, last prediction error ŷ(k) − y(k), then the MFAC/RLS state
+    (:mod:`stickslip.estimators`: φ̂, φ̂(1), u(k−1), u(k−2), resets, θ₁, θ₀, θ_y, P)].
     """
 
     W1: NDArray[np.float64]
@@ -225,6 +295,7 @@ class NeuralIdentifier:
             np.zeros(c.hidden),
             np.zeros(1),
         )
+        est_init(self._cfg, self.state.mem, c.dy_scale if c.residual else c.y_scale)
         self._scratch = (np.zeros(1), np.zeros(1), np.zeros_like(W1), np.zeros_like(W2))
 
     def block(self) -> IdentifierBlock:
@@ -264,6 +335,11 @@ class NeuralIdentifier:
         """The last prediction ŷ(k+1) [y]."""
         self._check_started()
         return float(self.state.mem[_YHAT])
+
+    @property
+    def resets_(self) -> int:
+        """How many times the MFAC reset rule has set φ̂ back to φ̂(1) (0 for the other estimators)."""
+        return int(self.state.mem[M_RESETS])
 
     def _check_started(self) -> None:
         if self.state.mem[_STARTED] == 0.0:
