@@ -36,6 +36,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from .actuator import OMEGA_MAX, voltage_for_speed_scalar
+from .map_learning import MapLearning, learn_map
 from .maps import PHASE_MAP_VOLTAGES, SPINS, cached_phase_map, motion_map
 from .params import RobotParams
 from .validation import ParameterError, check_int, check_real
@@ -58,15 +59,21 @@ __all__ = [
 MIXER, PRIMITIVES, PHASE = 0, 1, 2
 _TWO_PI = 2.0 * math.pi
 
-AllocationBlock = namedtuple("AllocationBlock", "kind v_limit v_min prims dwell table cfg mem")
+AllocationBlock = namedtuple("AllocationBlock", "kind v_limit v_min prims dwell table cfg mem table0 stats fam")
 """One record for every allocation (the compiled loop takes one type): ``kind`` (0 mixer, 1 primitives,
 2 phase), ``v_limit`` [V], ``v_min`` dead-zone inverse [V], ``prims`` (n, 4) primitive table, ``dwell``,
 ``table`` (m, 8) phase entries [s_e, s_d, Ω*, |V|, ψ, forward/F, yaw/R, lateral/F], ``cfg`` (9) phase settings
 [max speed difference, τ̂, stop, floor, move weight, switch weight, lateral weight, top speed, spin dwell, dwell
 weight] and
-``mem`` [chosen entry or primitive, samples held, spin e, spin d, target ψ, commanded ψ̇, time in this spin]."""
-_ENTRY, _HELD, _SE, _SD, _PSI_T, _RATE, _SPIN_T = range(7)
-N_MEM = 7
+``mem`` [chosen entry or primitive, samples held, spin e, spin d, target ψ, commanded ψ̇, time in this spin,
+samples the entry in use had been held before this one, then map learning's segment: on, its entry, its periods,
+pose X, Y, φ at its start]; map learning (:mod:`stickslip.
+map_learning`): ``table0`` the map's own rates (the table as built), ``stats`` (m, 3) per entry [samples learned,
+forward, yaw] and ``fam`` (4, 4) per spin family the forgotten sums [Σ f f₀, Σ f₀², Σ r r₀, Σ r₀²]."""
+_ENTRY, _HELD, _SE, _SD, _PSI_T, _RATE, _SPIN_T, _RUN = range(8)
+N_MEM = 14
+N_CFG = 23
+"""Length of the phase cfg: 13 choice/steering settings, 8 of map learning, the reach F [m/s] and R [rad/s]."""
 
 
 @njit(cache=True)
@@ -207,6 +214,9 @@ def allocate(a, u_t, u_r, lim_t, lim_r, enc, ts, want_l=math.nan):  # type: igno
     th_d = enc.mem[1]
     a.mem[_SPIN_T] += ts
     i = phase_choose(a, want_f, want_r, want_l, th_e, th_d)
+    if a.cfg[13] > 0.0:
+        learn_map(a, enc, ts, i)
+    a.mem[_RUN] = a.mem[_RUN] + 1.0 if i == int(a.mem[_ENTRY]) else 0.0
     a.mem[_ENTRY] = i
     if i < 0:
         a.mem[_RATE] = 0.0
@@ -225,9 +235,11 @@ def _block(kind: int, v_limit: float, *, v_min: float = 0.0, prims: NDArray[np.f
            cfg: NDArray[np.float64] | None = None) -> AllocationBlock:  # fmt: skip
     mem = np.zeros(N_MEM)
     mem[_ENTRY] = -1.0
+    table = np.zeros((1, 8)) if table is None else table
     return AllocationBlock(
         kind, float(v_limit), float(v_min), np.zeros((1, 4)) if prims is None else prims, int(dwell),
-        np.zeros((1, 8)) if table is None else table, np.zeros(13) if cfg is None else cfg, mem,
+        table, np.zeros(N_CFG) if cfg is None else cfg, mem, table.copy(), np.zeros((table.shape[0], 3)),
+        np.zeros((4, 4)),
     )  # fmt: skip
 
 
@@ -344,6 +356,8 @@ class PhaseAllocator:
         hold_margin: the entry in use is kept unless another is better by this much (hysteresis).
         lateral_demand_weight: weight of a lateral-speed demand (from the guidance loop, as a fraction of the map's
             largest lateral speed) in the choice; without guidance there is none and ``lateral_weight`` applies.
+        learning: online learning of the map's forward and yaw rates from the measured motion
+            (:class:`~stickslip.map_learning.MapLearning`); None = off (the map as given).
     """
 
     phase_map: xr.Dataset | None = field(default=None, compare=False)
@@ -362,6 +376,7 @@ class PhaseAllocator:
     dwell_weight: float = 2.0
     hold_margin: float = 0.0
     lateral_demand_weight: float = 1.0
+    learning: MapLearning | None = None
     name = "phase"
 
     def __post_init__(self) -> None:
@@ -377,6 +392,8 @@ class PhaseAllocator:
                    "lateral_demand_weight")  # fmt: skip
         for name in weights:
             check_real(f"PhaseAllocator.{name}", getattr(self, name), low=0.0)
+        if self.learning is not None and not isinstance(self.learning, MapLearning):
+            raise ParameterError(f"PhaseAllocator.learning must be a MapLearning or None, got {self.learning!r}")
         if self.phase_map is not None:
             ok = isinstance(self.phase_map, xr.Dataset)
             need = {"forward_speed", "yaw_rate", "lateral_speed", "omega"}
@@ -452,6 +469,7 @@ class PhaseAllocator:
             self.max_speed_difference, tau, self.stop_fraction, self.floor, self.move_weight,
             self.switch_weight, self.lateral_weight, OMEGA_MAX, max(self.spin_dwell, 1e-9), self.dwell_weight,
             self.hold_margin, self.lateral_demand_weight, f_top / l_top,
+            *(MapLearning.packed_off() if self.learning is None else self.learning.packed()), f_top, r_top,
         ], dtype=np.float64)  # fmt: skip
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg)
 

@@ -132,7 +132,9 @@ def filter_output(f, j):  # type: ignore[no-untyped-def]
 _ENC_SOURCES = ("angles", "commanded")
 
 EncoderBlock = namedtuple("EncoderBlock", "mode mem")
-"""Encoder for the compiled loop: ``mode`` 0 (angles) or 1 (commanded), ``mem`` = [θ̂_e, θ̂_d, ω̂_e, ω̂_d]."""
+"""Encoder for the compiled loop: ``mode`` 0 (angles) or 1 (commanded), ``mem`` = [θ̂_e, θ̂_d, ω̂_e, ω̂_d, X, Y, φ]:
+the motors' angles [rad] and speeds [rad/s], then the robot's pose at the sample [m, m, rad] (the position
+measurement, unfiltered; the phase allocator's map learning differences it)."""
 
 
 @dataclass(frozen=True)
@@ -152,7 +154,8 @@ class Encoder:
 
     def block(self, state: np.ndarray) -> EncoderBlock:
         """An encoder that starts from the angles and speeds of plant ``state``."""
-        return EncoderBlock(_ENC_SOURCES.index(self.source), np.array([state[6], state[7], state[16], state[17]]))
+        return EncoderBlock(_ENC_SOURCES.index(self.source),
+                            np.array([state[6], state[7], state[16], state[17], state[0], state[1], state[2]]))  # fmt: skip
 
 
 @njit(cache=True)
@@ -169,6 +172,9 @@ def encoder_update(enc, s, w_cmd_e, w_cmd_d, ts):  # type: ignore[no-untyped-def
         enc.mem[1] += w_cmd_d * ts
         enc.mem[2] = w_cmd_e
         enc.mem[3] = w_cmd_d
+    enc.mem[4] = s[0]
+    enc.mem[5] = s[1]
+    enc.mem[6] = s[2]
 
 
 @njit(cache=True)
