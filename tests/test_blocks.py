@@ -56,10 +56,13 @@ def test_encoder_reads_angles_or_integrates_the_commanded_speeds():
     s[6], s[7], s[16], s[17] = 1.0, 2.0, 100.0, -90.0
     enc = Encoder("angles").block(s)
     encoder_update(enc, s, 150.0, 150.0, 0.01)
-    assert list(enc.mem) == [1.0, 2.0, 100.0, -90.0]
+    assert list(enc.mem[:4]) == [1.0, 2.0, 100.0, -90.0]
     blind = Encoder("commanded").block(np.zeros(N_STATE))
     encoder_update(blind, s, 150.0, -150.0, 0.01)
-    assert list(blind.mem) == pytest.approx([1.5, -1.5, 150.0, -150.0])
+    assert list(blind.mem[:4]) == pytest.approx([1.5, -1.5, 150.0, -150.0])
+    s[0], s[1], s[2] = 0.003, -0.002, 0.25  # either way the pose at the sample is read (map learning)
+    encoder_update(blind, s, 150.0, -150.0, 0.01)
+    assert list(blind.mem[4:]) == [0.003, -0.002, 0.25]
     with pytest.raises(ParameterError, match=r"Encoder\.source = 'gps'; allowed: angles, commanded"):
         Encoder("gps")
 

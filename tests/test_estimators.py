@@ -11,8 +11,16 @@ from stickslip.validation import ParameterError
 
 
 def _ident(estimator: str, residual: bool, **gain: float) -> NeuralIdentifier:
-    return NeuralIdentifier(NeuralIdentifierConfig(estimator=estimator, residual=residual, u_scale=1.0,
-                                                   y_scale=1.0, dy_scale=1.0, gain=GainEstimatorConfig(**gain)))
+    return NeuralIdentifier(
+        NeuralIdentifierConfig(
+            estimator=estimator,
+            residual=residual,
+            u_scale=1.0,
+            y_scale=1.0,
+            dy_scale=1.0,
+            gain=GainEstimatorConfig(**gain),
+        )
+    )
 
 
 def _drive(ident: NeuralIdentifier, plant, n: int, seed: int = 0) -> list[float]:  # type: ignore[no-untyped-def]

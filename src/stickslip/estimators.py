@@ -91,7 +91,9 @@ class GainEstimatorConfig:
     def __post_init__(self) -> None:
         check_real("GainEstimatorConfig.phi0", self.phi0)
         if self.phi0 == 0.0:
-            raise ParameterError("GainEstimatorConfig.phi0 = 0.0; allowed: a nonzero gain (its sign is the known sign)")
+            raise ParameterError(
+                "GainEstimatorConfig.phi0 = 0.0; allowed: a nonzero gain (its sign is the known sign)"
+            )
         check_real("GainEstimatorConfig.eta", self.eta, low=0.0, high=2.0, low_open=True, high_open=True)
         check_real("GainEstimatorConfig.mu", self.mu, low=0.0, low_open=True)
         check_real("GainEstimatorConfig.eps_phi", self.eps_phi, low=0.0)

@@ -10,9 +10,9 @@ as the robot's position, ŷ(k+1) = y(k) + dy_scale · N(…) with Y(j) = (y(j) �
 (``residual=True``). Its Jacobian J_m(k) = ∂ŷ(k+1)/∂u(k) comes from the chain rule through the network every
 sample and feeds the controller's learning (eq 16).
 
-Other estimators of the plant gain (:mod:`stickslip.estimators`: compact-form MFAC, RLS with forgetting projected
-onto the known sign) run in the same record, chosen by ``estimator`` (``neural`` | ``mfac`` | ``rls``); the compiled
-functions below dispatch on its kind code, so the loops that call them do not change.
+Other estimators of the plant gain (:mod:`stickslip.estimators`: compact-form MFAC, RLS with forgetting
+projected onto the known sign) run in the same record, chosen by ``estimator`` (``neural`` | ``mfac`` | ``rls``);
+the compiled functions below dispatch on its kind code, so the loops that call them do not change.
 
 Shape as an estimator: the config holds settings only; learning happens in :meth:`NeuralIdentifier.observe`;
 learned quantities end in ``_``; asking for a prediction before the first sample raises a clear error.
@@ -194,8 +194,8 @@ class NeuralIdentifierConfig:
         dy_scale: increment normalisation [y] (used when ``residual``).
         init_scale: initial weights uniform in ±init_scale.
         seed: seed of the numpy Generator that draws the initial weights.
-        estimator: ``"neural"`` (this network, the paper's), ``"mfac"`` or ``"rls"`` (:mod:`stickslip.estimators`;
-            they use ``u_scale``, ``y_scale``, ``dy_scale`` and ``residual`` too, and ignore the network's settings).
+        estimator: ``"neural"`` (this network, the paper's), ``"mfac"`` or ``"rls"`` (:mod:`stickslip.
+            estimators`; they use ``u_scale``, ``y_scale``, ``dy_scale`` and ``residual`` too, not the network).
         gain: the MFAC/RLS settings (None: :class:`~stickslip.estimators.GainEstimatorConfig` defaults).
     """
 

@@ -154,8 +154,8 @@ class Encoder:
 
     def block(self, state: np.ndarray) -> EncoderBlock:
         """An encoder that starts from the angles and speeds of plant ``state``."""
-        return EncoderBlock(_ENC_SOURCES.index(self.source),
-                            np.array([state[6], state[7], state[16], state[17], state[0], state[1], state[2]]))  # fmt: skip
+        mem = np.array([state[6], state[7], state[16], state[17], state[0], state[1], state[2]])
+        return EncoderBlock(_ENC_SOURCES.index(self.source), mem)
 
 
 @njit(cache=True)

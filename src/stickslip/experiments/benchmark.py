@@ -34,8 +34,9 @@ from . import Context, Option, register
 
 __all__ = ["VARIANTS", "benchmark_tables", "measure_case"]
 
-VARIANTS = ("neural", "paper", "nominal_pid", "robust_pid", "oracle_pid")
-"""Every controller of the benchmark: the named neural designs and the three fixed-PID baselines."""
+VARIANTS = (*DESIGNS, "nominal_pid", "robust_pid", "oracle_pid")
+"""Every controller of the benchmark: the named neural designs (:data:`~stickslip.studies.design.DESIGNS`) and the
+three fixed-PID baselines."""
 FIXED = ("nominal_pid", "robust_pid")
 _MAP_NOTE = {
     "nominal": "the nominal robot's (every controller), tau_model = nominal tau_m",
@@ -247,6 +248,7 @@ def _figure(ds: xr.Dataset, mu: np.ndarray) -> Any:
     ax = fig.add_subplot(1, 1, 1)
     robots = [c for c in ds.condition.values if str(c).startswith("robot-")]
     styles = {"neural": "o", "paper": "x", "nominal_pid": "s", "robust_pid": "^", "oracle_pid": "v"}
+    styles.update({d: m for d, m in zip([d for d in DESIGNS if d not in styles], "Dd*P+h", strict=False)})
     for v, mk in styles.items():
         y = ds.iae.sel(variant=v, condition=robots).mean("seed").values * 1e3
         ok = np.isfinite(y)

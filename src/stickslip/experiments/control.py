@@ -15,11 +15,12 @@ from typing import Any
 
 from .. import plots, progress
 from ..closed_loop import LoopSettings
+from ..estimators import ESTIMATORS
 from ..loop import N_LOG
 from ..metrics import BANDS
 from ..report import LOOP_UNITS
 from ..runs.atomic import write_json, write_netcdf
-from ..studies.design import DESIGNS, TS, design_named
+from ..studies.design import DESIGNS, TS, design_named, with_estimator
 from ..studies.scenarios import SCENARIOS, Scenario, ScenarioOutcome, run_scenario, scenario_settings
 from ..studies.seeds import design_study, seed_study
 from ..validation import ParameterError
@@ -131,6 +132,8 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
         "seed": Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0),
         "design": Option("neural", "named design of the neural controllers (README default, or the paper's)",
                          choices=tuple(DESIGNS)),
+        "estimator": Option("design", "plant-gain estimator of both loops instead of the design's (design: keep)",
+                            choices=("design", *ESTIMATORS)),
         "ts": Option(TS, "controller period T_c [s] (a whole multiple of 1e-5 s)", low=1e-4, high=1.0),
         "allocation": Option(scenario.allocation, "allocation to the motors",
                              choices=("phase", "mixer", "primitives")),
@@ -152,6 +155,8 @@ def _outcome(scenario: Scenario, params: Any, o: dict[str, Any]) -> ScenarioOutc
     t_end = float(o["t_end"]) or scenario.t_end
     evals = int(o.get("tune_evals", 0))
     design = design_named(str(o.get("design", "neural")), seed=int(o["seed"]), ts=float(o["ts"]))
+    if str(o.get("estimator", "design")) != "design":
+        design = with_estimator(design, str(o["estimator"]))
     plant_params = scenario.plant(params)
     settings = scenario_settings(
         scenario, plant_params, design.ts, allocation=str(o["allocation"]), deadzone=float(o["deadzone"]),

@@ -54,6 +54,7 @@ from .design import (
     ControlDesign,
     default_design,
     design_named,
+    design_settings,
     make_controllers,
     make_identifiers,
 )
@@ -265,6 +266,7 @@ def run_schedule(
     for _, p in steps:
         if settings.dt > p.max_stable_dt:
             raise ParameterError(f"robot k = {p.k:g} N/m, M = {p.M:g} kg is unstable at dt = {settings.dt:g} s")
+    settings = design_settings(design, settings, pair)
     run = ClosedLoop.start(steps[0][1], x_d, phi_d, pair, make_identifiers(design), settings)
     bounds = [k for k, _ in steps[1:]] + [x_d.size]
     for (_, p), k_to in zip(steps, bounds, strict=True):

@@ -5,9 +5,14 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
+from ..allocation import PhaseAllocator
+from ..closed_loop import LoopSettings
 from ..controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
+from ..estimators import GainEstimatorConfig, estimator_code
 from ..identifier import NeuralIdentifier, NeuralIdentifierConfig
+from ..map_learning import MapLearning
 from ..validation import ParameterError
 
 __all__ = [
@@ -16,9 +21,11 @@ __all__ = [
     "ControlDesign",
     "default_design",
     "design_named",
+    "design_settings",
     "make_controllers",
     "make_identifiers",
     "paper_design",
+    "with_estimator",
 ]
 
 TS = 1e-2
@@ -38,6 +45,8 @@ class ControlDesign:
         neural_t, neural_r: neural self-tuning PIDs of the translation and rotation loops.
         ident_t, ident_r: their identifiers.
         fixed_t, fixed_r: (Kp, Ki, Kd) of the fixed PIDs [V/m, V/(m s), V s/m] and [V/rad, V/(rad s), V s/rad].
+        map_learning: online learning of the phase allocator's map (:mod:`stickslip.map_learning`) in the runs
+            of this design's neural controllers; None = the map as given. Applied by :func:`design_settings`.
     """
 
     neural_t: NeuralPIDConfig
@@ -46,6 +55,7 @@ class ControlDesign:
     ident_r: NeuralIdentifierConfig
     fixed_t: tuple[float, float, float]
     fixed_r: tuple[float, float, float]
+    map_learning: MapLearning | None = None
 
     @property
     def ts(self) -> float:
@@ -109,8 +119,79 @@ def paper_design(seed: int = 0, ts: float = TS) -> ControlDesign:
     )
 
 
+F_NOMINAL = 6.98e-3
+"""Reach of the nominal robot through the phase allocation [m/s] (its phase map's largest |forward| at 3 V)."""
+R_NOMINAL = 0.146
+"""Yaw reach of the nominal robot through the phase allocation [rad/s]."""
+
+
+def with_estimator(design: ControlDesign, estimator: str) -> ControlDesign:
+    """``design`` with both identifiers replaced by the gain estimator ``estimator`` (``neural``: unchanged).
+
+    The estimators model the one-sample increment (``residual``, as the network does) and start from the nominal
+    robot's one-sample gain through the phase allocation, φ̂(1) = reach / u_limit × T_c: 6.98 mm/s / 3 V × T_c
+    [m/V] (2.3e-5 m/V at 10 ms) and 0.146 rad/s / 3 V × T_c [rad/V], sign +1 (the known sign, as the default
+    design's controllers are told). Unlike the network's J_m (≈ 1e-7 m/V in closed loop), their J is of that
+    order, so each controller's ``jacobian_scale`` is set to φ̂(1): the learning step then has the size it has
+    in the default design when J equals its starting value. MFAC: η = 0.5, μ = 1 V², ε_φ = 1 % of φ̂(1),
+    ε_u = 1e-4 V. RLS: λ = 0.99 (a memory of ~100 samples), P(0) = 10 I, trace P ≤ 1e3, floor 10 % of φ̂(1).
+    """
+    code = estimator_code(estimator)
+    if code == 0:
+        return design
+    ts = design.ts
+    out = []
+    for ident, ctl, reach in ((design.ident_t, design.neural_t, F_NOMINAL), (design.ident_r, design.neural_r,
+                                                                             R_NOMINAL)):  # fmt: skip
+        phi0 = reach / ctl.u_limit * ts
+        gain = GainEstimatorConfig(phi0=phi0, eta=0.5, mu=1.0, eps_phi=0.01 * phi0, eps_du=1e-4, forgetting=0.99,
+                                   p0=10.0, p_max=1e3, sign=1, floor=0.1 * phi0)  # fmt: skip
+        out.append((dataclasses.replace(ident, estimator=estimator, gain=gain),
+                    dataclasses.replace(ctl, jacobian_scale=phi0)))  # fmt: skip
+    return dataclasses.replace(design, ident_t=out[0][0], neural_t=out[0][1], ident_r=out[1][0],
+                               neural_r=out[1][1])  # fmt: skip
+
+
+def mfac_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The default design with compact-form MFAC estimators in place of the neural identifiers."""
+    return with_estimator(default_design(seed=seed, ts=ts), "mfac")
+
+
+def rls_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The default design with RLS estimators (forgetting, projected onto the known sign)."""
+    return with_estimator(default_design(seed=seed, ts=ts), "rls")
+
+
+def map_learning_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The default design (neural identifiers) whose phase allocator learns its map online (defaults of
+    :class:`~stickslip.map_learning.MapLearning`)."""
+    return dataclasses.replace(default_design(seed=seed, ts=ts), map_learning=MapLearning())
+
+
+def rls_map_learning_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """RLS estimators and the learning phase allocator together."""
+    return dataclasses.replace(rls_design(seed=seed, ts=ts), map_learning=MapLearning())
+
+
 DESIGNS: dict[str, Callable[..., ControlDesign]] = {"neural": default_design, "paper": paper_design}
-"""The named designs (``--opt design=NAME``): ``neural`` (the README default) and ``paper`` (the paper's)."""
+"""The named designs (``--opt design=NAME``): ``neural`` (the README default) and ``paper`` (the paper's), then
+the estimator and map-learning designs (issue 9, item 3): ``mfac``, ``rls``, ``map-learning``,
+``rls-map-learning``."""
+DESIGNS.update({"mfac": mfac_design, "rls": rls_design, "map-learning": map_learning_design,
+                "rls-map-learning": rls_map_learning_design})  # fmt: skip
+
+
+def design_settings(
+    design: ControlDesign, settings: LoopSettings, pair: tuple[Any, Any] | None = None
+) -> LoopSettings:
+    """``settings`` with the design's map learning applied to a phase allocator, for a run of the controller
+    ``pair`` (only when one of them is adaptive: the fixed baselines keep the map as given); else unchanged."""
+    adaptive = pair is None or any(getattr(c, "adaptive", False) for c in pair)
+    if design.map_learning is None or not adaptive or not isinstance(settings.allocation, PhaseAllocator):
+        return settings
+    return dataclasses.replace(
+        settings, allocation=dataclasses.replace(settings.allocation, learning=design.map_learning)
+    )
 
 
 def design_named(name: str, seed: int = 0, ts: float = TS) -> ControlDesign:

@@ -23,7 +23,7 @@ from ..params import RobotParams
 from ..siso import LoopDivergedError
 from ..tuning import tune_gains
 from ..validation import ParameterError, check_real
-from .design import ControlDesign, default_design, make_controllers, make_identifiers
+from .design import ControlDesign, default_design, design_settings, make_controllers, make_identifiers
 
 __all__ = [
     "SCENARIOS",
@@ -209,6 +209,7 @@ def start_loop(
 ) -> ClosedLoop:
     """The blocks of a run of ``scenario`` (no mid-run change), ready to :meth:`~ClosedLoop.run` or copy."""
     x_d, phi_d = references(scenario, settings.ts, t_end)
+    settings = design_settings(design, settings, pair)
     return ClosedLoop.start(params, x_d, phi_d, pair, make_identifiers(design), settings, path=path)
 
 
@@ -226,6 +227,7 @@ def run_once(
     """One closed-loop run of ``scenario`` with the controller ``pair`` and fresh identifiers of ``design``."""
     x_d, phi_d = (None, None) if path is not None else references(scenario, settings.ts, t_end)
     change = scenario.change if with_change else None
+    settings = design_settings(design, settings, pair)
     return run_closed_loop(
         params, x_d, phi_d, pair[0], pair[1], *make_identifiers(design), settings,
         t_end=round(t_end / settings.ts) * settings.ts,
