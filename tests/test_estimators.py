@@ -126,3 +126,45 @@ def test_unknown_estimator_refused() -> None:
         GainEstimatorConfig(phi0=0.0)
     with pytest.raises(ParameterError, match="forgetting"):
         GainEstimatorConfig(forgetting=1.5)
+
+
+@pytest.mark.parametrize("estimator", ["mfac", "rls"])
+def test_estimators_plug_into_run_siso(estimator: str) -> None:
+    from stickslip.controller import NeuralPID
+    from stickslip.siso import run_siso
+    from stickslip.studies.siso_plants import make_plant
+    from stickslip.studies.siso_suite import ID_CONFIG, PID_CONFIG, reference, with_estimator
+
+    n = 600
+    plant = make_plant("gain-step", n)  # ∂y/∂u = 0.2, then 0.6 from the middle on
+    res = run_siso(
+        plant, reference(n), NeuralPID(PID_CONFIG), NeuralIdentifier(with_estimator(ID_CONFIG, estimator))
+    )
+    assert np.all(np.isfinite(res.y)) and np.all(res.jacobian > 0.0)  # plugged in; the known sign kept
+    # Only that is asserted: in this closed loop (a smooth sine reference, no excitation) neither estimate
+    # reaches the true gain (MFAC stays near its start 1, RLS drifts to ~0.05; see the helper's note).
+
+
+@pytest.mark.parametrize("design", ["mfac", "rls", "map-learning", "rls-map-learning"])
+def test_designs_run_in_the_compiled_loop(design: str) -> None:
+    from stickslip.closed_loop import LoopSettings, run_closed_loop
+    from stickslip.params import RobotParams
+    from stickslip.studies.design import design_named, design_settings, make_controllers, make_identifiers
+
+    d = design_named(design)
+    pair = make_controllers(d, "neural")
+    settings = design_settings(d, LoopSettings(ts=d.ts), pair)
+    res = run_closed_loop(RobotParams(), 5e-3, 0.0, *pair, *make_identifiers(d), settings, t_end=1.0)
+    assert np.all(np.isfinite(res.x)) and res.x[-1] > 1e-3  # moving towards the 5 mm reference
+    if design.startswith(("mfac", "rls")):
+        assert np.all(res.J_t > 0.0)  # the sign is kept (reset rule, projection)
+        assert np.all(np.abs(res.J_t) < 1e-3)  # and the estimate stays of the plant's order (2.3e-5 m/V)
+
+
+def test_unknown_design_and_estimator_refused() -> None:
+    from stickslip.studies.design import default_design, design_named, with_estimator
+
+    with pytest.raises(ParameterError, match=r"design = 'mfac2'; allowed: neural, paper, mfac, rls"):
+        design_named("mfac2")
+    with pytest.raises(ParameterError, match=r"estimator = 'ekf'; allowed: neural, mfac, rls"):
+        with_estimator(default_design(), "ekf")

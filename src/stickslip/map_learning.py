@@ -32,7 +32,7 @@ from numba import njit
 
 from .validation import check_real
 
-__all__ = ["MapLearning", "learn_map", "visited_entries"]
+__all__ = ["MapLearning", "block_reach", "learn_map", "visited_entries"]
 
 # Allocation-block cfg and mem positions used here (allocation.py builds them in this order).
 _C_ON, _C_RATE, _C_SETTLE, _C_CONF, _C_FAM, _C_SMAX, _C_PRIOR, _C_SEGMENT, _C_FTOP, _C_RTOP = range(13, 23)
@@ -172,6 +172,12 @@ def learn_map(a, enc, ts, i_new):  # type: ignore[no-untyped-def]
             mem[_M_PHIS] = phi
         else:
             mem[_M_SEG] = 0.0
+
+
+def block_reach(block: object) -> tuple[float, float]:
+    """The reach (F [m/s], R [rad/s]) that the rates of a phase allocation block are fractions of."""
+    cfg = block.cfg  # type: ignore[attr-defined]
+    return float(cfg[_C_FTOP]), float(cfg[_C_RTOP])
 
 
 def visited_entries(block: object, min_samples: int = 1) -> list[int]:

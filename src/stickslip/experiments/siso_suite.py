@@ -11,10 +11,11 @@ import dataclasses
 from pathlib import Path
 
 from .. import plots
+from ..estimators import ESTIMATORS
 from ..params import RobotParams
 from ..runs.atomic import write_json, write_netcdf
 from ..studies.siso_plants import PLANTS
-from ..studies.siso_suite import PID_CONFIG, siso_suite, suite_table
+from ..studies.siso_suite import ID_CONFIG, PID_CONFIG, siso_suite, suite_table, with_estimator
 from . import Context, Option, register
 
 __all__ = ["run_siso_suite"]
@@ -34,6 +35,8 @@ _NO_ROBOT = {f.name: "runs SISO benchmark plants, not the robot" for f in datacl
     eta=Option(PID_CONFIG.eta, "learning rate of the learning network", low=0.0, high=10.0),
     gain_scale=Option(1.0, "multiplier on the network's K_max (README design: 1)", low=0.01, high=1000.0),
     jacobian_sign=Option(0, "known sign of dy/du the learning may use (0: unknown, as designed)", low=0, high=1),
+    estimator=Option("neural", "the identifier's estimator of the plant gain (neural: the README's network; mfac, "
+                     "rls: start phi0 = 1, sign +1)", choices=ESTIMATORS),
     tune_evals=Option(80, "closed-loop runs of the offline PID tuning per plant", low=1, high=10_000, quick=15),
 )
 def run_siso_suite(ctx: Context) -> list[Path]:
@@ -47,12 +50,14 @@ def run_siso_suite(ctx: Context) -> list[Path]:
     )  # fmt: skip
     ds = siso_suite(
         plants, n=int(o["samples"]), seeds=int(o["seeds"]), eta=float(o["eta"]), tune_evals=int(o["tune_evals"]),
-        pid_config=cfg, progress=lambda name: print(f"    {name} ...", flush=True),
+        pid_config=cfg, id_config=with_estimator(ID_CONFIG, str(o["estimator"])),
+        progress=lambda name: print(f"    {name} ...", flush=True),
     )  # fmt: skip
     ds.attrs["gain_scale"] = g
+    ds.attrs["estimator"] = str(o["estimator"])
     ds.attrs["jacobian_sign"] = int(o["jacobian_sign"])
     table = suite_table(ds)
-    table["settings"].update(gain_scale=g, jacobian_sign=int(o["jacobian_sign"]))
+    table["settings"].update(gain_scale=g, jacobian_sign=int(o["jacobian_sign"]), estimator=str(o["estimator"]))
     print("    plant         RMSE late: frozen / learning / tuned   change vs frozen   learning / tuned")
     for p, r in table["plants"].items():
         print(

@@ -31,6 +31,7 @@ import numpy as np
 import xarray as xr
 
 from ..controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
+from ..estimators import GainEstimatorConfig
 from ..identifier import NeuralIdentifier, NeuralIdentifierConfig
 from ..siso import SISOResult, run_siso
 from ..tuning import tune_gains
@@ -46,6 +47,7 @@ __all__ = [
     "reference",
     "siso_suite",
     "suite_table",
+    "with_estimator",
 ]
 
 PID_CONFIG = NeuralPIDConfig(
@@ -56,6 +58,16 @@ PID_CONFIG = NeuralPIDConfig(
 ID_CONFIG = NeuralIdentifierConfig(n_u=1, n_y=1, hidden=10, eta=0.1, seed=100)
 """The README's identifier (u(k) and y(k) in, 10 hidden neurons, η = 0.1)."""
 CONTROLLERS = ("frozen", "learning", "tuned")
+
+
+def with_estimator(id_config: NeuralIdentifierConfig, estimator: str) -> NeuralIdentifierConfig:
+    """``id_config`` with the plant-gain estimator ``estimator`` (:mod:`stickslip.estimators`): MFAC or RLS on the
+    output level, starting from a gain of 1 with the sign +1 (every plant of the suite has ∂y/∂u ≥ 0; the
+    README's plant 3 u² is 0 at u = 0); ``neural``: unchanged."""
+    if estimator == "neural":
+        return id_config
+    gain = GainEstimatorConfig(phi0=1.0, mu=0.01, sign=1, floor=0.01, eps_phi=0.01, eps_du=1e-5)
+    return dataclasses.replace(id_config, estimator=estimator, gain=gain)
 TARGET_REDUCTION = 0.30
 """Target: 1 − late RMSE(learning) / late RMSE(frozen) ≥ 0.30."""
 TARGET_WITHIN_TUNED = 0.10
