@@ -181,7 +181,7 @@ def benchmark_tables(ds: xr.Dataset) -> dict[str, Any]:
     nominal_pid = float(ds.iae.sel(variant="nominal_pid", condition="nominal").isel(seed=0))
     summary: dict[str, Any] = {}
     changes: dict[str, Any] = {}
-    for v in ("neural", "paper", "nominal_pid", "oracle_pid", "robust_pid"):
+    for v in (*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"):
         seeds = slice(None) if v in DESIGNS else slice(0, 1)
         ratio = (pop.sel(variant=v) / robust).isel(seed=seeds).values
         mean, worst = _stats(ratio)
