@@ -104,9 +104,10 @@ def test_paper_design_is_the_papers_learning_rate_without_a_sign():
     # everything else (where the paper is silent) is the default design's
     assert dataclasses.replace(p.neural_t, eta=d.neural_t.eta, jacobian_sign=1) == d.neural_t
     assert p.ident_t == d.ident_t and p.ts == d.ts
-    assert set(DESIGNS) == {"neural", "paper"}
+    assert set(DESIGNS) == {"neural", "paper", "mfac", "rls", "map-learning", "rls-map-learning"}
     assert design_named("paper", seed=3).neural_t.seed == 3
-    with pytest.raises(ParameterError, match=r"option design = 'foo'; allowed: neural, paper$"):
+    allowed = "neural, paper, mfac, rls, map-learning, rls-map-learning"
+    with pytest.raises(ParameterError, match=rf"option design = 'foo'; allowed: {allowed}$"):
         design_named("foo")
 
 
@@ -166,7 +167,7 @@ def test_benchmark_tunes_the_nominal_pid_on_the_nominal_robot_only(tiny_benchmar
 def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     out, _ = tiny_benchmark
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {"neural", "paper", "nominal_pid", "oracle_pid"}
+    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid"}
     for row in summary.values():
         assert set(row) == {"iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio"}
         assert isinstance(row["divergences"], int) and row["iae_ratio_mean"] > 0
@@ -194,6 +195,6 @@ def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
 def test_quick_benchmark_runs(tmp_path):
     assert main(["run", "benchmark", "--quick", "--out", str(tmp_path)]) == 0
     summary = json.loads((tmp_path / "summary.json").read_text())
-    assert set(summary) == {"neural", "paper", "nominal_pid", "oracle_pid"}
+    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid"}
     ds = xr.open_dataset(tmp_path / "benchmark.nc", engine="scipy")
     assert ds.condition.size == 16 + 4 and ds.seed.size == 3
