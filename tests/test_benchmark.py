@@ -121,7 +121,8 @@ def test_paper_design_is_the_papers_learning_rate_without_a_sign():
         (["benchmark", "--opt", "train_seed=0"], "option train_seed = 0 equals population_seed"),
         (["benchmark", "--opt", "oracle_robots=100"], "option oracle_robots = 100; allowed: -1 (all) or 0"),
         (["translate", "--opt", "design=foo"], "option design = 'foo'; allowed: neural, paper"),
-        (["benchmark-case", "--opt", "variant=pid"], "option variant = 'pid'; allowed: neural, paper, nominal"),
+        (["benchmark-case", "--opt", "variant=pid"],
+         "option variant = 'pid'; allowed: neural, paper, mfac, rls, map-learning, rls-map-learning, nominal"),
         (["benchmark-case", "--opt", "condition=70"], "option condition = 70; allowed: 0 … 63 (robots)"),
     ],
 )
