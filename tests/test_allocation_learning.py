@@ -75,3 +75,19 @@ def test_map_learning_refusals() -> None:
         MapLearning(settle=-1.0)
     with pytest.raises(ParameterError, match=r"PhaseAllocator\.learning"):
         bm.PhaseAllocator(learning="on")  # type: ignore[arg-type]
+
+
+def test_a_copied_loop_learns_on_exactly_as_the_original() -> None:
+    settings = bm.settings_for(bm.nominal_map(NOMINAL), NOMINAL)
+    design = design_named("map-learning", seed=0, ts=settings.ts)
+    pair = make_controllers(design, "neural")
+    settings = design_settings(design, settings, pair)
+    x_d = bm._reference(4.0, settings.ts)
+    robot = dataclasses.replace(NOMINAL, mu=0.18)
+    run = ClosedLoop.start(robot, x_d, np.zeros_like(x_d), pair, make_identifiers(design), settings)
+    assert run.run(200) == 0
+    other = run.copy()
+    assert run.run() == 0 and other.run() == 0
+    a, b = run.blocks["alloc"], other.blocks["alloc"]
+    assert a.stats.any() and np.array_equal(a.table, b.table) and np.array_equal(a.stats, b.stats)
+    assert np.array_equal(run.log, other.log, equal_nan=True)
