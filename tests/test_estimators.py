@@ -164,7 +164,8 @@ def test_designs_run_in_the_compiled_loop(design: str) -> None:
 def test_unknown_design_and_estimator_refused() -> None:
     from stickslip.studies.design import default_design, design_named, with_estimator
 
-    with pytest.raises(ParameterError, match=r"design = 'mfac2'; allowed: neural, paper, mfac, rls"):
+    allowed = "neural, paper, safe, mfac, rls, map-learning, rls-map-learning"
+    with pytest.raises(ParameterError, match=rf"design = 'mfac2'; allowed: {allowed}$"):
         design_named("mfac2")
     with pytest.raises(ParameterError, match=r"estimator = 'ekf'; allowed: neural, mfac, rls"):
         with_estimator(default_design(), "ekf")
