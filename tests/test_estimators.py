@@ -145,7 +145,7 @@ def test_estimators_plug_into_run_siso(estimator: str) -> None:
     # reaches the true gain (MFAC stays near its start 1, RLS drifts to ~0.05; see the helper's note).
 
 
-@pytest.mark.parametrize("design", ["mfac", "rls", "map-learning", "rls-map-learning"])
+@pytest.mark.parametrize("design", ["mfac", "rls", "map-learning", "rls-map-learning", "safe-map-learning"])
 def test_designs_run_in_the_compiled_loop(design: str) -> None:
     from stickslip.closed_loop import LoopSettings, run_closed_loop
     from stickslip.params import RobotParams
@@ -164,7 +164,7 @@ def test_designs_run_in_the_compiled_loop(design: str) -> None:
 def test_unknown_design_and_estimator_refused() -> None:
     from stickslip.studies.design import default_design, design_named, with_estimator
 
-    allowed = "neural, paper, safe, mfac, rls, map-learning, rls-map-learning"
+    allowed = "neural, paper, safe, mfac, rls, map-learning, rls-map-learning, safe-map-learning"
     with pytest.raises(ParameterError, match=rf"design = 'mfac2'; allowed: {allowed}$"):
         design_named("mfac2")
     with pytest.raises(ParameterError, match=r"estimator = 'ekf'; allowed: neural, mfac, rls"):

@@ -150,7 +150,7 @@ DESIGNS: dict[str, Callable[..., ControlDesign]] = {"neural": default_design, "p
                                                     "safe": safe_design}  # fmt: skip
 """The named designs (``--opt design=NAME``): ``neural`` (the README default), ``paper`` (the paper's) and
 ``safe`` (the default with safe adaptation), then the estimator and map-learning designs (issue 9, item 3):
-``mfac``, ``rls``, ``map-learning``, ``rls-map-learning`` (appended below)."""
+``mfac``, ``rls``, ``map-learning``, ``rls-map-learning``, ``safe-map-learning`` (appended below)."""
 
 
 F_NOMINAL = 6.98e-3
@@ -207,8 +207,14 @@ def rls_map_learning_design(seed: int = 0, ts: float = TS) -> ControlDesign:
     return dataclasses.replace(rls_design(seed=seed, ts=ts), map_learning=MapLearning())
 
 
+def safe_map_learning_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The safe-adaptation design (:func:`safe_design`) with the learning phase allocator."""
+    return dataclasses.replace(safe_design(seed=seed, ts=ts), map_learning=MapLearning())
+
+
 DESIGNS.update({"mfac": mfac_design, "rls": rls_design, "map-learning": map_learning_design,
-                "rls-map-learning": rls_map_learning_design})  # fmt: skip
+                "rls-map-learning": rls_map_learning_design,
+                "safe-map-learning": safe_map_learning_design})  # fmt: skip
 
 
 def design_settings(
