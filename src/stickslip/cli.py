@@ -8,6 +8,7 @@
         --sample P=DIST --n N          a random population (uniform:a:b, loguniform:a:b, normal:mean:sd)
         --seeds N|a,b,c                seeds of the experiment's seed option
         --workers N | --scheduler ADDR local processes (default every core) or a Dask scheduler
+    stickslip reproduce --out DIR [--quick]        every experiment and the benchmark, and DIR/report.html
     stickslip run NAME [NAME ...] --out DIR        run experiments (``all`` runs every one, each in DIR/NAME)
         --set FIELD=VALUE     override a RobotParams field (repeatable), e.g. --set mu=0.2
         --opt NAME=VALUE      experiment option (repeatable), e.g. --opt grid=41
@@ -115,6 +116,9 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--quick", action="store_true", help="short, coarse runs (explicit --opt values win)")
     run.add_argument("--resume", action="store_true", help="keep complete experiments in DIR, run the rest")
     run.add_argument("--force", action="store_true", help="replace complete results of an earlier run in DIR")
+    from .reproduce import add_parser as add_reproduce
+
+    add_reproduce(sub)
     return parser
 
 
@@ -489,6 +493,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return 0
         if args.command == "sweep":
             return _cmd_sweep(args)
+        if args.command == "reproduce":
+            from .reproduce import command as reproduce_command
+
+            return reproduce_command(args)
         return _cmd_run(args)
     except ParameterError as err:
         print(f"stickslip: error: {err}", file=sys.stderr)

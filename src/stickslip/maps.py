@@ -271,6 +271,19 @@ def cached_phase_map(params: RobotParams, voltages: tuple[float, ...] = PHASE_MA
     return _cached_phase_map(dataclasses.replace(params, tau_m=0.0, mismatch=0.0), voltages, n_relation)
 
 
+_PRELOADED: dict[tuple[RobotParams, tuple[float, ...], int], xr.Dataset] = {}
+
+
+def preload_phase_map(ds: xr.Dataset, params: RobotParams, voltages: tuple[float, ...] = PHASE_MAP_VOLTAGES,
+                      n_relation: int = 48) -> None:  # fmt: skip
+    """Hand :func:`cached_phase_map` a map computed elsewhere (``ds``, from :func:`phase_map` with these
+    arguments, e.g. by a parent process), so that this process does not compute it again."""
+    _PRELOADED[(dataclasses.replace(params, tau_m=0.0, mismatch=0.0), tuple(voltages), int(n_relation))] = ds
+
+
 @functools.lru_cache(maxsize=32)
 def _cached_phase_map(params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> xr.Dataset:
+    given = _PRELOADED.get((params, tuple(voltages), int(n_relation)))
+    if given is not None:
+        return given
     return phase_map(params, voltages=voltages, n_relation=n_relation)
