@@ -203,3 +203,16 @@ def test_deviations_markdown_lists_each_once():
     keys = [d.key for d in DEVIATIONS]
     assert len(set(keys)) == len(keys)
     assert all(d.kind in ("model", "control", "result") for d in DEVIATIONS)
+
+
+def test_a_preloaded_phase_map_is_what_the_cache_returns():
+    """The workers get the nominal map from the parent instead of computing it (stickslip.maps)."""
+    import xarray as xr
+
+    from stickslip.maps import cached_phase_map, preload_phase_map
+    from stickslip.params import RobotParams
+
+    robot = RobotParams(mu=0.3123)  # a robot no other test asks the cache for
+    ds = xr.Dataset({"marker": ((), 1.0)})
+    preload_phase_map(ds, robot.replace(tau_m=0.02))  # robots differing in the motor lag share one map
+    assert cached_phase_map(robot) is ds and cached_phase_map(robot.replace(mismatch=0.01)) is ds

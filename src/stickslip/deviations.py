@@ -244,7 +244,7 @@ DEVIATIONS: tuple[Deviation, ...] = (
     Deviation(
         "normal-new-angles",
         "Motor angles in the friction update",
-        "the integration step is not stated",
+        "gives no integration scheme",
         "the normal forces of the friction update use the motors' vertical forces at the new motor angles",
         "with the old angles the 3 V speed moved by 1.3 % between Δt = 2e-5 and 2.5e-6 s "
         "(plant.md T12 asks 0.1 %)",
@@ -273,9 +273,10 @@ DEVIATIONS: tuple[Deviation, ...] = (
     Deviation(
         "phase-allocation",
         "Allocation of the two loops' outputs to the motors",
-        "a mixer of the translation and rotation commands into V_e, V_d",
+        "gives no allocation of the two loops' outputs to the two motors",
         "a phase-aware allocator that picks a phase-map entry (spin, |V|, relation ψ) and steers ψ to it",
-        "the mixer leaves the relation at 0, where V_e = V_d does not rotate the robot at μ = 0.36",
+        "the natural mixer of plant.md §1.6 leaves the relation at 0, where V_e = V_d does not rotate the robot "
+        "at μ = 0.36",
         "stickslip run rotate --opt allocation=mixer --out DIR; stickslip run phase-map --out DIR",
         "mixer: φ stays below 1e-3 rad; seed study translate IAE 61.0 (mixer) against 32.6 mm s",
         _measure_mixer_rotation,
@@ -337,19 +338,19 @@ DEVIATIONS: tuple[Deviation, ...] = (
     Deviation(
         "fixed-pid",
         "The fixed PID it is compared with",
-        "a conventional PID, gains not given",
-        "the same law tuned offline per scenario (Nelder–Mead, 40 runs from the hand design): an oracle; the "
-        "fair benchmark tunes once on the nominal robot",
-        "without stated gains, the strongest fixed PID is the honest comparison",
+        "a conventional PID cannot be used on this highly nonlinear plant (§1)",
+        "the same law with fixed gains, tuned offline per scenario (Nelder–Mead, 40 runs from the hand design), "
+        "controls it as well as the neural PID (the fair benchmark tunes once on the nominal robot)",
+        "the paper shows no fixed PID; the strongest one we could tune is the honest comparison",
         "stickslip run translate --out DIR; stickslip run benchmark --out DIR",
         "translate: neural 32.6, tuned fixed 32.9, hand design 36.9 mm s",
         _measure_tuning,
-        "control",
+        "result",
     ),
     Deviation(
         "low-friction-rotation",
         "Rotation on a slippery floor",
-        "the controller handles surface changes",
+        "rotates the robot to φ_d = 0.2 rad (Figs 16–19) and answers changing environments (§1)",
         "rotate 0.2 rad at μ = 0.1 never holds ±0.005 rad",
         "the steady phase map stops describing a change of entry on this floor (φ jumps 0.09 rad in 40 ms)",
         "stickslip run rotate-low-friction --out DIR",
@@ -403,7 +404,7 @@ DEVIATIONS: tuple[Deviation, ...] = (
         "result",
     ),
 )
-"""Every deviation from the paper, model completions first, then control choices, then unreproduced claims."""
+"""Every deviation from the paper; ``kind``: a model completion, a control choice or a claim not reproduced."""
 
 
 def measured(dev: Deviation, folder: str | Path | None) -> str | None:

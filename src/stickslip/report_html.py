@@ -80,7 +80,11 @@ def _meta(m: dict[str, Any]) -> str:
         ("status", _status(str(m.get("status")))),
         ("started / ended (UTC)", _e(f"{m.get('started')} / {m.get('ended')}")),
         ("wall time", _e(f"{wall:.1f} s" if isinstance(wall, int | float) else "–")),
-        ("CPU time (all processes)", _e(f"{cpu:.1f} s" if isinstance(cpu, int | float) else "–")),
+        (
+            "CPU time of the experiments' processes"
+            + ("" if m.get("quick") else " (not the benchmark's sweep workers)"),
+            _e(f"{cpu:.1f} s" if isinstance(cpu, int | float) else "–"),
+        ),
         ("worker processes", _e(m.get("workers"))),
         (
             "machine",
