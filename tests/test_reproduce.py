@@ -144,6 +144,8 @@ def _scenario(folder, name="translate"):
                                                            "start_iae": 0.0369, "tuned_iae": 0.0329}}),
         atomic.write_bytes(d / f"{name}_tracking.png", PNG),
     ]  # fmt: skip
+    (d / "cases").mkdir()
+    files.append(atomic.write_json(d / "cases" / "case-in-a-subfolder.json", {"a": 1}))  # not a result table
     rec.complete(files)
 
 
@@ -171,6 +173,7 @@ def test_report_of_a_tiny_results_folder(tmp_path):
     assert "<table>" in closed and "<td>translate</td>" in closed and "<td>32.6</td>" in closed
     exp = page.split('id="exp-translate"')[1]
     assert "metrics.json: translation" in exp and "<td>neural</td>" in exp and "<td>fixed</td>" in exp
+    assert "case-in-a-subfolder" not in page
     # the parameter set with units
     assert "<td>mu</td><td>0.36</td>" in page and "<td>kg</td>" in page
     # every deviation, with a measurement taken from the folder where it can be

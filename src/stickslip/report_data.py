@@ -20,7 +20,7 @@ __all__ = ["ExperimentData", "Figure", "ReportData", "Table", "collect", "markdo
 
 _MAX_NC_TABLES = 6
 _MAX_CELLS = 64
-_SERIES_DIMS = {"t", "k", "time"}
+_SERIES_DIMS = {"t", "time"}
 
 METRIC_UNITS = {
     "translation": {"iae": "m s", "ise": "m² s", "settling_time": "s", "steady_state_error": "m",
@@ -312,7 +312,8 @@ def _experiment(folder: Path, name: str, step: dict[str, Any] | None) -> Experim
         data.error = (err.read_text(encoding="utf-8", errors="replace") if err.is_file()
                       else (manifest.get("error") or (step or {}).get("error") or ""))  # fmt: skip
         return data
-    files = [target / e["path"] for e in manifest.get("files", [])]
+    # the experiment's own files (not, say, the benchmark's sweep cases in sub-folders)
+    files = [target / e["path"] for e in manifest.get("files", []) if len(Path(e["path"]).parts) == 1]
     data.figures = [Figure(p.name, p.read_bytes()) for p in sorted(files) if p.suffix == ".png"]
     if (target / "metrics.json").is_file():
         data.tables += _metrics_tables(_read_json(target / "metrics.json") or {})
