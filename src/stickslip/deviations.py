@@ -100,7 +100,10 @@ def _measure_mixer_rotation(folder: Path) -> str | None:
     import xarray as xr
 
     with xr.open_dataset(folder / "phase-map" / "phase-map.nc", engine="scipy") as ds:
-        sub = ds.yaw_rate.sel(mu=0.36, method="nearest").sel(voltage=ds.voltage.max())
+        mu = ds.mu.values
+        sub = ds.yaw_rate.isel(mu=int(np.argmin(np.abs(mu - 0.36)))).isel(
+            voltage=int(np.argmax(ds.voltage.values))
+        )
         at_zero = float(np.max(np.abs(sub.isel(relation=0).values)))
         best = float(np.max(np.abs(sub.values)))
     rot = _loop(folder, "rotate", "rotation", "arrival_time")
@@ -140,27 +143,28 @@ def _measure_tuning(folder: Path) -> str | None:
     t = run.get("tuning") or {}
     try:
         gains = ", ".join(f"{g:.4g}" for g in t["tuned_gains"])
-        return (f"translate: tuned (Kp, Ki, Kd) = ({gains}) in {t['evaluations']} runs, "
-                f"IAE {t['start_iae'] * 1e3:.4g} "
-                f"→ {t['tuned_iae'] * 1e3:.4g} mm s")  # fmt: skip
+        text = (f"translate: tuned (Kp, Ki, Kd) = ({gains}) in {t['evaluations']} runs, IAE "
+                f"{t['start_iae'] * 1e3:.4g} → {t['tuned_iae'] * 1e3:.4g} mm s")  # fmt: skip
     except (KeyError, TypeError):
         return None
+    iae = _loop(folder, "translate", "translation", "iae")
+    return text + (f"; neural {iae[0] * 1e3:.4g} mm s" if iae and isinstance(iae[0], float) else "")
 
 
 def _measure_sign(folder: Path) -> str | None:
+    """The seed study (sign given): track-ramp's IAE over seeds, and how often J_m had the plant's sign."""
     if not _complete(folder / "seed-study"):
         return None
     data = _json(folder / "seed-study" / "seed-study.json") or {}
-    parts = []
-    for name in ("translate", "track-ramp", "track-sine"):
-        try:
-            parts.append(f"{name} {data[name]['min']['jacobian_positive'] * 100:.0f} %")
-        except (KeyError, TypeError):
-            continue
+    try:
+        r = data["track-ramp"]
+        iae = f"{r['mean']['iae'] * 1e3:.3g} ({r['min']['iae'] * 1e3:.3g}–{r['max']['iae'] * 1e3:.3g}) mm s"
+        share = r["min"]["jacobian_positive"] * 100
+    except (KeyError, TypeError):
+        return None
     return (
-        ("with the sign given, J_m > 0 in at least " + ", ".join(parts) + " of samples (worst seed)")
-        if parts
-        else None
+        f"sign given: track-ramp IAE {iae} over the seeds, although J_m > 0 in only {share:.0f} % of "
+        "the worst seed's samples (the sign keeps the others out of the learning)"
     )
 
 
