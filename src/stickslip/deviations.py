@@ -366,7 +366,7 @@ DEVIATIONS: tuple[Deviation, ...] = (
         "goto",
         "Reaching a point and heading",
         "several specific paths are followed",
-        "goto (15 mm, 10 mm, 0) is within 0.5 mm from 13.8 s, not 10 s",
+        "goto (15 mm, 10 mm, 0) is not within 0.5 mm of the goal by 10 s",
         "the best yaw rate is 0.146 rad/s: turning to the goal and back takes 8.1 s alone",
         "stickslip run goto --out DIR",
         "13.8 / 19.5 s (neural / fixed)",
@@ -377,7 +377,7 @@ DEVIATIONS: tuple[Deviation, ...] = (
         "paths",
         "Following a square and a circle",
         "paths followed closely",
-        "RMS cross-track error 0.75 mm (square) and 1.99 mm (circle), above 0.5 mm",
+        "RMS cross-track error above 0.5 mm on both",
         "the robot turns on a 2.1 mm circle while it turns in place; lateral speed is at most 0.38 mm/s",
         "stickslip run square circle --out DIR",
         "square 0.745 / 0.573 mm, circle 1.99 / 1.81 mm (neural / fixed)",
@@ -426,7 +426,8 @@ def deviations_markdown(folder: str | Path | None = None) -> str:
     rows = ["| topic | paper | here | why | shown by | measured |", "|---|---|---|---|---|---|"]
     for d in DEVIATIONS:
         value = measured(d, folder) or d.recorded
-        rows.append(f"| {d.topic} | {d.paper} | {d.ours} | {d.reason} | `{d.command}` | {value} |")
+        cells = [d.topic, d.paper, d.ours, d.reason, f"`{d.command}`", value]
+        rows.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(rows)
 
 
