@@ -219,3 +219,23 @@ def test_a_preloaded_phase_map_is_what_the_cache_returns():
     ds = xr.Dataset({"marker": ((), 1.0)})
     preload_phase_map(ds, robot.replace(tau_m=0.02))  # robots differing in the motor lag share one map
     assert cached_phase_map(robot) is ds and cached_phase_map(robot.replace(mismatch=0.01)) is ds
+
+
+def test_resume_keeps_a_complete_benchmark_run_with_another_worker_count(tmp_path):
+    """The benchmark's worker count does not change its results: --resume --workers N keeps it."""
+    from stickslip.cli import _config
+    from stickslip.params import RobotParams
+    from stickslip.reproduce import _already_complete
+
+    step = {s.name: s for s in plan(True, 2)}["benchmark"]
+    exp = experiments.get("benchmark")
+    earlier = exp.parse_options({**step.options, "workers": "7"}, quick=True)
+    d = tmp_path / "benchmark"
+    d.mkdir()
+    rec = RunRecord(d, "benchmark", _config("benchmark", RobotParams(), earlier, True, 0.0), ["stickslip"])
+    rec.start()
+    rec.complete([])
+    assert _already_complete(step, tmp_path, True)
+    assert not _already_complete(step, tmp_path, False)  # the full version is another run
+    other = type(step)("benchmark", {**step.options, "robots": "5"})
+    assert not _already_complete(other, tmp_path, True)

@@ -20,6 +20,7 @@ import argparse
 import concurrent.futures as cf
 import contextlib
 import io
+import json
 import os
 import platform
 import resource
@@ -163,8 +164,6 @@ def _refuse_foreign(out: Path, settings: dict[str, Any], steps: list[Step], resu
     """Refuse (:class:`ParameterError`) to mix this run with another one's results in ``out``."""
     old = None
     with contextlib.suppress(OSError, ValueError):
-        import json
-
         old = json.loads((out / RECORD).read_text(encoding="utf-8"))
     complete = [s.name for s in steps if folder_state(out / s.name).state == "complete"]
     if force:
@@ -183,6 +182,30 @@ def _refuse_foreign(out: Path, settings: dict[str, Any], steps: list[Step], resu
                              "folder")  # fmt: skip
 
 
+def _already_complete(step: Step, out: Path, quick: bool) -> bool:
+    """Whether ``out/step.name`` holds this step's complete run (same config as ``run`` would record; the
+    benchmark's worker count, which does not change its results, left out)."""
+    from .cli import _config
+    from .experiments import get
+    from .params import RobotParams
+
+    st = folder_state(out / step.name)
+    if st.state != "complete" or st.manifest is None:
+        return False
+    exp = get(step.name)
+    new = _config(step.name, RobotParams(), exp.parse_options(step.options, quick=quick), quick, 0.0)
+    old = json.loads(json.dumps(st.manifest.get("config") or {}))
+    for cfg in (new, old):
+        (cfg.get("options") or {}).pop("workers", None)
+    return config_difference(old, new) is None
+
+
+def _kept(step: Step, out: Path) -> StepResult:
+    log = out / LOGS / f"{step.name}.txt"
+    text = log.read_text(encoding="utf-8", errors="replace") if log.is_file() else ""
+    return StepResult(step.name, "kept", 0, 0.0, now_iso(), now_iso(), text)
+
+
 def _progress(done: int, total: int, res: StepResult, t0: float, running: list[str]) -> None:
     mins, secs = divmod(int(time.perf_counter() - t0), 60)
     busy = f"; running: {', '.join(running)}" if running else ""
@@ -198,6 +221,13 @@ def _run_all(steps: list[Step], out: Path, quick: bool, workers: int, resume: bo
 
     t0 = time.perf_counter()
     total = len(steps)
+    if resume:  # complete and the same: kept here, not sent to a worker
+        for step in [s for s in steps if _already_complete(s, out, quick)]:
+            results[step.name] = _kept(step, out)
+            _progress(len(results), total, results[step.name], t0, [])
+        steps = [s for s in steps if s.name not in results]
+        if not steps:
+            return False
     if workers == 1:
         for step in steps:
             print(f"[{len(results) + 1:>2}/{total}] running     {step.name} ...", flush=True)
