@@ -168,6 +168,19 @@ def _measure_sign(folder: Path) -> str | None:
     )
 
 
+def _measure_premise(folder: Path) -> str | None:
+    """Share of checks where the one-sample gain has the steady speed's sign, per sample period (premise.nc)."""
+    path = folder / "identifier-check" / "premise.nc"
+    if not _complete(folder / "identifier-check") or not path.is_file():
+        return None
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="scipy") as ds:
+        parts = [f"{s}: {float(v) * 100:.1f} %" for s, v in zip(ds.sampling.values, ds.consistent_fraction.values,
+                                                                strict=True)]  # fmt: skip
+    return "one-sample gain with the steady speed's sign: " + ", ".join(parts)
+
+
 def _measure_low_friction(folder: Path) -> str | None:
     arr = _loop(folder, "rotate-low-friction", "rotation", "arrival_time")
     sse = _loop(folder, "rotate-low-friction", "rotation", "steady_state_error")
@@ -318,6 +331,18 @@ DEVIATIONS: tuple[Deviation, ...] = (
         "track-ramp IAE 59.8 (0.82–294) without the sign against 1.06 (0.82–1.49) mm s with it",
         _measure_sign,
         "control",
+    ),
+    Deviation(
+        "eq16-premise",
+        "The plant gain that eq 16 learns through",
+        "learns through the one-step Jacobian ∂y(k+1)/∂u(k); no sample period given",
+        "at the scenarios' 10 ms the one-sample gain has no reliable sign; sampling every two motor revolutions "
+        "(--opt cycles=2) gives it one",
+        "the effect of a step on the next filtered sample depends on the motor's phase within a revolution",
+        "stickslip run identifier-check --out DIR",
+        "consistent 76.7 % at 10 ms, 79.5 % at one revolution, 98.3 % at two (README)",
+        _measure_premise,
+        "result",
     ),
     Deviation(
         "identifier",
