@@ -37,3 +37,14 @@ def test_every_image_in_the_readme_is_committed_and_small():
         path = ROOT / rel
         assert path.is_file(), f"README shows {rel}, which is not in the repository"
         assert path.stat().st_size < 400_000, f"{rel} is {path.stat().st_size} bytes; keep gallery images small"
+
+
+def test_version_is_printed_by_the_command_line(capsys):
+    import pytest
+
+    from stickslip.cli import main
+
+    with pytest.raises(SystemExit) as exc:
+        main(["--version"])
+    assert exc.value.code == 0
+    assert capsys.readouterr().out.strip() == f"stickslip {stickslip.__version__}"

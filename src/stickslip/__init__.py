@@ -72,4 +72,4 @@ def __getattr__(name: str) -> Any:
         return getattr(_sweep_module, name)
     raise AttributeError(f"module 'stickslip' has no attribute {name!r}")
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"

@@ -96,6 +96,9 @@ def _build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="stickslip", description="Simulate and control a vibration-driven stick-slip micro-robot."
     )
+    from . import __version__
+
+    parser.add_argument("--version", action="version", version=f"stickslip {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
     sub.add_parser("list", help="list the experiments")
     sub.add_parser("params", help="show the robot parameters (paper Table 1)")
