@@ -151,9 +151,11 @@ def pid_learn(cfg, mem, W1, W2, x, o1, o2, scratch3, delta2, dW1, dW2, e_next, j
     for j in range(3):
         span = cfg[_KP + j] - cfg[_KMIN + j]
         term = mem[_E] if j == 0 else (mem[_INTEG] if j == 1 else mem[_DERIV])
-        # ∂ũ/∂o2_j = ∂ũ/∂K_j · ∂K_j/∂o2_j (0 for a gain held by the rate limit)
-        d = 0.0 if mem[_HELD + j] > 0.0 else (term / cfg[_USC]) * 0.5 * span
-        scratch3[j] = g * d  # ∂E/∂o2_j
+        # ∂E/∂o2_j = ∂E/∂ũ · ∂ũ/∂K_j · ∂K_j/∂o2_j (0 for a gain held by the rate limit); the product in the
+        # order of the release before these options, so that results without them stay bit for bit
+        held = mem[_HELD + j] > 0.0
+        scratch3[j] = 0.0 if held else g * (term / cfg[_USC]) * 0.5 * span
+        d = 0.0 if held else (term / cfg[_USC]) * 0.5 * span  # ∂ũ/∂o2_j
         norm += (jt * d) * (jt * d)
     if cfg[_NORM] > 0.0:
         for j in range(3):
