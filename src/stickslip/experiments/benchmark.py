@@ -410,10 +410,10 @@ def run_benchmark(ctx: Context) -> list[Path]:
     }
     written.append(write_json(ctx.out / "benchmark.json", record))
     written.append(plots.save(_figure(ds, mu), ctx.out / "benchmark_iae_mu.png"))
-    print("    variant       IAE ratio to robust PID: mean / worst   divergences   nominal ratio")
+    print("    variant             IAE ratio to robust PID: mean / worst   divergences   nominal ratio")
     for v, row in s.items():
         stats = f"{row['iae_ratio_mean']:.3f} / {row['iae_ratio_worst']:.3f}"
-        print(f"    {v:<12}  {stats:>32}   {row['divergences']:>11}   {row['nominal_ratio']:.3f}")
+        print(f"    {v:<18}  {stats:>32}   {row['divergences']:>11}   {row['nominal_ratio']:.3f}")
     ratios = ", ".join(f"{v} {after[v]['after_change_ratio_to_nominal_pid']:.3f}" for v in DESIGNS)
     print(f"    after the mu step, IAE after the change / the nominal PID's: {ratios}")
     for name, ok in targets.items():
