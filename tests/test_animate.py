@@ -245,6 +245,8 @@ def test_refuses_bad_out(result_dir: Path, tmp_path: Path, capsys: pytest.Captur
     _refused(capsys, ["animate", str(result_dir), "--out", str(tmp_path / "a.avi")], "'.avi'", ".gif")
     _refused(capsys, ["animate", str(result_dir), "--out", str(tmp_path / "no" / "a.gif")], "does not exist")
     _refused(capsys, ["animate", str(result_dir), "--out", str(tmp_path)], "is a folder")
+    # a folder nobody can write into, even root (os.access says yes there): refused before any frame is drawn
+    _refused(capsys, ["animate", str(result_dir), "--out", "/proc/a.gif"], "cannot be written")
     empty = tmp_path / "bin"
     empty.mkdir()
     monkeypatch.setenv("PATH", str(empty))  # no ffmpeg anywhere

@@ -46,5 +46,7 @@ def test_scenario_cycles_option_sets_the_period_and_refuses_a_second_period():
     assert period(o) == pytest.approx(0.0812, abs=1e-5)
     assert period(exp.parse_options({})) == 1e-2
     exp.validate(RobotParams(), o)
-    with pytest.raises(ParameterError, match="cycles or --opt ts, not both"):
-        exp.validate(RobotParams(), exp.parse_options({"cycles": "2", "ts": "0.02"}))
+    for ts in ("0.02", "0.01"):  # even the default period, written out, is a second period: refused
+        with pytest.raises(ParameterError, match="cycles or --opt ts, not both"):
+            exp.validate(RobotParams(), exp.parse_options({"cycles": "2", "ts": ts}))
+    assert period(exp.parse_options({"ts": "0.02"})) == 0.02

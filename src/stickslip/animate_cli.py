@@ -78,8 +78,16 @@ def _check_out(out: Path) -> None:
     if not parent.is_dir():
         raise ParameterError(f"--out {out}: folder {parent} does not exist; allowed: a file in an existing folder")
     import os
+    import tempfile
 
-    if not os.access(parent, os.W_OK | os.X_OK):
+    writable = os.access(parent, os.W_OK | os.X_OK)
+    if writable:  # os.access says yes to root everywhere (even /proc): try a file there before any work
+        try:
+            with tempfile.NamedTemporaryFile(dir=parent, prefix=".stickslip-probe-"):
+                pass
+        except OSError:
+            writable = False
+    if not writable:
         raise ParameterError(f"--out {out}: folder {parent} cannot be written; allowed: a writable folder")
     if suffix == ".mp4" and not ffmpeg_available():
         raise ParameterError(f"--out {out}: .mp4 needs ffmpeg, which is not on PATH; allowed: install ffmpeg, or "

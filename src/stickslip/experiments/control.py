@@ -135,7 +135,8 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
                          choices=tuple(DESIGNS)),
         "estimator": Option("design", "plant-gain estimator of both loops instead of the design's (design: keep)",
                             choices=("design", *ESTIMATORS)),
-        "ts": Option(TS, "controller period T_c [s] (a whole multiple of 1e-5 s)", low=1e-4, high=1.0),
+        "ts": Option(0.0, f"controller period T_c [s] (a whole multiple of 1e-5 s; 0: {TS:g} s, or --opt cycles)",
+                     low=1e-4, high=1.0, special=(0.0,)),
         "cycles": Option(0, "sample every N motor revolutions at 3 V, T_c = N 2pi/Omega(3 V) = N x 40.6 ms "
                          "(eq 20); 0: T_c = ts", low=0, high=20),
         "allocation": Option(scenario.allocation, "allocation to the motors",
@@ -158,7 +159,9 @@ def period(o: dict[str, Any]) -> float:
     (:func:`~stickslip.studies.premise.cycle_period`; issue 9 item 2: at two revolutions the plant's one-sample
     gain has the sign of its steady gain in 98 % of checks, at 10 ms in 76 %)."""
     n = int(o.get("cycles", 0))
-    return cycle_period(3.0, n) if n > 0 else float(o["ts"])
+    if n > 0:
+        return cycle_period(3.0, n)
+    return float(o["ts"]) or TS
 
 
 def _outcome(scenario: Scenario, params: Any, o: dict[str, Any]) -> ScenarioOutcome:
@@ -218,7 +221,7 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
     def validate(params: Any, options: dict[str, Any]) -> None:
         """Build what the run would build (path, loop settings, controllers' period) so bad input fails now."""
         t_end = float(options["t_end"])
-        if int(options["cycles"]) > 0 and float(options["ts"]) != TS:
+        if int(options["cycles"]) > 0 and float(options["ts"]) != 0.0:
             raise ParameterError(
                 f"option cycles = {options['cycles']} sets the controller period itself "
                 f"({period(options):g} s); allowed: --opt cycles or --opt ts, not both"

@@ -130,8 +130,12 @@ def run_identifier_check(ctx: Context) -> list[Path]:
         moving = np.abs(fd) > 0
         agree = float(np.mean(np.sign(fd[moving]) == np.sign(jm[moving]))) if moving.any() else float("nan")
         positive = float(np.mean(fd[moving] > 0)) if moving.any() else float("nan")
-        print(f"    {name}, loop {loop}: plant's J > 0 in {positive:.0%} of {moving.sum()} checks; sign of J_m "
-              f"agrees in {agree:.0%}")  # fmt: skip
+        if not moving.any():
+            print(f"    {name}, loop {loop}: no checkpoint of the closed-loop run moved the output (saturated or "
+                  f"at rest there): no one-step sign to compare")  # fmt: skip
+            continue
+        print(f"    {name}, loop {loop} (closed loop, {T_C_NOTE}): the one-step J > 0 in {positive:.0%} of "
+              f"{moving.sum()} checkpoints; sign of J_m agrees in {agree:.0%}")  # fmt: skip
     nc = write_netcdf(ds, ctx.out / "identifier-check.nc", params=ctx.params)
     paths = [nc, plots.save(plots.jacobian_check(ds), ctx.out / "identifier-check.png")]
     if int(ctx.options["premise"]):
@@ -139,6 +143,8 @@ def run_identifier_check(ctx: Context) -> list[Path]:
     return paths
 
 
+T_C_NOTE = "10 ms samples"
+"""What the closed-loop check's samples are (the premise below checks other periods)."""
 PREMISE_TARGET = 0.95
 """Issue 9: the plant's sign consistent in at least 95 % of the checks."""
 
