@@ -154,8 +154,9 @@ def pid_learn(cfg, mem, W1, W2, x, o1, o2, scratch3, delta2, dW1, dW2, e_next, j
         # ∂E/∂o2_j = ∂E/∂ũ · ∂ũ/∂K_j · ∂K_j/∂o2_j (0 for a gain held by the rate limit); the product in the
         # order of the release before these options, so that results without them stay bit for bit
         held = mem[_HELD + j] > 0.0
-        scratch3[j] = 0.0 if held else g * (term / cfg[_USC]) * 0.5 * span
-        d = 0.0 if held else (term / cfg[_USC]) * 0.5 * span  # ∂ũ/∂o2_j
+        t = term / cfg[_USC]  # ∂ũ/∂K_j
+        scratch3[j] = 0.0 if held else g * t * 0.5 * span
+        d = 0.0 if held else t * 0.5 * span  # ∂ũ/∂o2_j
         norm += (jt * d) * (jt * d)
     if cfg[_NORM] > 0.0:
         for j in range(3):
@@ -292,7 +293,7 @@ class NeuralPIDConfig:
             comes). With a sign, samples whose J_m has the other sign are not learned from.
         init_scale: initial weights uniform in ±init_scale.
         seed: seed of the numpy Generator that draws the initial weights.
-        kp_min, ki_min, kd_min: lower gain bounds K_min (0 ≤ K_min < K_max); gains lie in (K_min, K_max).
+        kp_min, ki_min, kd_min: lower gain bounds K_min (0 ≤ K_min < K_max); gains lie in [K_min, K_max].
         normalised: normalised-gradient learning (∂E/∂o2 divided by 1 + ‖φ‖², module docstring).
         leakage: σ of the leakage (σ-modification) towards the initial weights [1] (0: off).
         dead_band: no learning while |e(k+1)| is below this [y] (0: off).

@@ -55,6 +55,8 @@ METRICS = ("iae", "ise", "settling_time", "overshoot", "steady_state_error", "ef
 RUN_METRICS = ("motor_effort", "ripple_hold", "ripple_hold_phi", "stall_time")
 _LOOPS = {"translation": ("x_d", "x", "e_t", "u_t", "sat_t"), "rotation": ("phi_d", "phi", "e_r", "u_r", "sat_r")}
 _GAINS = {"translation": ("Kp_t", "Ki_t", "Kd_t"), "rotation": ("Kp_r", "Ki_r", "Kd_r")}
+_SAFETY = {"translation": ("jump_t", "o_t"), "rotation": ("jump_r", "o_r")}
+"""Per loop: the logged largest one-sample gain change / K_max and largest |o2|."""
 BANDS = {"translation": 2e-4, "rotation": 1e-2}
 """Error band of each loop [m], [rad]: inside it the loop has arrived (and cannot stall)."""
 STALL_WINDOW = 0.5
@@ -166,7 +168,7 @@ def loop_metrics(result: ClosedLoopResult, t_from: float = 0.0) -> dict[str, dic
         m = tracking_metrics(result.t, result[r], result[y], result[u], result[s], t_from)
         m["iae_after_arrival"], m["arrival_time"] = _arrival(result.t[sel], result[e][sel], BANDS[loop])
         m["gains_tv"] = float(sum(_total_variation(result[g][sel]) for g in _GAINS[loop]))
-        jump, peak = result[f"jump_{loop[0]}"][sel], result[f"o_{loop[0]}"][sel]
+        jump, peak = (result[name][sel] for name in _SAFETY[loop])
         m["gain_jump_max"] = float(np.max(jump)) if jump.size else math.nan
         m["output_free_fraction"] = (
             float(np.mean(peak < 0.95)) if peak.size and np.all(np.isfinite(peak)) else math.nan

@@ -28,7 +28,7 @@ from ..runs import executors
 from ..runs.atomic import write_json, write_netcdf
 from ..studies import benchmark as bm
 from ..studies.design import DESIGNS, HAND_T, default_design
-from ..studies.premise import cycle_period
+from ..studies.premise import controller_period
 from ..tuning import tune_gains
 from ..validation import ParameterError
 from . import Context, Option, register
@@ -66,8 +66,7 @@ def _gains(o: dict[str, Any], which: str) -> tuple[float, float, float]:
 
 def _period(o: dict[str, Any]) -> float:
     """Controller period [s] of every benchmark run: 10 ms, or ``cycles`` motor revolutions at 3 V."""
-    n = int(o.get("cycles", 0))
-    return cycle_period(3.0, n) if n > 0 else bm.TS
+    return controller_period(int(o.get("cycles", 0)))
 
 
 _CYCLES = Option(0, "every controller samples each N motor revolutions at 3 V (N x 40.6 ms), and is designed or "

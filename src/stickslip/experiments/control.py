@@ -21,7 +21,7 @@ from ..metrics import BANDS
 from ..report import LOOP_UNITS
 from ..runs.atomic import write_json, write_netcdf
 from ..studies.design import DESIGNS, TS, design_named, with_estimator
-from ..studies.premise import cycle_period
+from ..studies.premise import controller_period
 from ..studies.scenarios import SCENARIOS, Scenario, ScenarioOutcome, run_scenario, scenario_settings
 from ..studies.seeds import design_study, seed_study
 from ..validation import ParameterError
@@ -131,7 +131,7 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
         **({"tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, quick=4)}
            if scenario.tune_loop else {}),
         "seed": Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0),
-        "design": Option("neural", "named design of the neural controllers (README default, or the paper's)",
+        "design": Option("neural", "named design of the neural controllers (stickslip.studies.design.DESIGNS)",
                          choices=tuple(DESIGNS)),
         "estimator": Option("design", "plant-gain estimator of both loops instead of the design's (design: keep)",
                             choices=("design", *ESTIMATORS)),
@@ -158,10 +158,7 @@ def period(o: dict[str, Any]) -> float:
     """The controller period T_c [s] of parsed scenario options: ``ts``, or ``cycles`` motor revolutions at 3 V
     (:func:`~stickslip.studies.premise.cycle_period`; issue 9 item 2: at two revolutions the plant's one-sample
     gain has the sign of its steady gain in 98 % of checks, at 10 ms in 76 %)."""
-    n = int(o.get("cycles", 0))
-    if n > 0:
-        return cycle_period(3.0, n)
-    return float(o["ts"]) or TS
+    return controller_period(int(o.get("cycles", 0)), float(o["ts"]))
 
 
 def _outcome(scenario: Scenario, params: Any, o: dict[str, Any]) -> ScenarioOutcome:

@@ -20,7 +20,7 @@ import xarray as xr
 from .. import plots
 from ..params import RobotParams
 from ..runs.atomic import write_netcdf
-from ..studies.design import default_design, make_controllers
+from ..studies.design import TS, default_design, make_controllers
 from ..studies.premise import premise_study
 from ..studies.scenarios import SCENARIOS, scenario_settings, start_loop
 from ..studies.scenarios import SCENARIOS as _SC
@@ -128,14 +128,14 @@ def run_identifier_check(ctx: Context) -> list[Path]:
     for loop in ("t", "r"):
         fd, jm = ds[f"J_fd_{loop}"].values, ds[f"J_m_{loop}"].values
         moving = np.abs(fd) > 0
-        agree = float(np.mean(np.sign(fd[moving]) == np.sign(jm[moving]))) if moving.any() else float("nan")
-        positive = float(np.mean(fd[moving] > 0)) if moving.any() else float("nan")
         if not moving.any():
             print(f"    {name}, loop {loop}: no checkpoint of the closed-loop run moved the output (saturated or "
                   f"at rest there): no one-step sign to compare")  # fmt: skip
             continue
-        print(f"    {name}, loop {loop} (closed loop, {T_C_NOTE}): the one-step J > 0 in {positive:.0%} of "
-              f"{moving.sum()} checkpoints; sign of J_m agrees in {agree:.0%}")  # fmt: skip
+        agree = float(np.mean(np.sign(fd[moving]) == np.sign(jm[moving])))
+        positive = float(np.mean(fd[moving] > 0))
+        print(f"    {name}, loop {loop} (closed loop, {TS * 1e3:g} ms samples): the one-step J > 0 in "
+              f"{positive:.0%} of {moving.sum()} checkpoints; sign of J_m agrees in {agree:.0%}")  # fmt: skip
     nc = write_netcdf(ds, ctx.out / "identifier-check.nc", params=ctx.params)
     paths = [nc, plots.save(plots.jacobian_check(ds), ctx.out / "identifier-check.png")]
     if int(ctx.options["premise"]):
@@ -143,15 +143,15 @@ def run_identifier_check(ctx: Context) -> list[Path]:
     return paths
 
 
-T_C_NOTE = "10 ms samples"
-"""What the closed-loop check's samples are (the premise below checks other periods)."""
 PREMISE_TARGET = 0.95
 """Issue 9: the plant's sign consistent in at least 95 % of the checks."""
 
 
 def _premise(ctx: Context) -> list[Path]:
     ds = premise_study(ctx.params, phases=int(ctx.options["premise_phases"]))
-    print("    premise of eq 16 (mixer, V 2.1-2.95 V x mu 0.15-0.45): one-sample gain with the steady sign in")
+    v, mu = ds.voltage.values, ds.mu.values
+    print(f"    premise of eq 16 (mixer, V {v.min():g}-{v.max():g} V x mu {mu.min():g}-{mu.max():g}): one-sample "
+          "gain with the steady sign in")  # fmt: skip
     for name in ds.sampling.values:
         frac = float(ds.consistent_fraction.sel(sampling=name))
         verdict = "met" if frac >= PREMISE_TARGET else "not met"

@@ -31,14 +31,17 @@ from ..closed_loop import ClosedLoop, LoopSettings
 from ..controller import FixedPID, FixedPIDConfig
 from ..params import RobotParams
 from ..validation import ParameterError, check_int, check_real
-from .design import default_design, make_identifiers
+from .design import TS, default_design, make_identifiers
 
-__all__ = ["PREMISE_SAMPLINGS", "SAMPLINGS", "cycle_period", "premise_study", "sign_premise"]
+__all__ = ["CYCLE_VOLTAGE", "PREMISE_SAMPLINGS", "SAMPLINGS", "controller_period", "cycle_period", "premise_study",
+           "sign_premise"]  # fmt: skip
 
 SAMPLINGS = ("fixed", "cycle")
 """How the sample period is chosen: a fixed ``ts``, or whole motor revolutions."""
-DT = 1e-5
-"""Plant step [s]."""
+DT = LoopSettings.dt
+"""Plant step [s] (the closed loop's)."""
+CYCLE_VOLTAGE = 3.0
+"""The voltage [V] whose revolutions ``--opt cycles=N`` counts: the motors' limit, the phase map's top speed."""
 
 
 def cycle_period(voltage: float, cycles: int = 1, dt: float = DT) -> float:
@@ -47,6 +50,15 @@ def cycle_period(voltage: float, cycles: int = 1, dt: float = DT) -> float:
     if omega <= 0:
         raise ParameterError(f"voltage = {voltage!r} V does not turn the motors; allowed: |V| above the dead zone")
     return max(1, round(cycles * 2 * math.pi / omega / dt)) * dt
+
+
+def controller_period(cycles: int = 0, ts: float = 0.0) -> float:
+    """The controller period T_c [s] of the ``cycles`` and ``ts`` options: ``cycles`` revolutions at
+    :data:`CYCLE_VOLTAGE` when ``cycles`` > 0, else ``ts``, or the design's :data:`~stickslip.studies.design.TS`
+    when ``ts`` is 0."""
+    if cycles > 0:
+        return cycle_period(CYCLE_VOLTAGE, cycles)
+    return ts or TS
 
 
 def _loop(params: RobotParams, ts: float, n: int, phase: float) -> ClosedLoop:
@@ -140,10 +152,10 @@ def sign_premise(
 
 
 PREMISE_SAMPLINGS: dict[str, tuple[str, int, float]] = {
-    "10 ms": ("fixed", 1, 1e-2),
-    "1 revolution": ("cycle", 1, 1e-2),
-    "2 revolutions": ("cycle", 2, 1e-2),
-    "81.2 ms": ("fixed", 1, 2 * 0.0406),
+    f"{TS * 1e3:g} ms": ("fixed", 1, TS),
+    "1 revolution": ("cycle", 1, TS),
+    "2 revolutions": ("cycle", 2, TS),
+    f"{controller_period(2) * 1e3:.1f} ms": ("fixed", 1, controller_period(2)),
 }
 """The samplings the premise is checked at: the scenarios' 10 ms, one and two revolutions at V, and the fixed
 period that ``--opt cycles=2`` gives (two revolutions at 3 V)."""

@@ -26,7 +26,7 @@ from ..metrics import loop_metrics
 from ..params import RobotParams
 from ..siso import LoopDivergedError
 from ..validation import ParameterError
-from .design import SAFE_T, default_design, make_controllers, safe_design
+from .design import SAFE_T, TS, make_controllers, safe_design
 from .scenarios import SCENARIOS, run_once, scenario_settings
 
 __all__ = ["ABLATION", "CONDITIONS", "Condition", "ablation", "ablation_table"]
@@ -66,17 +66,10 @@ CONDITIONS: dict[str, Condition] = {
 """The conditions of the ablation."""
 
 
-def _design(variant: str, seed: int, ts: float):  # type: ignore[no-untyped-def]
-    keys = ABLATION[variant]
-    if keys == ():
-        return default_design(seed=seed, ts=ts)
-    return safe_design(seed=seed, ts=ts, only=keys)
-
-
 def _score(variant: str, cond: Condition, params: RobotParams, seed: int) -> dict[str, float]:
     sc = SCENARIOS[cond.scenario]
     robot = sc.plant(replace(params, **dict(cond.overrides)))
-    design = _design(variant, seed, 1e-2)
+    design = safe_design(seed=seed, ts=TS, only=ABLATION[variant])  # only=(): the default design
     settings = scenario_settings(sc, robot, design.ts, allocation=cond.allocation, deadzone=cond.deadzone)
     try:
         res = run_once(sc, robot, settings, design, make_controllers(design, "neural"), sc.t_end)
