@@ -12,7 +12,7 @@ from __future__ import annotations
 import time
 
 from stickslip import RobotParams
-from stickslip.studies.design import default_design, make_controllers
+from stickslip.control.design import default_design, make_controllers
 from stickslip.studies.scenarios import SCENARIOS, run_once, scenario_settings
 
 

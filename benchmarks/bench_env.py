@@ -33,8 +33,8 @@ def main() -> None:
     args = ap.parse_args()
     import gymnasium as gym
 
+    from stickslip.control.kernel import plant_advance
     from stickslip.envs import ENV_ID, StickSlipEnv
-    from stickslip.loop import plant_advance
 
     raw = StickSlipEnv()
     steps_per_second(raw, 200)  # warm-up (compile or cache load)

@@ -38,9 +38,9 @@ _CHILD = textwrap.dedent(
         raise KeyError(key)
 
     import stickslip  # noqa: F401
-    from stickslip.studies.design import default_design, make_controllers
+    from stickslip.control.design import default_design, make_controllers
     from stickslip.studies.scenarios import SCENARIOS, run_once, scenario_settings
-    from stickslip.params import RobotParams
+    from stickslip.robot.params import RobotParams
 
     t_end = float(sys.argv[1])
 

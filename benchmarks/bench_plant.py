@@ -29,7 +29,8 @@ import time
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
-from stickslip import RobotParams, motor_speed, plant, simulate
+from stickslip import RobotParams, motor_speed, simulate
+from stickslip.robot import plant
 
 
 def best_of(fn, repeats: int) -> float:

@@ -21,9 +21,9 @@ import time
 
 import numpy as np
 
-from stickslip.experiments import get
 from stickslip.experiments.drive import drive_rates
-from stickslip.params import RobotParams
+from stickslip.robot.params import RobotParams
+from stickslip.runs.experiment import get
 from stickslip.runs.sweep import sweep
 
 

@@ -32,9 +32,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from stickslip import LoopSettings, PhaseAllocator, RobotParams, run_closed_loop
+from stickslip.control.design import ControlDesign, default_design, make_controllers, make_identifiers
+from stickslip.control.metrics import loop_metrics
 from stickslip.interop.lti import local_model, loop_model, operating_point
-from stickslip.metrics import loop_metrics
-from stickslip.studies.design import ControlDesign, default_design, make_controllers, make_identifiers
 from stickslip.studies.scenarios import SCENARIOS, run_once, run_scenario, scenario_settings
 
 
@@ -51,7 +51,7 @@ class PIDDesign:
 
 
 def pid_tf(kp: float, ki: float, kd: float, ts: float) -> ct.TransferFunction:
-    """Our PID's discrete law (stickslip.controller, eq 5): Kp + Ki T_c z/(z − 1) + Kd (z − 1)/(T_c z)."""
+    """Our PID's discrete law (stickslip.control.controller, eq 5): Kp + Ki T_c z/(z − 1) + Kd (z − 1)/(T_c z)."""
     d = kd / ts  # over the common denominator z (z − 1):
     return ct.tf([kp + ki * ts + d, -kp - 2.0 * d, d], [1.0, -1.0, 0.0], ts)
 

@@ -6,7 +6,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from stickslip import RobotParams, motor_speed
-from stickslip.actuator import eccentric_force
+from stickslip.robot.actuator import eccentric_force
 
 volts = st.floats(min_value=-10.0, max_value=10.0, allow_nan=False)
 

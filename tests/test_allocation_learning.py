@@ -7,13 +7,13 @@ import dataclasses
 import numpy as np
 import pytest
 
-from stickslip.closed_loop import ClosedLoop
-from stickslip.map_learning import MapLearning, block_reach, visited_entries
-from stickslip.maps import batch_rates
-from stickslip.params import RobotParams
-from stickslip.studies import benchmark as bm
-from stickslip.studies.design import design_named, design_settings, make_controllers, make_identifiers
-from stickslip.validation import ParameterError
+from stickslip.common.validation import ParameterError
+from stickslip.control.closed_loop import ClosedLoop
+from stickslip.control.design import design_named, design_settings, make_controllers, make_identifiers
+from stickslip.control.map_learning import MapLearning, block_reach, visited_entries
+from stickslip.robot.maps import batch_rates
+from stickslip.robot.params import RobotParams
+from stickslip.studies import protocol as bm
 
 NOMINAL = RobotParams()
 

@@ -11,10 +11,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stickslip import animation as geo
-from stickslip.cli import main
-from stickslip.params import RobotParams
-from stickslip.replay import LEG_STATES, RecordedRun, load_run, replay
+from stickslip.cli.main import main
+from stickslip.report.animate import geometry as geo
+from stickslip.report.animate.replay import LEG_STATES, RecordedRun, load_run, replay
+from stickslip.robot.params import RobotParams
 
 P = RobotParams()
 
@@ -114,8 +114,8 @@ def test_leg_states_stick_slip_lifted() -> None:
 def test_slip_is_when_the_foot_moves_on_the_ground() -> None:
     """Independent check of the classification: a leg's ground point (its attachment minus its deflection,
     plant.md §1.5) stays put on a step when the leg sticks and moves when it slips."""
-    from stickslip import plant
-    from stickslip.actuator import motor_speed_scalar
+    from stickslip.robot import plant
+    from stickslip.robot.actuator import motor_speed_scalar
 
     rp = replay(_constant_run(P, 3.0, -3.0, t_end=0.1), np.array([0.08, 0.1]))
     s, p, aux = plant.initial_state((0.0, 0.0)), plant.pack_params(P), np.zeros(plant.N_AUX)
@@ -148,7 +148,7 @@ def test_replay_motor_angles_and_speeds() -> None:
 
 
 def test_replay_refuses_times_outside_the_run() -> None:
-    from stickslip.validation import ParameterError
+    from stickslip.common.validation import ParameterError
 
     run = _constant_run(P, 3.0, -3.0)
     with pytest.raises(ParameterError, match="allowed: 0"):
@@ -281,7 +281,7 @@ def test_gif_end_to_end(result_dir: Path, tmp_path: Path, capsys: pytest.Capture
 
 def test_interrupt_leaves_nothing(result_dir: Path, tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
                                   capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
-    from stickslip import animate_render
+    from stickslip.report.animate import render as animate_render
 
     real = animate_render.Scene.draw
 
@@ -313,7 +313,7 @@ def test_mp4_end_to_end_and_interrupt(result_dir: Path, tmp_path: Path, monkeypa
                                       capsys: pytest.CaptureFixture[str]) -> None:  # fmt: skip
     import subprocess
 
-    from stickslip import animate_render
+    from stickslip.report.animate import render as animate_render
 
     out = tmp_path / "robot.mp4"
     argv = ["animate", str(result_dir), "--out", str(out), "--speed", "1", "--fps", "30", "--size", "320"]

@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from stickslip.cli import main
-from stickslip.closed_loop import run_closed_loop
-from stickslip.experiments import get
-from stickslip.metrics import loop_metrics
-from stickslip.params import RobotParams
-from stickslip.studies import benchmark as bm
-from stickslip.studies.design import DESIGNS, HAND_T, default_design, design_named, paper_design
-from stickslip.tuning import TuningResult
-from stickslip.validation import ParameterError
+from stickslip.cli.main import main
+from stickslip.common.validation import ParameterError
+from stickslip.control.closed_loop import run_closed_loop
+from stickslip.control.design import DESIGNS, HAND_T, default_design, design_named, paper_design
+from stickslip.control.metrics import loop_metrics
+from stickslip.control.tuning import TuningResult
+from stickslip.robot.params import RobotParams
+from stickslip.runs.experiment import get
+from stickslip.studies import protocol as bm
 
 NOMINAL = RobotParams()
 
@@ -76,7 +76,7 @@ def test_mu_step_as_a_schedule_is_bit_for_bit_the_loops_own_change():
 
 
 def exp_ids(design):
-    from stickslip.studies.design import make_identifiers
+    from stickslip.control.design import make_identifiers
 
     return make_identifiers(design)
 
@@ -200,8 +200,8 @@ def test_quick_benchmark_runs(tmp_path):
 
 
 def test_benchmark_case_samples_at_whole_revolutions_when_asked():
-    from stickslip.experiments import get
     from stickslip.experiments.benchmark import _period, measure_case
+    from stickslip.runs.experiment import get
 
     exp = get("benchmark-case")
     fast = exp.parse_options({"condition": "-1", "t_end": "2"})

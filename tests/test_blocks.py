@@ -15,11 +15,25 @@ from stickslip import (
     Primitives,
     RobotParams,
 )
-from stickslip.actuator import motor_speed
-from stickslip.allocation import Primitive, allocate, choose_primitive, phase_choose, phase_steer, wrap
-from stickslip.guidance import circle, goto, guide, polyline_distance, square
-from stickslip.measurement import PHI, X_BODY, encoder_update, filter_output, filter_push, filter_window
-from stickslip.plant import N_STATE
+from stickslip.control.allocation import (
+    Primitive,
+    allocate,
+    choose_primitive,
+    phase_choose,
+    phase_steer,
+    wrap,
+)
+from stickslip.control.guidance import circle, goto, guide, polyline_distance, square
+from stickslip.control.measurement import (
+    PHI,
+    X_BODY,
+    encoder_update,
+    filter_output,
+    filter_push,
+    filter_window,
+)
+from stickslip.robot.actuator import motor_speed
+from stickslip.robot.plant import N_STATE
 
 P = RobotParams()
 
@@ -153,7 +167,7 @@ def test_goto_arrives_along_the_final_heading_and_paths_validate():
 
 
 def test_inputs_the_blocks_would_ignore_are_refused():
-    from stickslip.studies.design import default_design, make_controllers, make_identifiers
+    from stickslip.control.design import default_design, make_controllers, make_identifiers
 
     with pytest.raises(ParameterError, match=r"Path\.heading with closed = True"):
         Path(((0.0, 0.0), (0.01, 0.0)), closed=True, heading=1.0)
@@ -163,9 +177,9 @@ def test_inputs_the_blocks_would_ignore_are_refused():
         goto(0.01, 0.0, approach=1.0)
     with pytest.raises(ParameterError, match=r"circle n = 0 is out of range"):
         circle(0.01, n=0)
-    with pytest.raises(ParameterError, match=r"must be a stickslip\.maps\.phase_map Dataset"):
+    with pytest.raises(ParameterError, match=r"must be a stickslip\.robot\.maps\.phase_map Dataset"):
         PhaseAllocator(phase_map=5)  # type: ignore[arg-type]
-    from stickslip.maps import phase_map
+    from stickslip.robot.maps import phase_map
 
     bad = phase_map(P, voltages=(3.0,), n_relation=8, spins=("++",))
     bad["forward_speed"][0, 0, 1] = math.nan
@@ -186,7 +200,7 @@ def test_inputs_the_blocks_would_ignore_are_refused():
 
 
 def test_the_phase_map_applies_the_motor_gain():
-    from stickslip.maps import phase_map
+    from stickslip.robot.maps import phase_map
 
     a = phase_map(P, voltages=(3.0,), relations=(math.pi,), spins=("++",))
     b = phase_map(RobotParams(motor_gain=0.9), voltages=(3.0,), relations=(math.pi,), spins=("++",))
@@ -195,7 +209,7 @@ def test_the_phase_map_applies_the_motor_gain():
 
 
 def test_a_stuck_robot_has_not_run_a_closed_path():
-    from stickslip.metrics import path_metrics
+    from stickslip.control.metrics import path_metrics
     from tests.test_metrics import _log
 
     path = circle(0.01)

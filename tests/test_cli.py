@@ -10,7 +10,7 @@ import pytest
 import xarray as xr
 
 from stickslip import experiments
-from stickslip.cli import main
+from stickslip.cli.main import main
 
 
 def test_list_names_every_experiment(capsys):
@@ -104,7 +104,7 @@ def test_console_script_is_installed():
 def test_closed_loop_scenario_writes_metrics_json_of_the_required_shape(tmp_path):
     import json
 
-    from stickslip.metrics import METRICS, RUN_METRICS
+    from stickslip.control.metrics import METRICS, RUN_METRICS
 
     assert main(["run", "translate", "--out", str(tmp_path), "--quick"]) == 0
     metrics = json.loads((tmp_path / "metrics.json").read_text())

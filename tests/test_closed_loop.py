@@ -7,15 +7,15 @@ import numpy as np
 import pytest
 
 from stickslip import Mixer, ParameterError, PhaseAllocator, Primitives, RobotParams
-from stickslip.allocation import allocate
-from stickslip.closed_loop import ClosedLoop, LoopSettings, run_closed_loop
-from stickslip.controller import FixedPID, FixedPIDConfig, NeuralPID
-from stickslip.identifier import NeuralIdentifier
-from stickslip.loop import COL, LOG_COLUMNS, SIGNALS, plant_advance
-from stickslip.measurement import X_BODY, filter_output
-from stickslip.metrics import loop_metrics
-from stickslip.siso import LoopDivergedError, run_siso
-from stickslip.studies.design import default_design, make_controllers, make_identifiers
+from stickslip.control.allocation import allocate
+from stickslip.control.closed_loop import ClosedLoop, LoopSettings, run_closed_loop
+from stickslip.control.controller import FixedPID, FixedPIDConfig, NeuralPID
+from stickslip.control.design import default_design, make_controllers, make_identifiers
+from stickslip.control.identifier import NeuralIdentifier
+from stickslip.control.kernel import COL, LOG_COLUMNS, SIGNALS, plant_advance
+from stickslip.control.measurement import X_BODY, filter_output
+from stickslip.control.metrics import loop_metrics
+from stickslip.control.siso import LoopDivergedError, run_siso
 from stickslip.studies.scenarios import SCENARIOS, run_once, scenario_settings
 
 P = RobotParams()
@@ -51,7 +51,7 @@ def test_same_seed_identical_log_other_seed_differs():
 
 def test_a_run_in_chunks_equals_one_call(monkeypatch):
     whole = scenario_run("track-staircase", t_end=3.0)
-    monkeypatch.setattr("stickslip.closed_loop.CHUNK_STEPS", 7000)  # 7 samples a call
+    monkeypatch.setattr("stickslip.control.closed_loop.CHUNK_STEPS", 7000)  # 7 samples a call
     chunked = scenario_run("track-staircase", t_end=3.0)
     for name in LOG_COLUMNS:
         assert np.array_equal(whole[name], chunked[name], equal_nan=True), name

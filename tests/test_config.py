@@ -7,8 +7,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from stickslip import cli, studyfile
-from stickslip.cli import main
+from stickslip.cli import main as cli
+from stickslip.cli import studyfile
+from stickslip.cli.main import main
 from stickslip.runs import sweep as sweep_module
 from stickslip.studies.scenarios import SCENARIOS
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stickslip import ParameterError
-from stickslip.controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
+from stickslip.control.controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
 
 
 def test_fixed_pid_matches_eq5_term_by_term():

@@ -42,7 +42,7 @@ def test_every_image_in_the_readme_is_committed_and_small():
 def test_version_is_printed_by_the_command_line(capsys):
     import pytest
 
-    from stickslip.cli import main
+    from stickslip.cli.main import main
 
     with pytest.raises(SystemExit) as exc:
         main(["--version"])

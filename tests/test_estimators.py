@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from stickslip.estimators import GainEstimatorConfig
-from stickslip.identifier import NeuralIdentifier, NeuralIdentifierConfig
-from stickslip.validation import ParameterError
+from stickslip.common.validation import ParameterError
+from stickslip.control.estimators import GainEstimatorConfig
+from stickslip.control.identifier import NeuralIdentifier, NeuralIdentifierConfig
 
 
 def _ident(estimator: str, residual: bool, **gain: float) -> NeuralIdentifier:
@@ -130,10 +130,10 @@ def test_unknown_estimator_refused() -> None:
 
 @pytest.mark.parametrize("estimator", ["mfac", "rls"])
 def test_estimators_plug_into_run_siso(estimator: str) -> None:
-    from stickslip.controller import NeuralPID
-    from stickslip.siso import run_siso
+    from stickslip.control.controller import NeuralPID
+    from stickslip.control.siso import run_siso
+    from stickslip.studies.siso_learning import ID_CONFIG, PID_CONFIG, reference, with_estimator
     from stickslip.studies.siso_plants import make_plant
-    from stickslip.studies.siso_suite import ID_CONFIG, PID_CONFIG, reference, with_estimator
 
     n = 600
     plant = make_plant("gain-step", n)  # ∂y/∂u = 0.2, then 0.6 from the middle on
@@ -147,9 +147,9 @@ def test_estimators_plug_into_run_siso(estimator: str) -> None:
 
 @pytest.mark.parametrize("design", ["mfac", "rls", "map-learning", "rls-map-learning", "safe-map-learning"])
 def test_designs_run_in_the_compiled_loop(design: str) -> None:
-    from stickslip.closed_loop import LoopSettings, run_closed_loop
-    from stickslip.params import RobotParams
-    from stickslip.studies.design import design_named, design_settings, make_controllers, make_identifiers
+    from stickslip.control.closed_loop import LoopSettings, run_closed_loop
+    from stickslip.control.design import design_named, design_settings, make_controllers, make_identifiers
+    from stickslip.robot.params import RobotParams
 
     d = design_named(design)
     pair = make_controllers(d, "neural")
@@ -162,7 +162,7 @@ def test_designs_run_in_the_compiled_loop(design: str) -> None:
 
 
 def test_unknown_design_and_estimator_refused() -> None:
-    from stickslip.studies.design import default_design, design_named, with_estimator
+    from stickslip.control.design import default_design, design_named, with_estimator
 
     allowed = "neural, paper, safe, mfac, rls, map-learning, rls-map-learning, safe-map-learning"
     with pytest.raises(ParameterError, match=rf"design = 'mfac2'; allowed: {allowed}$"):

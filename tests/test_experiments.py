@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from stickslip import RobotParams, motor_speed
-from stickslip.experiments.sweeps import sweep
-from stickslip.maps import measuring_windows, motion_map
+from stickslip.experiments.parameter_studies import sweep
+from stickslip.robot.maps import measuring_windows, motion_map
 
 
 def test_sweep_dataset_shape_and_reference_speed():

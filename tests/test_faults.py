@@ -19,8 +19,9 @@ from pathlib import Path
 import pytest
 import xarray as xr
 
-from stickslip.cli import main
-from stickslip.runs import atomic, store
+from stickslip.cli.main import main
+from stickslip.common import atomic
+from stickslip.runs import store
 
 EXE = str(Path(sys.executable).with_name("stickslip"))
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}

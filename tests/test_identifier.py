@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from stickslip import ParameterError
-from stickslip.identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
+from stickslip.control.identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
 
 
 def train(ident, plant_step, n, rng, y0=0.0):

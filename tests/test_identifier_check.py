@@ -3,8 +3,8 @@
 import numpy as np
 
 from stickslip import RobotParams
+from stickslip.control.design import default_design, make_controllers
 from stickslip.experiments.identifier_check import jacobian_check, steps_for
-from stickslip.studies.design import default_design, make_controllers
 from stickslip.studies.scenarios import SCENARIOS, run_once, scenario_settings, start_loop
 
 

@@ -14,7 +14,7 @@ ct = pytest.importorskip("control")
 
 from stickslip import LoopSettings, Mixer, ParameterError, PhaseAllocator, Primitives, RobotParams, simulate  # noqa: E402
 from stickslip.interop.lti import local_model, loop_model, operating_point  # noqa: E402
-from stickslip.maps import SPINS, phase_map  # noqa: E402
+from stickslip.robot.maps import SPINS, phase_map  # noqa: E402
 
 P = RobotParams()
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "python_control_pid.py"

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stickslip import RobotParams, phase_map, simulate, steady_rates
-from stickslip.maps import SPINS, relation
+from stickslip.robot.maps import SPINS, relation
 
 # The table, measured with simulate(..., phases=(0, Δ)), t_end = 1.3 s, steady_rates after 0.3 s:
 # (V_e, V_d), Δ, forward [mm/s], yaw [rad/s].

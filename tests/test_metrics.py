@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from stickslip.metrics import METRICS, tracking_metrics
+from stickslip.control.metrics import METRICS, tracking_metrics
 
 T = np.arange(1000) * 0.01  # 10 s at 100 Hz
 
@@ -52,8 +52,8 @@ def test_window_from():
 
 def _log(**signals):
     from stickslip import LoopSettings, RobotParams
-    from stickslip.closed_loop import ClosedLoopResult
-    from stickslip.loop import SIGNALS
+    from stickslip.control.closed_loop import ClosedLoopResult
+    from stickslip.control.kernel import SIGNALS
 
     base = {name: np.zeros_like(T) for name in SIGNALS}
     base["t"] = T
@@ -62,7 +62,7 @@ def _log(**signals):
 
 
 def test_stall_time_counts_motors_running_robot_still_error_outside_band():
-    from stickslip.metrics import run_metrics, stall_time
+    from stickslip.control.metrics import run_metrics, stall_time
 
     running = np.full_like(T, 150.0)
     stuck = _log(e_t=np.full_like(T, 1e-3), w_e=running, w_d=running)
@@ -79,7 +79,7 @@ def test_stall_time_counts_motors_running_robot_still_error_outside_band():
 
 
 def test_arrival_and_gain_variation():
-    from stickslip.metrics import loop_metrics
+    from stickslip.control.metrics import loop_metrics
 
     e = np.exp(-T)  # inside 0.2 mm once e <= 2e-4: t = -ln(2e-4) = 8.52 s
     kp = np.where(T < 5.0, 100.0, 50.0)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from stickslip import RobotParams, motor_speed, simulate
-from stickslip.actuator import voltage_for_speed
+from stickslip.robot.actuator import voltage_for_speed
 
 
 def test_ideal_motors_are_eq20_as_is():
@@ -53,7 +53,7 @@ def test_voltage_for_speed_inverts_eq20():
 
 
 def test_plausibility_counts_the_gain_and_the_mismatch():
-    from stickslip.plausibility import PlausibilityWarning
+    from stickslip.robot.plausibility import PlausibilityWarning
 
     with pytest.warns(PlausibilityWarning, match="motor speed"):
         simulate(RobotParams(motor_gain=2.0), voltages=(3.0, -3.0), t_end=0.01)

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from stickslip import nn
+from stickslip.control import nn
 
 
 def loss(W1, W2, x, target, linear):

@@ -7,7 +7,8 @@ import numpy as np
 import pytest
 from numba import njit
 
-from stickslip import RobotParams, motor_speed, plant, simulate
+from stickslip import RobotParams, motor_speed, simulate
+from stickslip.robot import plant
 
 W3 = float(motor_speed(3.0))
 

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from stickslip import ParameterError
-from stickslip.actuator import motor_speed_scalar
-from stickslip.experiments import get
-from stickslip.experiments.control import period
-from stickslip.params import RobotParams
+from stickslip.experiments.scenario_runs import period
+from stickslip.robot.actuator import motor_speed_scalar
+from stickslip.robot.params import RobotParams
+from stickslip.runs.experiment import get
 from stickslip.studies.premise import cycle_period, sign_premise
 
 

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import pytest
 
-from stickslip.deviations import DEVIATIONS
+from stickslip.report.deviations import DEVIATIONS
 
 CHROMIUM = Path(os.environ.get("STICKSLIP_CHROMIUM", "/usr/bin/chromium"))
 CHROMEDRIVER = Path(os.environ.get("STICKSLIP_CHROMEDRIVER", "/usr/bin/chromedriver"))

@@ -10,12 +10,12 @@ import re
 import pytest
 
 from stickslip import experiments
-from stickslip.cli import main
-from stickslip.deviations import DEVIATIONS, deviations_markdown
-from stickslip.report_data import collect, json_tables, markdown_tables
-from stickslip.report_html import render
-from stickslip.reproduce import RECORD, plan, reproduce
-from stickslip.runs import atomic
+from stickslip.cli.main import main
+from stickslip.common import atomic
+from stickslip.report.data import collect, json_tables, markdown_tables
+from stickslip.report.deviations import DEVIATIONS, deviations_markdown
+from stickslip.report.html import render
+from stickslip.report.reproduce import RECORD, plan, reproduce
 from stickslip.runs.store import RunRecord
 
 PNG = bytes.fromhex(
@@ -209,11 +209,11 @@ def test_deviations_markdown_lists_each_once():
 
 
 def test_a_preloaded_phase_map_is_what_the_cache_returns():
-    """The workers get the nominal map from the parent instead of computing it (stickslip.maps)."""
+    """The workers get the nominal map from the parent instead of computing it (stickslip.robot.maps)."""
     import xarray as xr
 
-    from stickslip.maps import cached_phase_map, preload_phase_map
-    from stickslip.params import RobotParams
+    from stickslip.robot.maps import cached_phase_map, preload_phase_map
+    from stickslip.robot.params import RobotParams
 
     robot = RobotParams(mu=0.3123)  # a robot no other test asks the cache for
     ds = xr.Dataset({"marker": ((), 1.0)})
@@ -223,9 +223,9 @@ def test_a_preloaded_phase_map_is_what_the_cache_returns():
 
 def test_resume_keeps_a_complete_benchmark_run_with_another_worker_count(tmp_path):
     """The benchmark's worker count does not change its results: --resume --workers N keeps it."""
-    from stickslip.cli import _config
-    from stickslip.params import RobotParams
-    from stickslip.reproduce import _already_complete
+    from stickslip.cli.main import _config
+    from stickslip.report.reproduce import _already_complete
+    from stickslip.robot.params import RobotParams
 
     step = {s.name: s for s in plan(True, 2)}["benchmark"]
     exp = experiments.get("benchmark")

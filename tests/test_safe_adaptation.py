@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from stickslip import ParameterError
-from stickslip.controller import NeuralPID, NeuralPIDConfig
-from stickslip.params import RobotParams
-from stickslip.studies.design import DESIGNS, SAFE_T, design_named, safe_design
-from stickslip.studies.safety import ablation, ablation_table
+from stickslip.control.controller import NeuralPID, NeuralPIDConfig
+from stickslip.control.design import DESIGNS, SAFE_T, design_named, safe_design
+from stickslip.robot.params import RobotParams
+from stickslip.studies.ablation import ablation, ablation_table
 
 BASE = NeuralPIDConfig(kp_max=4.0, ki_max=2.0, kd_max=1.0, ts=0.1, u_limit=1e9, eta=5.0, seed=3)
 

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from stickslip import ParameterError
-from stickslip.controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
-from stickslip.identifier import NeuralIdentifier, NeuralIdentifierConfig
-from stickslip.siso import LoopDivergedError, run_siso
+from stickslip.control.controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
+from stickslip.control.identifier import NeuralIdentifier, NeuralIdentifierConfig
+from stickslip.control.siso import LoopDivergedError, run_siso
 
 
 class Narendra:

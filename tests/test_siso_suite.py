@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from stickslip.cli import main
+from stickslip.cli.main import main
+from stickslip.common.validation import ParameterError
+from stickslip.studies.siso_learning import CONTROLLERS, siso_suite, suite_table
 from stickslip.studies.siso_plants import GainStep, Narendra, TimeVarying, make_plant
-from stickslip.studies.siso_suite import CONTROLLERS, siso_suite, suite_table
-from stickslip.validation import ParameterError
 
 
 def test_narendra_one_step_by_hand():

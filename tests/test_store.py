@@ -10,12 +10,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from stickslip import ParameterError, RobotParams, simulate, simulation
-from stickslip.budget import memory_limit
-from stickslip.experiments import REGISTRY
-from stickslip.experiments.sweeps import STUDIES
-from stickslip.plausibility import PlausibilityWarning
-from stickslip.runs import atomic, store
+from stickslip import ParameterError, RobotParams, simulate
+from stickslip.common import atomic
+from stickslip.common.budget import memory_limit
+from stickslip.experiments.parameter_studies import STUDIES
+from stickslip.robot import simulation
+from stickslip.robot.plausibility import PlausibilityWarning
+from stickslip.runs import store
+from stickslip.runs.experiment import REGISTRY
 
 
 def test_write_bytes_replaces_whole_and_leaves_no_temporary(tmp_path):
@@ -149,8 +151,8 @@ def test_chunked_simulation_equals_one_call(monkeypatch):
 
 
 def test_chunked_map_batch_equals_one_uninterrupted_call():
-    from stickslip.actuator import motor_speed
-    from stickslip.maps import batch_rates
+    from stickslip.robot.actuator import motor_speed
+    from stickslip.robot.maps import batch_rates
 
     om = np.ascontiguousarray(motor_speed(np.array([[3.0, -3.0], [2.0, 3.0], [-2.5, -3.0]])))
     windows = np.array([0.2, 0.3, 0.25])
@@ -163,8 +165,8 @@ def test_chunked_map_batch_equals_one_uninterrupted_call():
 
 
 def test_stability_is_checked_in_every_driver_naming_the_parameter():
-    from stickslip.experiments.sweeps import sweep
-    from stickslip.maps import motion_map
+    from stickslip.experiments.parameter_studies import sweep
+    from stickslip.robot.maps import motion_map
 
     stiff = RobotParams(k=1e9)
     with pytest.raises(ParameterError, match=r"dt = 1e-05 s is beyond the stability limit"):
@@ -193,7 +195,7 @@ def test_plausibility_warnings():
 
 
 def test_the_papers_455_rad_s_sweep_does_not_warn():
-    from stickslip.experiments.sweeps import sweep
+    from stickslip.experiments.parameter_studies import sweep
 
     with warnings.catch_warnings():
         warnings.simplefilter("error", PlausibilityWarning)

@@ -9,10 +9,10 @@ import pytest
 import xarray as xr
 
 from stickslip import RobotParams, experiments
-from stickslip.cli import main
-from stickslip.experiments.sweeps import STUDIES, best_rates, phase_map_sweep
-from stickslip.maps import cached_phase_map, phase_map
-from stickslip.validation import ParameterError
+from stickslip.cli.main import main
+from stickslip.common.validation import ParameterError
+from stickslip.experiments.parameter_studies import STUDIES, best_rates, phase_map_sweep
+from stickslip.robot.maps import cached_phase_map, phase_map
 
 NEW = ("mass", "actuator-location", "base-length", "eccentric-mass", "eccentric-radius")
 

@@ -17,11 +17,11 @@ import numpy as np
 import pytest
 
 from stickslip import RobotParams
-from stickslip.experiments import REGISTRY, Option, get, register
+from stickslip.common.validation import ParameterError
 from stickslip.experiments.drive import drive_rates
+from stickslip.runs.experiment import REGISTRY, Option, get, register
 from stickslip.runs.grid import parse_axis, parse_distribution, parse_seeds
 from stickslip.runs.sweep import CASES, DATASET, load_sweep, plan_sweep, sweep
-from stickslip.validation import ParameterError
 
 DRIVE = {"t_end": 0.3, "t_steady": 0.1}
 
@@ -148,7 +148,7 @@ def test_dask_local_cluster_gives_the_same_numbers() -> None:
 
 
 def test_unreachable_scheduler_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    from stickslip.cli import main
+    from stickslip.cli.main import main
 
     rc = main(["sweep", "drive", "--grid", "mu=0.2,0.3", "--opt", "t_end=0.5", "--scheduler", "tcp://127.0.0.1:9",
                "--out", str(tmp_path / "o")])  # fmt: skip
@@ -164,7 +164,7 @@ def test_unreachable_scheduler_is_one_line_exit_2(tmp_path: Path, capsys: pytest
      "given twice"), (["--grid", "mu=0.2", "--seeds", "2"], "no seed")],
 )  # fmt: skip
 def test_cli_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture, args: list[str], words: str) -> None:
-    from stickslip.cli import main
+    from stickslip.cli.main import main
 
     rc = main(["sweep", "drive", *args, "--out", str(tmp_path / "o")])
     err = capsys.readouterr().err.strip().splitlines()
@@ -185,7 +185,7 @@ def test_files_whole_and_resume_computes_only_the_missing(tmp_path: Path) -> Non
     for path in (out / CASES).glob("*.json"):
         rec = json.loads(path.read_text())
         assert rec["status"] == "complete" and rec["params"]["mu"] == rec["values"]["mu"] and rec["host"]
-    from stickslip.report import summary_markdown
+    from stickslip.report.summary import summary_markdown
 
     table = summary_markdown(out).splitlines()
     assert table[2].startswith("| mu | speed | yaw_rate | failed |") and len(table) == 4 + 4
@@ -341,7 +341,7 @@ def test_resume_compares_what_the_options_mean(tmp_path: Path) -> None:
 
 
 def test_cli_set_and_grid_of_one_parameter(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
-    from stickslip.cli import main
+    from stickslip.cli.main import main
 
     rc = main(["sweep", "drive", "--set", "mu=0.3", "--grid", "mu=0.2,0.4", "--out", str(tmp_path / "o")])
     assert rc == 2 and "--set mu and --grid mu" in capsys.readouterr().err

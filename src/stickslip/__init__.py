@@ -9,21 +9,22 @@ with a measure over grids, populations and seeds; local processes or Dask), impo
 
 from typing import Any
 
-from .actuator import motor_speed
-from .allocation import Mixer, PhaseAllocator, Primitive, Primitives
-from .analysis import SteadyRates, period_average, ripple, steady_rates
-from .closed_loop import ClosedLoopResult, LoopSettings, run_closed_loop
-from .controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
-from .guidance import Path
-from .identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
-from .maps import motion_map, phase_map
-from .measurement import Encoder, MeasurementFilter
-from .metrics import loop_metrics, path_metrics, tracking_metrics
-from .params import RobotParams
-from .results import SimulationResult
-from .simulation import simulate
-from .siso import LoopDivergedError, SISOResult, run_siso
-from .validation import ParameterError
+from stickslip.common.validation import ParameterError
+from stickslip.common.version import __version__ as __version__
+from stickslip.control.allocation import Mixer, PhaseAllocator, Primitive, Primitives
+from stickslip.control.closed_loop import ClosedLoopResult, LoopSettings, run_closed_loop
+from stickslip.control.controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
+from stickslip.control.guidance import Path
+from stickslip.control.identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
+from stickslip.control.measurement import Encoder, MeasurementFilter
+from stickslip.control.metrics import loop_metrics, path_metrics, tracking_metrics
+from stickslip.control.siso import LoopDivergedError, SISOResult, run_siso
+from stickslip.robot.actuator import motor_speed
+from stickslip.robot.analysis import SteadyRates, period_average, ripple, steady_rates
+from stickslip.robot.maps import motion_map, phase_map
+from stickslip.robot.params import RobotParams
+from stickslip.robot.results import SimulationResult
+from stickslip.robot.simulation import simulate
 
 __all__ = [
     "ClosedLoopResult",
@@ -67,9 +68,8 @@ __all__ = [
 def __getattr__(name: str) -> Any:
     """``stickslip.sweep`` and ``stickslip.SweepResult`` load the experiment registry on first use only."""
     if name in ("sweep", "SweepResult"):
-        from .runs import sweep as _sweep_module
+        from stickslip.runs import sweep as _sweep_module
 
         return getattr(_sweep_module, name)
     raise AttributeError(f"module 'stickslip' has no attribute {name!r}")
 
-__version__ = "0.4.0"

@@ -20,7 +20,7 @@ except ImportError as err:  # pragma: no cover - exercised only without the extr
         "stickslip.envs needs Gymnasium, which is not installed; install the extra: pip install 'stickslip[rl]'"
     ) from err
 
-from .robot_env import StickSlipEnv
+from stickslip.envs.robot_env import StickSlipEnv
 
 __all__ = ["ENV_ID", "StickSlipEnv"]
 

@@ -1,8 +1,9 @@
 """The robot as a Gymnasium environment: reach a goal pose (x_d, φ_d) with the two motor voltages.
 
-The plant is the compiled one of :mod:`stickslip.plant`, advanced one controller period per ``step`` by
-:func:`stickslip.loop.plant_advance`, the same code the closed loop runs (motors of eq 20 with their lag and
-mismatch, measurement filter of :mod:`stickslip.measurement`); nothing of the physics is written here.
+The plant is the compiled one of :mod:`stickslip.robot.plant`, advanced one controller period per ``step`` by
+:func:`stickslip.control.kernel.plant_advance`, the same code the closed loop runs (motors of eq 20 with their
+lag and
+mismatch, measurement filter of :mod:`stickslip.control.measurement`); nothing of the physics is written here.
 """
 
 from __future__ import annotations
@@ -17,13 +18,21 @@ from gymnasium import spaces
 from numba import njit
 from numpy.typing import NDArray
 
-from ..actuator import motor_speed_scalar
-from ..loop import PlantBlock, plant_advance
-from ..measurement import PHI, X_BODY, X_WORLD, Y_WORLD, Encoder, MeasurementFilter, filter_output
-from ..params import RobotParams
-from ..plant import N_AUX, initial_state, pack_params
-from ..simulation import stability_error
-from ..validation import ParameterError, check_real
+from stickslip.common.validation import ParameterError, check_real
+from stickslip.control.kernel import PlantBlock, plant_advance
+from stickslip.control.measurement import (
+    PHI,
+    X_BODY,
+    X_WORLD,
+    Y_WORLD,
+    Encoder,
+    MeasurementFilter,
+    filter_output,
+)
+from stickslip.robot.actuator import motor_speed_scalar
+from stickslip.robot.params import RobotParams
+from stickslip.robot.plant import N_AUX, initial_state, pack_params
+from stickslip.robot.simulation import stability_error
 
 __all__ = ["OBSERVATION", "StickSlipEnv"]
 
@@ -82,10 +91,12 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     Datasheet
     ---------
-    **Plant.** The robot of plant.md §1 (:class:`~stickslip.params.RobotParams`, Table 1 by default), integrated
-    at ``dt`` (1e-5 s) by the compiled step of :mod:`stickslip.plant`. One ``step`` is one controller period
+    **Plant.** The robot of plant.md §1 (:class:`~stickslip.robot.params.RobotParams`, Table 1 by default),
+    integrated
+    at ``dt`` (1e-5 s) by the compiled step of :mod:`stickslip.robot.plant`. One ``step`` is one controller period
     T_c = ``ts`` (default 10 ms = 1000 plant steps) with the voltages held (zero-order hold), through
-    :func:`stickslip.loop.plant_advance`: eq 20 maps each voltage to a commanded motor speed, the motors follow
+    :func:`stickslip.control.kernel.plant_advance`: eq 20 maps each voltage to a commanded motor speed, the
+    motors follow
     with ``tau_m``, ``mismatch`` and ``motor_gain`` of the robot, the measurement filter (a moving average over
     one motor period) sees every plant step.
 
@@ -141,10 +152,10 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     **Speed.** About 10 000 steps/s on one core at the defaults (1000 plant steps each): measured 10 300 –
     12 900 alone and 7 100 – 12 400 through ``gymnasium.make``, on a shared machine
-    (``python benchmarks/bench_env.py``); the plant period itself (:func:`~stickslip.loop.plant_advance`,
+    (``python benchmarks/bench_env.py``); the plant period itself (:func:`~stickslip.control.kernel.plant_advance`,
     filter included) is about 85 % of it. The first environment of a process pays the compile (or cache load).
 
-    Bad constructor arguments raise :class:`~stickslip.validation.ParameterError` in one line that names the
+    Bad constructor arguments raise :class:`~stickslip.common.validation.ParameterError` in one line that names the
     parameter, the value and what is allowed.
     """
 
@@ -391,7 +402,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
 
     @property
     def state(self) -> NDArray[np.float64]:
-        """A copy of the plant's full state vector (:mod:`stickslip.plant` datasheet)."""
+        """A copy of the plant's full state vector (:mod:`stickslip.robot.plant` datasheet)."""
         if self._plant is None:
             raise RuntimeError("StickSlipEnv.state before reset(); call reset() first")
         return self._plant.s.copy()

@@ -1,5 +1,5 @@
 """The fair benchmark (issue 9, item 1) as ``stickslip run benchmark --out DIR``; protocol in
-:mod:`stickslip.studies.benchmark`.
+:mod:`stickslip.studies.protocol`.
 
 Steps: tune the nominal PID (nominal robot) and the robust PID (training robots) at once on a pool of local
 processes; then three sweeps (:func:`stickslip.sweep`, same pool) of the one-run experiment ``benchmark-case``
@@ -21,22 +21,22 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .. import plots
-from ..maps import cached_phase_map
-from ..params import RobotParams
-from ..runs import executors
-from ..runs.atomic import write_json, write_netcdf
-from ..studies import benchmark as bm
-from ..studies.design import DESIGNS, HAND_T, default_design
-from ..studies.premise import controller_period
-from ..tuning import tune_gains
-from ..validation import ParameterError
-from . import Context, Option, register
+from stickslip.common.atomic import write_json, write_netcdf
+from stickslip.common.validation import ParameterError
+from stickslip.control.design import DESIGNS, HAND_T, default_design
+from stickslip.control.tuning import tune_gains
+from stickslip.plots import figures as plots
+from stickslip.robot.maps import cached_phase_map
+from stickslip.robot.params import RobotParams
+from stickslip.runs import executors
+from stickslip.runs.experiment import Context, Option, register
+from stickslip.studies import protocol as bm
+from stickslip.studies.premise import controller_period
 
 __all__ = ["VARIANTS", "benchmark_tables", "measure_case"]
 
 VARIANTS = (*DESIGNS, "nominal_pid", "robust_pid", "oracle_pid")
-"""Every controller of the benchmark: the named neural designs (:data:`~stickslip.studies.design.DESIGNS`) and
+"""Every controller of the benchmark: the named neural designs (:data:`~stickslip.control.design.DESIGNS`) and
 the three fixed-PID baselines."""
 FIXED = ("nominal_pid", "robust_pid")
 _MAP_NOTE = {
@@ -300,7 +300,7 @@ def _figure(ds: xr.Dataset, mu: np.ndarray) -> Any:
 )
 def run_benchmark(ctx: Context) -> list[Path]:
     """Tune the baselines on the nominal robot (and the training robots), sweep the test conditions, score."""
-    from ..runs.sweep import sweep
+    from stickslip.runs.sweep import sweep
 
     t0 = time.perf_counter()
     o = dict(ctx.options)

@@ -13,13 +13,13 @@ from typing import Any
 import numpy as np
 from matplotlib.figure import Figure
 
-from .. import plots
-from ..analysis import steady_rates
-from ..params import RobotParams
-from ..runs.atomic import write_json
-from ..simulation import BYTES_PER_SAMPLE, simulate
-from ..validation import ParameterError
-from . import PLANT_DT, Context, Estimate, Option, register
+from stickslip.common.atomic import write_json
+from stickslip.common.validation import ParameterError
+from stickslip.plots import figures as plots
+from stickslip.robot.analysis import steady_rates
+from stickslip.robot.params import RobotParams
+from stickslip.robot.simulation import BYTES_PER_SAMPLE, simulate
+from stickslip.runs.experiment import PLANT_DT, Context, Estimate, Option, register
 
 __all__ = ["drive_rates"]
 

@@ -17,15 +17,15 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .. import plots
-from ..params import RobotParams
-from ..runs.atomic import write_netcdf
-from ..studies.design import TS, default_design, make_controllers
-from ..studies.premise import premise_study
-from ..studies.scenarios import SCENARIOS, scenario_settings, start_loop
-from ..studies.scenarios import SCENARIOS as _SC
-from ..validation import ParameterError
-from . import PLANT_DT, Context, Estimate, Option, register
+from stickslip.common.atomic import write_netcdf
+from stickslip.common.validation import ParameterError
+from stickslip.control.design import TS, default_design, make_controllers
+from stickslip.plots import figures as plots
+from stickslip.robot.params import RobotParams
+from stickslip.runs.experiment import PLANT_DT, Context, Estimate, Option, register
+from stickslip.studies.premise import premise_study
+from stickslip.studies.scenarios import SCENARIOS, scenario_settings, start_loop
+from stickslip.studies.scenarios import SCENARIOS as _SC
 
 __all__ = ["CHECK_SCENARIOS", "jacobian_check", "steps_for"]
 

@@ -1,5 +1,6 @@
 """The map experiments: steady rates over the (V_e, V_d) square of the real motors (±3 V), from
-:func:`stickslip.maps.motion_map`, and against the motors' phase relation, :func:`stickslip.maps.phase_map`.
+:func:`stickslip.robot.maps.motion_map`, and against the motors' phase relation,
+:func:`stickslip.robot.maps.phase_map`.
 
 Not figures of the paper, but the pictures that tell a user what the robot can and cannot do: where it
 translates, where it turns, and where it does not move at all (the stick region below ≈ 1.45 V, and the dead
@@ -16,11 +17,11 @@ import numba
 import numpy as np
 import xarray as xr
 
-from .. import plots
-from ..maps import PHASE_MAP_VOLTAGES, SPINS, map_steps, motion_map, phase_map
-from ..plant import N_STATE
-from ..runs.atomic import write_netcdf
-from . import Context, Estimate, Option, register
+from stickslip.common.atomic import write_netcdf
+from stickslip.plots import figures as plots
+from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, map_steps, motion_map, phase_map
+from stickslip.robot.plant import N_STATE
+from stickslip.runs.experiment import Context, Estimate, Option, register
 
 __all__ = ["PHASE_MAP_MU"]
 

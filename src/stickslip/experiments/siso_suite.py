@@ -1,7 +1,7 @@
 """The SISO suite experiment (issue 9, item 6): ``stickslip run siso-suite --out DIR``.
 
-Runs :func:`stickslip.studies.siso_suite.siso_suite` and writes ``siso-suite.nc`` (every run's signals and
-scores), ``siso-suite.json`` (the table, :func:`~stickslip.studies.siso_suite.suite_table`) and one figure per
+Runs :func:`stickslip.studies.siso_learning.siso_suite` and writes ``siso-suite.nc`` (every run's signals and
+scores), ``siso-suite.json`` (the table, :func:`~stickslip.studies.siso_learning.suite_table`) and one figure per
 plant, ``siso-suite_<plant>.png``. No robot is simulated, so no ``--set`` of a robot parameter applies.
 """
 
@@ -10,13 +10,13 @@ from __future__ import annotations
 import dataclasses
 from pathlib import Path
 
-from .. import plots
-from ..estimators import ESTIMATORS
-from ..params import RobotParams
-from ..runs.atomic import write_json, write_netcdf
-from ..studies.siso_plants import PLANTS
-from ..studies.siso_suite import ID_CONFIG, PID_CONFIG, siso_suite, suite_table, with_estimator
-from . import Context, Option, register
+from stickslip.common.atomic import write_json, write_netcdf
+from stickslip.control.estimators import ESTIMATORS
+from stickslip.plots import figures as plots
+from stickslip.robot.params import RobotParams
+from stickslip.runs.experiment import Context, Option, register
+from stickslip.studies.siso_learning import ID_CONFIG, PID_CONFIG, siso_suite, suite_table, with_estimator
+from stickslip.studies.siso_plants import PLANTS
 
 __all__ = ["run_siso_suite"]
 

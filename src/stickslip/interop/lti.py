@@ -2,7 +2,7 @@
 
 Averaged over its motor cycles, the robot is a kinematic vehicle whose body-frame rates (forward speed v,
 lateral speed w, yaw rate r) are set by the motors' common voltage |V| and phase relation ψ (plant.md §1.7,
-:mod:`stickslip.maps`): (v, w, r) = F(spin, |V|, ψ), the phase map. At an operating point (spin, V₀, ψ₀) with
+:mod:`stickslip.robot.maps`): (v, w, r) = F(spin, |V|, ψ), the phase map. At an operating point (spin, V₀, ψ₀) with
 rates (v₀, w₀, r₀), the deviations of the pose from its nominal motion, in the frame of the robot at the point
 (heading 0), obey to first order
 
@@ -25,15 +25,15 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..actuator import motor_speed
-from ..maps import SPINS, phase_map
-from ..params import RobotParams
-from ..validation import ParameterError, check_real
+from stickslip.common.validation import ParameterError, check_real
+from stickslip.robot.actuator import motor_speed
+from stickslip.robot.maps import SPINS, phase_map
+from stickslip.robot.params import RobotParams
 
 if TYPE_CHECKING:  # pragma: no cover
     import control
 
-    from ..closed_loop import LoopSettings
+    from stickslip.control.closed_loop import LoopSettings
 
 __all__ = ["OperatingPoint", "local_model", "loop_model", "operating_point"]
 
@@ -59,7 +59,8 @@ class OperatingPoint:
     """A point of the phase map and the map's slopes there.
 
     Attributes:
-        spin: spin signs of motors e and d (``"++"``, ``"--"``, ``"+-"``, ``"-+"``; :data:`stickslip.maps.SPINS`).
+        spin: spin signs of motors e and d (``"++"``, ``"--"``, ``"+-"``, ``"-+"``;
+        :data:`stickslip.robot.maps.SPINS`).
         voltage: |V| [V]; relation: ψ [rad].
         rates: steady (forward [m/s], lateral [m/s], yaw [rad/s]) at the point.
         jacobian: 3 × 2, ∂(forward, lateral, yaw)/∂(|V|, ψ) [m/(s V), m/(s rad); rad/(s V), 1/s].
@@ -94,7 +95,7 @@ def operating_point(
 ) -> OperatingPoint:
     """The steady rates at (``spin``, ``voltage``, ``relation``) and their slopes, from the phase map.
 
-    Runs :func:`stickslip.maps.phase_map` on the 3 × 3 grid (|V| ± ``dv``) × (ψ ± ``dpsi``) (2 × 3 at 3 V,
+    Runs :func:`stickslip.robot.maps.phase_map` on the 3 × 3 grid (|V| ± ``dv``) × (ψ ± ``dpsi``) (2 × 3 at 3 V,
     where eq 20 is clamped above: a backward difference) and takes central differences. The default point is
     plant.md §1.7's fast forward relation (equal spin, 3 V, ψ = 1.9635 rad = 15 · 2π/48: 6.61 mm/s at Table 1).
     """
@@ -189,7 +190,8 @@ def loop_model(
     the controller's zero-order hold (``control.c2d(G, settings.ts)``), which adds the half-period of the hold.
 
     - Phase allocation: a loop output u asks for the fraction u / u_limit of the phase map's largest forward
-      speed (:meth:`~stickslip.allocation.PhaseAllocator.reach`), so K = reach / u_limit [m/(s V)] (``u_limit``:
+      speed (:meth:`~stickslip.control.allocation.PhaseAllocator.reach`), so K = reach / u_limit [m/(s V)]
+      (``u_limit``:
       the translation controller's output limit); τ = one
       controller period to steer the relation + half the filter's fixed window (the motors' speeds differ while
       steering, so the filter averages over ``settings.filter.period``).
@@ -199,8 +201,8 @@ def loop_model(
 
     The primitives allocation switches between a few voltage pairs and has no local linear model (refused).
     """
-    from ..allocation import Mixer, PhaseAllocator
-    from ..closed_loop import LoopSettings
+    from stickslip.control.allocation import Mixer, PhaseAllocator
+    from stickslip.control.closed_loop import LoopSettings
 
     params = RobotParams() if params is None else params
     settings = LoopSettings() if settings is None else settings

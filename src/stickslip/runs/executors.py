@@ -20,9 +20,12 @@ import threading
 import time
 import traceback
 import warnings
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ..validation import ParameterError
+from stickslip.common.validation import ParameterError
+
+if TYPE_CHECKING:
+    from stickslip.runs.experiment import Measure
 
 __all__ = ["connect_scheduler", "execute_case", "local_pool", "stop_executor", "worker_count"]
 
@@ -48,18 +51,19 @@ def decode_metric(value: Any) -> float:
     return float(value)
 
 
-def execute_case(experiment: str, params: dict[str, float], options: dict[str, Any]) -> dict[str, Any]:
-    """Run one sweep case: ``experiment``'s measure on robot ``params`` with parsed ``options``.
+def execute_case(measure: Measure, params: dict[str, float], options: dict[str, Any]) -> dict[str, Any]:
+    """Run one sweep case: an experiment's ``measure`` on robot ``params`` with parsed ``options``.
+
+    ``measure`` is the callable itself (a module-level function or a :func:`functools.partial` of one), so it
+    pickles to any worker and the worker never looks an experiment up by name.
 
     Never raises for a failing case: returns a record with ``status`` ``complete`` (``metrics``) or ``failed``
     (``error``: the traceback), the warnings raised, wall time ``elapsed`` [s], host and process id.
     """
-    from ..experiments import get
-    from ..params import RobotParams
-
+    from stickslip.robot.params import RobotParams
     started = time.time()
     t0 = time.perf_counter()
-    from .. import __version__
+    from stickslip.common.version import __version__
 
     record: dict[str, Any] = {"host": socket.gethostname(), "pid": os.getpid(), "started": started,
                               "version": __version__}  # fmt: skip
@@ -67,10 +71,7 @@ def execute_case(experiment: str, params: dict[str, float], options: dict[str, A
     with _LOCK, warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         try:
-            exp = get(experiment)
-            if exp.measure is None:
-                raise ParameterError(f"experiment {experiment} cannot be swept (it has no measure)")
-            metrics = exp.measure(RobotParams(**params), dict(options))
+            metrics = measure(RobotParams(**params), dict(options))
             values = {}
             for name, value in metrics.items():
                 if isinstance(value, bool) or not isinstance(value, int | float):

@@ -26,7 +26,7 @@ from typing import Any
 
 import numpy as np
 
-from ..validation import ParameterError
+from stickslip.common.validation import ParameterError
 
 __all__ = ["DISTRIBUTIONS", "Distribution", "parse_axis", "parse_distribution", "parse_seeds"]
 

@@ -21,8 +21,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ..validation import ParameterError
-from .atomic import remove_temporaries, write_json
+from stickslip.common.atomic import remove_temporaries, write_json
+from stickslip.common.validation import ParameterError
 
 __all__ = [
     "LOCK_NAME",
@@ -219,7 +219,7 @@ class RunRecord:
     """
 
     def __init__(self, folder: str | Path, experiment: str, config: dict[str, Any], command: list[str]) -> None:
-        from .. import __version__
+        from stickslip.common.version import __version__
 
         self.folder = Path(folder)
         self.data: dict[str, Any] = {

@@ -35,13 +35,29 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ..budget import format_seconds
-from ..params import RobotParams
-from ..validation import ParameterError, short
-from . import executors
-from .atomic import remove_temporaries, write_json, write_netcdf
-from .grid import MAX_CASES, MAX_SEED, Distribution, draw_population, parse_axis, parse_distribution, parse_seeds
-from .store import MANIFEST, FolderLock, RunRecord, check_folder, config_difference, read_manifest
+from stickslip.common.atomic import remove_temporaries, write_json, write_netcdf
+from stickslip.common.budget import format_seconds
+from stickslip.common.validation import ParameterError, short
+from stickslip.robot.params import RobotParams
+from stickslip.runs import executors
+from stickslip.runs.experiment import Measure, get, load_catalogues
+from stickslip.runs.grid import (
+    MAX_CASES,
+    MAX_SEED,
+    Distribution,
+    draw_population,
+    parse_axis,
+    parse_distribution,
+    parse_seeds,
+)
+from stickslip.runs.store import (
+    MANIFEST,
+    FolderLock,
+    RunRecord,
+    check_folder,
+    config_difference,
+    read_manifest,
+)
 
 __all__ = ["Case", "SweepPlan", "SweepResult", "load_sweep", "plan_sweep", "run_plan", "sweep"]
 
@@ -88,6 +104,8 @@ class SweepPlan:
     cases: tuple[Case, ...]
     config: dict[str, Any]
     population: dict[str, list[float]] = field(default_factory=dict)
+    measure: Measure | None = None
+    """The experiment's measure, handed to the workers (it pickles: no worker looks a name up)."""
 
     @property
     def shape(self) -> tuple[int, ...]:
@@ -158,11 +176,9 @@ def plan_sweep(
         options: the experiment's options shared by every case (as for ``stickslip run --opt``).
         quick: the options' ``--quick`` values for the options not given.
     """
-    from ..experiments import REGISTRY, get
-
     exp = get(experiment)
     if exp.measure is None:
-        can = ", ".join(name for name, e in REGISTRY.items() if e.measure is not None)
+        can = ", ".join(name for name, e in load_catalogues().items() if e.measure is not None)
         raise ParameterError(f"experiment {experiment} cannot be swept (it writes files, not one case's metrics); "
                              f"allowed: {can}")  # fmt: skip
     if quick and not exp.quick_in_options:
@@ -283,7 +299,7 @@ def plan_sweep(
             raise ParameterError(f"sweep case {_label(values)}: {err}") from None
         cases.append(Case(tuple(int(i) for i in index), values, p, opts,
                           _case_id(experiment, p, opts)))  # fmt: skip
-    from .. import __version__
+    from stickslip.common.version import __version__
 
     shared = {k: v for k, v in base_options.items() if k not in axes and k not in dists and k != "seed"}
     config = {
@@ -299,7 +315,7 @@ def plan_sweep(
         "seeds": coords.get("seed"),
     }
     config = json.loads(json.dumps(config, default=_json_value))
-    return SweepPlan(experiment, tuple(dims), coords, tuple(cases), config, population)
+    return SweepPlan(experiment, tuple(dims), coords, tuple(cases), config, population, exp.measure)
 
 
 # -- running ----------------------------------------------------------------------------------------------------
@@ -365,7 +381,7 @@ class _Progress:
 
 
 def _submit(executor: cf.Executor, plan: SweepPlan, case: Case) -> cf.Future:
-    return executor.submit(executors.execute_case, plan.experiment, dataclasses.asdict(case.params), case.options)
+    return executor.submit(executors.execute_case, plan.measure, dataclasses.asdict(case.params), case.options)
 
 
 def _run_cases(
@@ -383,7 +399,7 @@ def _run_cases(
     """
     if executor is None and workers == 1:
         for case in todo:
-            on_done(case, executors.execute_case(plan.experiment, dataclasses.asdict(case.params), case.options))
+            on_done(case, executors.execute_case(plan.measure, dataclasses.asdict(case.params), case.options))
         return
     own = executor is None
     ex, window = (executors.local_pool(workers), 2 * workers) if own else executors.as_executor(executor)
@@ -491,8 +507,8 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
         ids[case.index] = case.case_id
         elapsed[case.index] = executors.decode_metric(rec.get("elapsed"))
     dims = plan.dims
-    from ..params import param_unit
-    from ..sweep_plots import unit_of
+    from stickslip.plots.sweep import unit_of
+    from stickslip.robot.params import param_unit
 
     variables: dict[str, Any] = {
         name: (dims, arr, {"long_name": name, **({"units": unit_of(name)} if unit_of(name) else {})})
@@ -515,7 +531,7 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
         coords[name] = ("sample", np.asarray(pop, dtype=float),
                         {"long_name": f"sampled {name} ({plan.config['sample'][name]})",
                          **({"units": unit} if unit else {})})  # fmt: skip
-    from .. import __version__
+    from stickslip.common.version import __version__
 
     attrs = {
         "experiment": plan.experiment,
@@ -625,7 +641,7 @@ def sweep(
         resume: keep the finished cases of an interrupted (or partly failed) sweep of the same config in
             ``out`` and compute only the others.
         force: replace whatever ``out`` holds.
-        figures: write the default figure (:func:`stickslip.sweep_plots.sweep_figures`) into ``out``.
+        figures: write the default figure (:func:`stickslip.plots.sweep.sweep_figures`) into ``out``.
         show_progress: the case count with ETA on standard error.
 
     A Ctrl-C stops the workers at once; the finished cases are kept (``resume`` continues).
@@ -730,8 +746,8 @@ def _run_into(
     files = [folder / CASES / f"{c.case_id}.json" for c in plan.cases]
     files.append(write_netcdf(ds, folder / DATASET))
     if figures:
-        from ..sweep_plots import sweep_figures
-        from .atomic import save_figure
+        from stickslip.common.atomic import save_figure
+        from stickslip.plots.sweep import sweep_figures
 
         for name, fig in sweep_figures(ds, _default_metrics(plan.experiment, ds)):
             files.append(save_figure(fig, folder / f"sweep_{name}.png"))
@@ -768,16 +784,8 @@ def _where(executor: Any, workers: int) -> str:
 
 
 def _default_metrics(experiment: str, ds: xr.Dataset) -> list[str]:
-    """The metrics a sweep's figures show: the main loop's IAE of both controllers, or the steady rates."""
-    from ..studies.scenarios import SCENARIOS
-
-    sc = SCENARIOS.get(experiment)
-    if sc is not None:
-        loop = "path" if sc.path is not None else sc.main_loop
-        metric = "cross_track_rms" if sc.path is not None else "iae"
-        names = [f"{ctrl}.{loop}.{metric}" for ctrl in ("neural", "fixed")]
-    else:
-        names = ["speed", "yaw_rate"]
+    """The metrics a sweep's figures show: the experiment's ``sweep_metrics``, else the steady rates."""
+    names = get(experiment).sweep_metrics or ("speed", "yaw_rate")
     return [name for name in names if name in ds]
 
 

@@ -25,13 +25,13 @@ from dataclasses import replace
 import numpy as np
 import xarray as xr
 
-from ..actuator import motor_speed_scalar
-from ..allocation import Mixer
-from ..closed_loop import ClosedLoop, LoopSettings
-from ..controller import FixedPID, FixedPIDConfig
-from ..params import RobotParams
-from ..validation import ParameterError, check_int, check_real
-from .design import TS, default_design, make_identifiers
+from stickslip.common.validation import ParameterError, check_int, check_real
+from stickslip.control.allocation import Mixer
+from stickslip.control.closed_loop import ClosedLoop, LoopSettings
+from stickslip.control.controller import FixedPID, FixedPIDConfig
+from stickslip.control.design import TS, default_design, make_identifiers
+from stickslip.robot.actuator import motor_speed_scalar
+from stickslip.robot.params import RobotParams
 
 __all__ = ["CYCLE_VOLTAGE", "PREMISE_SAMPLINGS", "SAMPLINGS", "controller_period", "cycle_period", "premise_study",
            "sign_premise"]  # fmt: skip
@@ -54,7 +54,7 @@ def cycle_period(voltage: float, cycles: int = 1, dt: float = DT) -> float:
 
 def controller_period(cycles: int = 0, ts: float = 0.0) -> float:
     """The controller period T_c [s] of the ``cycles`` and ``ts`` options: ``cycles`` revolutions at
-    :data:`CYCLE_VOLTAGE` when ``cycles`` > 0, else ``ts``, or the design's :data:`~stickslip.studies.design.TS`
+    :data:`CYCLE_VOLTAGE` when ``cycles`` > 0, else ``ts``, or the design's :data:`~stickslip.control.design.TS`
     when ``ts`` is 0."""
     if cycles > 0:
         return cycle_period(CYCLE_VOLTAGE, cycles)

@@ -14,16 +14,22 @@ from typing import Any
 
 import numpy as np
 
-from ..allocation import Mixer, PhaseAllocator, Primitives
-from ..closed_loop import ClosedLoop, ClosedLoopResult, LoopSettings, run_closed_loop
-from ..guidance import Path, circle, goto, square
-from ..measurement import Encoder
-from ..metrics import loop_metrics, path_metrics
-from ..params import RobotParams
-from ..siso import LoopDivergedError
-from ..tuning import tune_gains
-from ..validation import ParameterError, check_real
-from .design import ControlDesign, default_design, design_settings, make_controllers, make_identifiers
+from stickslip.common.validation import ParameterError, check_real
+from stickslip.control.allocation import Mixer, PhaseAllocator, Primitives
+from stickslip.control.closed_loop import ClosedLoop, ClosedLoopResult, LoopSettings, run_closed_loop
+from stickslip.control.design import (
+    ControlDesign,
+    default_design,
+    design_settings,
+    make_controllers,
+    make_identifiers,
+)
+from stickslip.control.guidance import Path, circle, goto, square
+from stickslip.control.measurement import Encoder
+from stickslip.control.metrics import loop_metrics, path_metrics
+from stickslip.control.siso import LoopDivergedError
+from stickslip.control.tuning import tune_gains
+from stickslip.robot.params import RobotParams
 
 __all__ = [
     "SCENARIOS",

@@ -7,10 +7,10 @@ import dataclasses
 import numpy as np
 import xarray as xr
 
-from ..metrics import loop_metrics
-from ..params import RobotParams
-from .design import default_design, make_controllers, with_gain_scale
-from .scenarios import SCENARIOS, run_once, scenario_settings
+from stickslip.control.design import default_design, make_controllers, with_gain_scale
+from stickslip.control.metrics import loop_metrics
+from stickslip.robot.params import RobotParams
+from stickslip.studies.scenarios import SCENARIOS, run_once, scenario_settings
 
 __all__ = ["GAIN_MULTIPLIERS", "LEARNING_RATES", "design_study", "seed_study"]
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
-from ..validation import check_int
+from stickslip.common.validation import check_int
 
 __all__ = ["PLANTS", "GainStep", "Narendra", "TimeVarying", "make_plant"]
 
@@ -101,7 +101,7 @@ PLANTS: dict[str, Callable[[int], Narendra | TimeVarying | GainStep]] = {
 
 def make_plant(name: str, n: int) -> Narendra | TimeVarying | GainStep:
     """A fresh plant ``name`` (one of :data:`PLANTS`) for a run of ``n`` samples."""
-    from ..validation import ParameterError
+    from stickslip.common.validation import ParameterError
 
     if name not in PLANTS:
         raise ParameterError(f"plant = {name!r}; allowed: {', '.join(PLANTS)}")

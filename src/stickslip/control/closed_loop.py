@@ -1,0 +1,372 @@
+"""Public entry point of the robot's closed loop (paper Fig. 11): :func:`run_closed_loop`, its settings and result.
+
+The loop is assembled from named blocks (:mod:`stickslip.control.kernel`): the plant, the measurement filter and
+the
+encoder (:mod:`stickslip.control.measurement`), two controllers and two identifiers, the allocation
+(:mod:`stickslip.control.allocation`) and optionally a guidance loop that follows a path
+(:mod:`stickslip.control.guidance`).
+:class:`ClosedLoop` holds those blocks and runs them in chunks, so Ctrl-C stops a long run within a fraction
+of a second, and a run can be copied mid-way and continued (the identifier diagnostic replays a run that way).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+from pathlib import Path as FilePath
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from stickslip.common import progress
+from stickslip.common.budget import format_bytes, memory_limit
+from stickslip.common.validation import ParameterError, check_real
+from stickslip.control import kernel as loop
+from stickslip.control.allocation import Mixer, PhaseAllocator, Primitives
+from stickslip.control.controller import FixedPID, NeuralPID
+from stickslip.control.guidance import Path, no_guidance
+from stickslip.control.identifier import NeuralIdentifier
+from stickslip.control.measurement import Encoder, MeasurementFilter
+from stickslip.control.siso import LoopDivergedError
+from stickslip.robot import plant
+from stickslip.robot.params import RobotParams
+
+if TYPE_CHECKING:  # pragma: no cover
+    import xarray as xr
+
+__all__ = ["ClosedLoop", "ClosedLoopResult", "LoopSettings", "run_closed_loop"]
+
+Allocation = Mixer | Primitives | PhaseAllocator
+
+CHUNK_STEPS = 2_000_000
+"""Plant steps per call of the compiled loop (≈ 0.12 s of wall time): Ctrl-C is handled between calls."""
+@dataclass(frozen=True)
+class LoopSettings:
+    """Sampled-data settings of the closed loop: the one controller period, the blocks' options.
+
+    Attributes:
+        ts: controller period T_c [s], a whole multiple of ``dt``; every controller must be built for it.
+        dt: plant step [s].
+        filter: the measurement filter.
+        allocation: :class:`~stickslip.control.allocation.PhaseAllocator` (default), ``Mixer`` or ``Primitives``.
+        encoder: how the motors' angles are known (phase allocation).
+        v_limit: motor voltage saturation [V].
+    """
+
+    ts: float = 1e-2
+    dt: float = 1e-5
+    filter: MeasurementFilter = field(default_factory=MeasurementFilter)
+    allocation: Allocation = field(default_factory=PhaseAllocator)
+    encoder: Encoder = field(default_factory=Encoder)
+    v_limit: float = 3.0
+
+    def __post_init__(self) -> None:
+        check_real("LoopSettings.dt", self.dt, low=0.0, low_open=True)
+        check_real("LoopSettings.ts", self.ts, low=self.dt)
+        ratio = self.ts / self.dt
+        if not math.isclose(ratio, round(ratio), rel_tol=1e-9):
+            raise ParameterError(f"LoopSettings.ts = {self.ts!r} must be a whole multiple of dt = {self.dt!r}")
+        check_real("LoopSettings.v_limit", self.v_limit, low=0.0, low_open=True, high=3.0)
+        for name, kinds in (("filter", MeasurementFilter), ("allocation", (Mixer, Primitives, PhaseAllocator)),
+                            ("encoder", Encoder)):  # fmt: skip
+            if not isinstance(getattr(self, name), kinds):
+                raise ParameterError(f"LoopSettings.{name} = {getattr(self, name)!r} is not a valid {name}")
+
+    @property
+    def steps_per_sample(self) -> int:
+        """Plant steps per controller sample."""
+        return round(self.ts / self.dt)
+
+    @property
+    def allocation_name(self) -> str:
+        """``"phase"``, ``"mixer"`` or ``"primitives"``."""
+        return str(self.allocation.name)
+
+
+@dataclass(frozen=True)
+class ClosedLoopResult:
+    """Every signal of a closed-loop run at the controller rate (names, units:
+    :data:`stickslip.control.kernel.SIGNALS`).
+
+    Access a signal as an attribute (``result.x``, ``result.Kp_t``) or ``result["V_e"]``.
+    """
+
+    signals: dict[str, NDArray[np.float64]]
+    params: RobotParams
+    settings: LoopSettings
+    meta: dict[str, Any]
+
+    def __getattr__(self, name: str) -> NDArray[np.float64]:
+        signals = object.__getattribute__(self, "signals")
+        if name in signals:
+            return signals[name]
+        raise AttributeError(name)
+
+    def __getitem__(self, name: str) -> NDArray[np.float64]:
+        return self.signals[name]
+
+    @property
+    def n(self) -> int:
+        """Number of controller samples logged."""
+        return int(self.signals["t"].size)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """Unit of every signal."""
+        return {name: unit for name, (unit, _) in loop.SIGNALS.items()}
+
+    @property
+    def path(self) -> Path | None:
+        """The path followed (guidance runs), else None."""
+        return self.meta.get("path")
+
+    def to_dataset(self) -> xr.Dataset:
+        """The log as an :class:`xarray.Dataset` (dimension ``t``) with units and descriptions."""
+        import xarray as xr
+
+        data = {
+            name: ("t", values, {"units": loop.SIGNALS[name][0], "long_name": loop.SIGNALS[name][1]})
+            for name, values in self.signals.items()
+            if name != "t"
+        }
+        attrs: dict[str, Any] = {f"param_{k}": v for k, v in dataclasses.asdict(self.params).items()}
+        attrs.update({"ts": self.settings.ts, "dt": self.settings.dt, "allocation": self.settings.allocation_name,
+                      "encoder": self.settings.encoder.source})  # fmt: skip
+        attrs.update({k: v for k, v in self.meta.items() if isinstance(v, int | float | str)})
+        if self.path is not None:
+            attrs["path_points"] = np.asarray(self.path.vertices()).ravel()
+        return xr.Dataset(data, coords={"t": ("t", self.signals["t"], {"units": "s"})}, attrs=attrs)
+
+    def to_netcdf(self, path: str | FilePath) -> FilePath:
+        """Write the log to NetCDF."""
+        path = FilePath(path)
+        from stickslip.common.atomic import write_netcdf
+
+        write_netcdf(self.to_dataset(), path)
+        return path
+
+
+def _as_reference(name: str, value: ArrayLike, n: int | None) -> NDArray[np.float64]:
+    a = np.asarray(value, dtype=np.float64)
+    if a.ndim == 0:
+        if n is None:
+            raise ParameterError(f"{name}: a constant reference needs t_end")
+        a = np.full(n, float(a))
+    a = np.ascontiguousarray(a.ravel())
+    if a.size == 0 or not np.all(np.isfinite(a)):
+        raise ParameterError(f"{name} must be finite numbers, one per controller sample")
+    return a
+
+
+def _copy_block(b: Any) -> Any:
+    return type(b)(*(f.copy() if isinstance(f, np.ndarray) else f for f in b))
+
+
+class ClosedLoop:
+    """The blocks of one closed-loop run and where it has got to; :func:`run_closed_loop` is the usual entry.
+
+    Build it with :meth:`start`; :meth:`run` advances it to a sample, :meth:`copy` makes an independent copy
+    (for replays), :meth:`result` wraps the log so far.
+    """
+
+    def __init__(self, blocks: dict[str, Any], log: NDArray[np.float64], params: RobotParams,
+                 settings: LoopSettings, meta: dict[str, Any]) -> None:  # fmt: skip
+        self.blocks = blocks
+        self.log = log
+        self.k = 0
+        self.params = params
+        self.settings = settings
+        self.meta = meta
+
+    @classmethod
+    def start(
+        cls,
+        params: RobotParams,
+        x_d: NDArray[np.float64],
+        phi_d: NDArray[np.float64],
+        controllers: tuple[NeuralPID | FixedPID, NeuralPID | FixedPID],
+        identifiers: tuple[NeuralIdentifier, NeuralIdentifier],
+        settings: LoopSettings,
+        *,
+        params_after: RobotParams | None = None,
+        k_change: int | None = None,
+        path: Path | None = None,
+        phases: tuple[float, float] = (0.0, 0.0),
+    ) -> ClosedLoop:
+        """Blocks for a run of ``x_d.size`` samples from rest (motor angles ``phases`` [rad])."""
+        n = x_d.size
+        s = plant.initial_state((check_real("phases[0]", phases[0]), check_real("phases[1]", phases[1])))
+        p0 = plant.pack_params(params)
+        p1 = p0 if params_after is None else plant.pack_params(params_after)
+        blocks = {
+            "plant": loop.PlantBlock(s, p0, p1, n + 1 if k_change is None else int(k_change), settings.dt,
+                                     settings.steps_per_sample, np.zeros(plant.N_AUX)),
+            "filter": settings.filter.block(settings.dt),
+            "encoder": settings.encoder.block(s),
+            "ctl_t": controllers[0].block(),
+            "ctl_r": controllers[1].block(),
+            "id_t": identifiers[0].block(),
+            "id_r": identifiers[1].block(),
+            "alloc": settings.allocation.block(params, settings.v_limit),
+            "guidance": no_guidance() if path is None else path.block(),
+            "ref": loop.ReferenceBlock(x_d, phi_d, np.zeros(n), np.zeros(n)),
+        }
+        meta: dict[str, Any] = {"path": path, "phases": tuple(phases)}
+        return cls(blocks, np.full((n, loop.N_LOG), np.nan), params, settings, meta)
+
+    @property
+    def n(self) -> int:
+        """Samples of the whole horizon."""
+        return int(self.log.shape[0])
+
+    def run(self, k_end: int | None = None) -> int:
+        """Advance to sample ``k_end`` (default: the end) in chunks; returns the fault code (0: none)."""
+        k_end = self.n if k_end is None else min(int(k_end), self.n)
+        chunk = max(1, CHUNK_STEPS // self.settings.steps_per_sample)
+        b = self.blocks
+        while self.k < k_end:
+            k1 = min(k_end, self.k + chunk)
+            done, fault = loop.closed_loop_kernel(
+                b["plant"], b["filter"], b["encoder"], b["ctl_t"], b["ctl_r"], b["id_t"], b["id_r"], b["alloc"],
+                b["guidance"], b["ref"], self.k, k1, self.log,
+            )  # fmt: skip
+            progress.advance(float((int(done) - self.k) * self.settings.steps_per_sample))
+            self.k = int(done)
+            if fault:
+                return int(fault)
+        return 0
+
+    def copy(self) -> ClosedLoop:
+        """An independent copy of the blocks, the log and the position (the controllers' objects are not tied
+        to the copy)."""
+        other = ClosedLoop({k: _copy_block(v) for k, v in self.blocks.items()}, self.log.copy(), self.params,
+                           self.settings, dict(self.meta))  # fmt: skip
+        other.k = self.k
+        return other
+
+    def measured(self) -> tuple[float, float]:
+        """The filtered (x̄, φ̄) the next sample would see [m], [rad]."""
+        from stickslip.control.measurement import PHI, X_BODY, filter_output
+
+        f = self.blocks["filter"]
+        return float(filter_output(f, X_BODY)), float(filter_output(f, PHI))
+
+    def result(self) -> ClosedLoopResult:
+        """The log of the samples done so far."""
+        meta = dict(self.meta)
+        meta["final_state"] = self.blocks["plant"].s.copy()
+        return ClosedLoopResult(
+            {name: self.log[: self.k, i].copy() for i, name in enumerate(loop.LOG_COLUMNS)}, self.params,
+            self.settings, meta,
+        )  # fmt: skip
+
+
+def _check_period(name: str, controller: NeuralPID | FixedPID, settings: LoopSettings) -> None:
+    if not isinstance(controller, NeuralPID | FixedPID):
+        raise ParameterError(f"{name} must be a NeuralPID or FixedPID, got {type(controller).__name__}")
+    if not math.isclose(controller.ts, settings.ts, rel_tol=1e-12):
+        raise ParameterError(
+            f"{name} was built for ts = {controller.ts!r} s but the loop runs at LoopSettings.ts = "
+            f"{settings.ts!r} s; build the controller with ts = {settings.ts!r}"
+        )
+
+
+def run_closed_loop(
+    params: RobotParams,
+    x_d: ArrayLike | None,
+    phi_d: ArrayLike | None,
+    controller_t: NeuralPID | FixedPID,
+    controller_r: NeuralPID | FixedPID,
+    identifier_t: NeuralIdentifier,
+    identifier_r: NeuralIdentifier,
+    settings: LoopSettings | None = None,
+    *,
+    t_end: float | None = None,
+    params_after: RobotParams | None = None,
+    t_change: float | None = None,
+    path: Path | None = None,
+    phases: tuple[float, float] = (0.0, 0.0),
+    max_memory: float | None = None,
+) -> ClosedLoopResult:
+    """Run the two-loop closed loop of Fig. 11 on the robot, from rest.
+
+    Args:
+        params: robot parameters.
+        x_d, phi_d: references [m], [rad], one value per controller sample (or constants, with ``t_end``);
+            None (both) with a ``path``.
+        controller_t, controller_r: translation and rotation controllers (used from, and left in, their state),
+            built for ``settings.ts``.
+        identifier_t, identifier_r: their identifiers (likewise).
+        settings: controller period, filter, allocation (default: phase-aware), encoder.
+        t_end: horizon [s] for constant references or a path.
+        params_after, t_change: switch the plant to ``params_after`` at ``t_change`` [s] (robustness runs).
+        path: follow this path with the guidance loop (the references are then the guidance's).
+        phases: initial motor angles (θ_e, θ_d) [rad].
+        max_memory: refuse a run whose log would exceed this [bytes] (default 4 GiB or STICKSLIP_MEMORY_LIMIT).
+
+    Raises:
+        ParameterError: bad settings or input, before any work.
+        LoopDivergedError: a NaN or inf appeared; ``partial`` holds the :class:`ClosedLoopResult` up to then.
+    """
+    settings = LoopSettings() if settings is None else settings
+    if not isinstance(params, RobotParams):
+        raise ParameterError(f"params must be a RobotParams, got {type(params).__name__}")
+    for p, label in ((params, "params"), (params_after, "params_after")):
+        if p is not None and settings.dt > p.max_stable_dt:
+            raise ParameterError(
+                f"LoopSettings.dt = {settings.dt!r} s is above the stability limit {p.max_stable_dt:.3g} s of "
+                f"{label} (k = {p.k:g} N/m, M = {p.M:g} kg); allowed: dt <= {p.max_stable_dt:.3g} s"
+            )
+    _check_period("controller_t", controller_t, settings)
+    _check_period("controller_r", controller_r, settings)
+    n = None if t_end is None else round(check_real("t_end", t_end, low=settings.ts) / settings.ts)
+    if path is not None:
+        if not isinstance(path, Path):
+            raise ParameterError(f"path must be a stickslip.control.guidance.Path, got {type(path).__name__}")
+        if n is None:
+            raise ParameterError("a path needs t_end")
+        if x_d is not None or phi_d is not None:
+            raise ParameterError(
+                "x_d and phi_d with a path: the guidance makes the references; allowed: x_d=None, phi_d=None"
+            )
+        x_d = phi_d = 0.0
+    if x_d is None or phi_d is None:
+        raise ParameterError("give the references x_d and phi_d (or a path)")
+    xd = _as_reference("x_d", x_d, n)
+    pd = _as_reference("phi_d", phi_d, xd.size if n is None else n)
+    if xd.size != pd.size:
+        raise ParameterError(f"x_d has {xd.size} samples and phi_d {pd.size}; they must match")
+    if n is not None and xd.size != n:
+        raise ParameterError(
+            f"t_end = {t_end!r} s is {n} samples at ts = {settings.ts:g} s but the references have {xd.size}; "
+            "allowed: t_end that matches the references, or no t_end"
+        )
+    n = xd.size
+    need = n * loop.N_LOG * 8
+    limit = memory_limit(max_memory)
+    if need > limit:
+        raise ParameterError(
+            f"t_end = {n * settings.ts:g} s would log {format_bytes(need)} at ts = {settings.ts:g} s, above the "
+            f"memory limit {format_bytes(limit)} (STICKSLIP_MEMORY_LIMIT or max_memory); allowed: "
+            f"t_end <= {limit / (loop.N_LOG * 8) * settings.ts:.4g} s"
+        )
+    if (params_after is None) != (t_change is None):
+        raise ParameterError("give both params_after and t_change, or neither")
+    k_change = None
+    if t_change is not None:
+        horizon = n * settings.ts
+        k_change = round(check_real("t_change", t_change, low=0.0, high=horizon, high_open=True) / settings.ts)
+
+    run = ClosedLoop.start(
+        params, xd, pd, (controller_t, controller_r), (identifier_t, identifier_r), settings,
+        params_after=params_after, k_change=k_change, path=path, phases=phases,
+    )  # fmt: skip
+    run.meta["t_change"] = -1.0 if t_change is None else float(t_change)
+    fault = run.run()
+    result = run.result()
+    if fault:
+        signal, block = loop.FAULTS[fault]
+        raise LoopDivergedError(run.k * settings.ts, signal, block, result)
+    return result

@@ -1,0 +1,156 @@
+"""The report of ``stickslip reproduce`` as one self-contained HTML page (rendering only).
+
+Figures are embedded as base64 ``data:`` URIs and the style sheet is inline: the page loads nothing from
+anywhere. :func:`render` turns a :class:`stickslip.report.data.ReportData` into the page's text.
+"""
+
+from __future__ import annotations
+
+import base64
+import html
+from typing import Any
+
+from stickslip.report.data import ExperimentData, ReportData, Table
+
+__all__ = ["render"]
+
+_CSS = """
+body{font-family:system-ui,-apple-system,"Segoe UI",sans-serif;margin:0 auto;max-width:1200px;padding:0 1.2em 3em;
+color:#1b1f24;line-height:1.45}
+h1{margin-top:.8em}h2{border-bottom:2px solid #d0d7de;padding-bottom:.2em;margin-top:2em}
+h3{margin-top:1.6em}
+table{border-collapse:collapse;margin:.6em 0 1em;font-size:.86em;display:block;overflow-x:auto}
+th,td{border:1px solid #d0d7de;padding:.25em .5em;text-align:left;vertical-align:top}
+th{background:#f3f5f7}caption{text-align:left;font-weight:600;padding:.3em 0}
+.note{font-size:.85em;color:#57606a;margin-top:-.6em}
+.banner{background:#fff3cd;border:2px solid #e0a800;padding:.8em 1em;font-weight:600;margin:1em 0}
+.ok{color:#1a7f37;font-weight:600}.bad{color:#cf222e;font-weight:600}
+figure{display:inline-block;margin:.4em;vertical-align:top;max-width:48%}
+figure img{max-width:100%;height:auto;border:1px solid #d0d7de}
+figcaption{font-size:.8em;color:#57606a}
+pre{background:#f6f8fa;padding:.6em;overflow-x:auto;font-size:.8em;white-space:pre-wrap}
+nav ul{columns:3;font-size:.9em}code{background:#f6f8fa;padding:0 .2em}
+"""
+
+
+def _e(text: Any) -> str:
+    return html.escape(str(text), quote=True)
+
+
+def table_html(t: Table, title: bool = True) -> str:
+    """One table (cells escaped), its title as caption and its note below."""
+    head = "".join(f"<th>{_e(h)}</th>" for h in t.header)
+    body = "".join("<tr>" + "".join(f"<td>{_e(c)}</td>" for c in row) + "</tr>" for row in t.rows)
+    cap = f"<caption>{_e(t.title)}</caption>" if title and t.title else ""
+    note = f'<p class="note">{_e(t.note)}</p>' if t.note else ""
+    return f"<table>{cap}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>{note}"
+
+
+def _status(status: str) -> str:
+    cls = "ok" if status in ("complete", "kept") else "bad"
+    return f'<span class="{cls}">{_e(status)}</span>'
+
+
+def _experiment(e: ExperimentData) -> str:
+    parts = [f'<h3 id="exp-{_e(e.name)}">{_e(e.name)}</h3>']
+    paper = f" — paper: {_e(e.paper)}" if e.paper else ""
+    took = f", {e.elapsed:.1f} s" if e.elapsed is not None else ""
+    parts.append(f"<p>{_e(e.summary)}{paper}. Status: {_status(e.status)}{took}.</p>")
+    if e.status != "complete":
+        parts.append(f'<p class="bad">{_e(e.reason)}</p>')
+        if e.error:
+            parts.append(f"<pre>{_e(e.error[-4000:])}</pre>")
+    for f in e.figures:
+        data = base64.b64encode(f.png).decode("ascii")
+        parts.append(f'<figure><img src="data:image/png;base64,{data}" alt="{_e(f.name)}">'
+                     f"<figcaption>{_e(f.name)}</figcaption></figure>")  # fmt: skip
+    parts += [table_html(t) for t in e.tables]
+    if e.log.strip():
+        parts.append(f"<details><summary>printed output</summary><pre>{_e(e.log[-20000:])}</pre></details>")
+    return "\n".join(parts)
+
+
+def _meta(m: dict[str, Any]) -> str:
+    mach = m.get("machine") or {}
+    wall, cpu = m.get("wall_s"), m.get("cpu_s")
+    rows = [
+        ("command", f"<code>{_e(m.get('command'))}</code>"),
+        ("version", _e(f"stickslip {m.get('version')}")),
+        ("version of the run", "quick (shortened)" if m.get("quick") else "full"),
+        ("status", _status(str(m.get("status")))),
+        ("started / ended (UTC)", _e(f"{m.get('started')} / {m.get('ended')}")),
+        ("wall time", _e(f"{wall:.1f} s" if isinstance(wall, int | float) else "–")),
+        (
+            "CPU time of the experiments' processes"
+            + ("" if m.get("quick") else " (not the benchmark's sweep workers)"),
+            _e(f"{cpu:.1f} s" if isinstance(cpu, int | float) else "–"),
+        ),
+        ("worker processes", _e(m.get("workers"))),
+        (
+            "machine",
+            _e(
+                f"{mach.get('host', '?')}: {mach.get('platform', '?')}, Python {mach.get('python', '?')}, "
+                f"{mach.get('cores', '?')} cores"
+            ),
+        ),
+        ("load average (1, 5, 15 min) at start / end", _e(f"{mach.get('load_start')} / {mach.get('load_end')}")),
+    ]
+    body = "".join(f"<tr><th>{k}</th><td>{v}</td></tr>" for k, v in rows)
+    return f"<table><tbody>{body}</tbody></table>"
+
+
+def render(data: ReportData) -> str:
+    """The whole page: command and machine, parameter set, results, every experiment, deviations, failures."""
+    m = data.meta
+    quick = bool(m.get("quick"))
+    title = "stickslip: reproduction report" + (" (quick version)" if quick else "")
+    out = ["<!DOCTYPE html>", '<html lang="en"><head><meta charset="utf-8">',
+           '<meta name="viewport" content="width=device-width, initial-scale=1">',
+           f"<title>{_e(title)}</title><style>{_CSS}</style></head><body>", f"<h1>{_e(title)}</h1>"]  # fmt: skip
+    if quick:
+        out.append('<div class="banner" id="quick-banner">QUICK VERSION: every experiment in its --quick form '
+                   "(short horizons, coarse grids, few tuning runs) and the benchmark on 4 robots × 1 seed. The "
+                   "numbers check that every path runs; they are not the results. Run <code>stickslip reproduce "
+                   "--out DIR</code> for those.</div>")  # fmt: skip
+    if data.failures:
+        out.append(f'<div class="banner bad">{len(data.failures)} experiment(s) did not complete: '
+                   f"{_e(', '.join(n for n, _ in data.failures))} (see “What failed”).</div>")  # fmt: skip
+    toc = ["run", "params", "closed-loop", "benchmark", "experiments", "deviations", "failed"]
+    names = {"run": "The run", "params": "Parameter set", "closed-loop": "Closed-loop results",
+             "benchmark": "Benchmark", "experiments": "Every experiment",
+             "deviations": "Deviations from the paper",
+             "failed": "What failed"}  # fmt: skip
+    out.append("<nav><ul>" + "".join(f'<li><a href="#{k}">{names[k]}</a></li>' for k in toc)
+               + "".join(f'<li><a href="#exp-{_e(e.name)}">{_e(e.name)}</a></li>' for e in data.experiments)
+               + "</ul></nav>")  # fmt: skip
+    out.append(f'<h2 id="run">The run</h2>{_meta(m)}')
+    out.append(f'<h2 id="params">Parameter set</h2>{table_html(data.params)}')
+    out.append('<h2 id="closed-loop">Closed-loop results: every controller</h2>')
+    out.append("<p>Neural self-tuning PID against the fixed PID tuned offline on each scenario (an oracle) and "
+               "its hand-designed start; per scenario, every metric of both controllers is under its "
+               "experiment below.</p>")  # fmt: skip
+    out += [table_html(t) for t in data.closed_loop] or ["<p>No complete closed-loop scenario.</p>"]
+    out.append('<h2 id="benchmark">Benchmark: controllers designed on the nominal robot, scored on unknown '
+               "robots</h2>")  # fmt: skip
+    out += [table_html(t) for t in data.benchmark] or ['<p class="bad">The benchmark did not complete.</p>']
+    out.append('<h2 id="experiments">Every experiment</h2>')
+    out += [_experiment(e) for e in data.experiments]
+    out.append('<h2 id="deviations">Deviations from the paper</h2>')
+    out.append("<p>Each with its reason and the measurement behind it: <em>this run</em> is measured from this "
+               "folder's own files; <em>recorded</em> is the README's value (full run). Kinds: model (how the "
+               "equations were completed), control (a design choice), result (a claim not "
+               "reproduced).</p>")  # fmt: skip
+    head = ["kind", "topic", "paper", "here", "why", "shown by", "this run", "recorded"]
+    rows = [[d["kind"], d["topic"], d["paper"], d["ours"], d["reason"], d["command"], d["measured"] or "–",
+             d["recorded"]] for d in data.deviations]  # fmt: skip
+    out.append(f'<div id="deviation-table">{table_html(Table("", head, rows))}</div>')
+    out.append('<h2 id="failed">What failed</h2>')
+    if data.failures:
+        out.append("<ul>" + "".join(f'<li class="failure"><a href="#exp-{_e(n)}">{_e(n)}</a>: {_e(why)}</li>'
+                                    for n, why in data.failures) + "</ul>")  # fmt: skip
+    else:
+        out.append('<p class="ok">Nothing: every experiment completed.</p>')
+    if m.get("missing"):
+        out.append(f'<p class="bad">Not run (interrupted): {_e(", ".join(m["missing"]))}.</p>')
+    out.append("</body></html>")
+    return "\n".join(out) + "\n"

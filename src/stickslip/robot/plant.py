@@ -1,0 +1,518 @@
+"""The robot's dynamics: one compiled step of plant.md §1.3–1.5, and the loops built on it.
+
+Datasheet
+---------
+State vector ``s`` (float64, length :data:`N_STATE`):
+
+=====  ========  ======  ==============================================================
+index  name      unit    meaning
+=====  ========  ======  ==============================================================
+0      X         m       world position of the centre of mass
+1      Y         m       world position of the centre of mass
+2      phi       rad     yaw φ
+3      Xdot      m/s     world velocity
+4      Ydot      m/s     world velocity
+5      phidot    rad/s   yaw rate
+6      theta_e   rad     angle of motor e's eccentric (0 = mass at the top)
+7      theta_d   rad     angle of motor d's eccentric
+8–13   s_a…s_c   m       tangential deflection of legs a, b, c (world x, y pairs)
+14     cos_phi   –       cos φ, derived: kept within ~1e-14 of cos(s[2]) by every step (see below)
+15     sin_phi   –       sin φ, derived, likewise
+16     omega_e   rad/s   speed of motor e (follows its commanded speed with the lag tau_m)
+17     omega_d   rad/s   speed of motor d
+18     cos_e     –       cos θ_e, derived (like 19–21): advanced by a rotation recurrence, see below
+19     sin_e     –       sin θ_e
+20     cos_d     –       cos θ_d
+21     sin_d     –       sin θ_d
+22     n_sync    –       steps since 14–15 and 18–21 were last recomputed from the angles (0 … RESYNC_STEPS − 1)
+=====  ========  ======  ==============================================================
+
+Trigonometry by rotation: the angles θ_e, θ_d, φ (entries 6, 7, 2) are integrated as always, and their cosines
+and sines (14–15, 18–21) are carried along: each step rotates them by the angle's actual increment δ (the
+difference of the stored angles, so they follow the stored angle, rounding included), with cos δ and sin δ from
+their Taylor series (|δ| ≤ :data:`MAX_ROTATION`, :data:`MAX_ROTATION_PHI` for yaw; the truncation is below
+1e-17). Every :data:`RESYNC_STEPS`
+steps, and on any step with a larger increment, they are recomputed exactly from the angles, so rounding cannot
+accumulate: between two recomputations they stay within ~1e-14 of cos/sin of the stored angles. This replaces
+six calls of sin/cos a step by a few multiplications. :func:`step_exact` is the same step with sin/cos called
+every step (the reference the tests compare against). A state of full length carries the cached values and the
+count, so a continued run is bit for bit the uninterrupted one; shorter (older) layouts get them from the angles
+(:func:`complete_state`).
+
+Inputs: commanded motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.robot.actuator`). The
+motors
+that are not ideal (``RobotParams.tau_m``, ``mismatch``, ``motor_gain``) act in :func:`drive`: the target speed
+is motor_gain · (1, 1 + ε) · ω_cmd, and each motor's speed follows it with the exact first-order-lag update
+ω ← ω + (1 − e^(−Δt/τ_m)) (target − ω) (τ_m = 0: ω = target, eq 20 as is). :func:`step` takes the speeds.
+Outputs: x = X cos φ + Y sin φ (eq 21) and φ; also the normal forces N_a, N_b, N_c [N].
+
+Equations: rigid body eqs 17–19 with the friction forces of the legs in the body frame (evaluated as their
+world-frame sum and moment, the same equations); quasi-static normal forces (§1.4) from the previous step's
+friction; Coulomb friction with elastic legs (§1.5). Integrator: fixed-step
+semi-implicit Euler (§4): velocities from forces, then positions and motor angles from the new velocities, then
+the friction update.
+
+The step is written once, :func:`step`; the batch loops below call it, and ``step.py_func`` is the same
+algorithm run by the Python interpreter (used by the benchmark, with its helpers' ``py_func``).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+from stickslip.robot.params import RobotParams
+
+__all__ = [
+    "MAX_ROTATION",
+    "MAX_ROTATION_PHI",
+    "N_AUX",
+    "N_RECORD",
+    "N_STATE",
+    "N_STATE_ACCEPTED",
+    "RESYNC_STEPS",
+    "advance",
+    "body_x",
+    "complete_state",
+    "drive",
+    "initial_state",
+    "integrate",
+    "lag_factor",
+    "motor_targets",
+    "motors_follow",
+    "pack_params",
+    "step",
+    "step_exact",
+    "sync_trig",
+]
+
+N_STATE = 23
+"""Length of the state vector (see the module datasheet)."""
+N_STATE_MIN = 14
+"""Entries a user-given state needs: the rest (cos/sin, motor speeds) is derived or starts at 0."""
+N_STATE_ACCEPTED = (14, 16, 18, N_STATE)
+"""Lengths of a user-given state (:func:`complete_state`): 16 and 18 are the layouts of earlier versions."""
+RESYNC_STEPS = 1000
+"""Steps between exact recomputations of the cached cos/sin (entries 14–15, 18–21) from the angles."""
+MAX_ROTATION = 0.01
+"""Largest angle increment per step [rad] that the cos/sin recurrence takes (its Taylor truncation is below
+1e-17 there); a step with a larger one recomputes them exactly. At dt = 1e-5 s that is |ω| ≤ 1000 rad/s."""
+MAX_ROTATION_PHI = 1e-3
+"""The same for yaw [rad], whose shorter series (:func:`_rotate_small`) holds to 1e-17 up to here: |φ̇| ≤ 100
+rad/s at dt = 1e-5 s."""
+_SYNC_TOL = 1e-9
+"""A full state whose cached cos/sin differ from the angles' by more than this is recomputed (an edited state)."""
+N_AUX = 5
+"""Length of the auxiliary output of :func:`step`: N_a, N_b, N_c [N], body-frame friction F_fx, F_fy [N]."""
+
+# Indices into the packed parameter vector.
+_M, _I, _D1, _H, _L, _MRE, _MRD, _MU, _K, _G = range(10)
+_LEGX = 10  # x_a, x_b, x_c at 10..12
+_LEGY = 13  # y_a, y_b, y_c at 13..15
+_INV_M, _INV_I, _NB_COEF, _DIFF_COEF = range(16, 20)  # 1/M, 1/I, 2h/(√3 l), 2/l (precomputed)
+_TAU, _GAIN, _MIS = range(20, 23)  # motor lag tau_m [s], motor_gain, mismatch of motor d
+N_PARAMS = 23
+
+_SQRT3 = math.sqrt(3.0)
+_divide = np.true_divide
+"""Division in the step: as a ufunc it compiles without the zero-divisor check and exception path of ``/``,
+which would keep the loops from inlining the step without reference counting (the step's divisors are > 0).
+Plain Python may use ``operator.truediv`` for it (the benchmark does): the same IEEE division."""
+
+
+def pack_params(params: RobotParams) -> NDArray[np.float64]:
+    """Pack ``params`` into the flat float64 vector the compiled loops read."""
+    legs = params.leg_positions
+    return np.array(
+        [
+            params.M,
+            params.I,
+            params.d1,
+            params.h,
+            params.l,
+            params.m_e * params.r_e,
+            params.m_d * params.r_d,
+            params.mu,
+            params.k,
+            params.g,
+            legs[0][0],
+            legs[1][0],
+            legs[2][0],
+            legs[0][1],
+            legs[1][1],
+            legs[2][1],
+            1.0 / params.M,
+            1.0 / params.I,
+            2.0 * params.h / (_SQRT3 * params.l),
+            2.0 / params.l,
+            params.tau_m,
+            params.motor_gain,
+            params.mismatch,
+        ],
+        dtype=np.float64,
+    )
+
+
+@njit(cache=True)
+def sync_trig(s):  # type: ignore[no-untyped-def]
+    """Recompute the derived cos/sin of φ, θ_e, θ_d (entries 14–15, 18–21) from the angles, in place, and restart
+    the recurrence's step count (entry 22)."""
+    s[14] = math.cos(s[2])
+    s[15] = math.sin(s[2])
+    s[18] = math.cos(s[6])
+    s[19] = math.sin(s[6])
+    s[20] = math.cos(s[7])
+    s[21] = math.sin(s[7])
+    s[22] = 0.0
+
+
+def initial_state(phases: tuple[float, float] = (0.0, 0.0)) -> NDArray[np.float64]:
+    """Zero state (at rest, legs relaxed) with motor angles θ_e, θ_d = ``phases`` [rad]."""
+    s = np.zeros(N_STATE)
+    s[6], s[7] = phases
+    sync_trig(s)
+    return s
+
+
+def _trig_in_sync(a: NDArray[np.float64]) -> bool:
+    n = a[22]
+    if not (0.0 <= n < RESYNC_STEPS and n == math.floor(n)):
+        return False
+    exact = np.array(
+        [math.cos(a[2]), math.sin(a[2]), math.cos(a[6]), math.sin(a[6]), math.cos(a[7]), math.sin(a[7])]
+    )
+    return bool(np.all(np.abs(a[[14, 15, 18, 19, 20, 21]] - exact) <= _SYNC_TOL))
+
+
+def complete_state(state: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Copy of a state vector of one of the :data:`N_STATE_ACCEPTED` lengths, with the derived entries filled in.
+
+    Motor speeds (entries 16–17) are kept when given, else start at 0 (motors at rest). A full state (a result's
+    ``final_state``) keeps its cached cos/sin and step count, so that a continued run is bit for bit the run
+    that was not interrupted, unless they disagree with its angles (an edited state); shorter ones, and those,
+    have them recomputed from the angles (:func:`sync_trig`).
+    """
+    a = np.asarray(state, dtype=np.float64)
+    s = np.zeros(N_STATE)
+    s[:14] = a[:14]
+    if a.size >= 18:
+        s[16:18] = a[16:18]
+    if a.size == N_STATE and _trig_in_sync(a):
+        s[14:16] = a[14:16]
+        s[18:] = a[18:]
+    else:
+        sync_trig(s)
+    return s
+
+
+@njit(cache=True, inline="always")
+def lag_factor(p, dt):  # type: ignore[no-untyped-def]
+    """Per-step factor 1 − e^(−Δt/τ_m) of the motors' first-order lag (1 for ideal motors, τ_m = 0)."""
+    tau = p[_TAU]
+    return 1.0 if tau <= 0.0 else 1.0 - math.exp(-dt / tau)
+
+
+@njit(cache=True, inline="always")
+def motor_targets(p, cmd_e, cmd_d):  # type: ignore[no-untyped-def]
+    """Target speeds [rad/s] of the motors for commanded speeds ``cmd_e``, ``cmd_d`` [rad/s]:
+    motor_gain · (1, 1 + ε) · cmd."""
+    return p[_GAIN] * cmd_e, p[_GAIN] * (1.0 + p[_MIS]) * cmd_d
+
+
+@njit(cache=True, inline="always")
+def motors_follow(s, t_e, t_d, lag):  # type: ignore[no-untyped-def]
+    """One step of the motors' lag toward ``t_e``, ``t_d`` [rad/s] (ideal motors, ``lag`` = 1: set at once)."""
+    if lag >= 1.0:
+        s[16] = t_e
+        s[17] = t_d
+    else:
+        s[16] += lag * (t_e - s[16])
+        s[17] += lag * (t_d - s[17])
+
+
+@njit(cache=True)
+def drive(s, p, t_e, t_d, lag, n_steps, dt, aux):  # type: ignore[no-untyped-def]
+    """``n_steps`` steps toward motor target speeds ``t_e``, ``t_d`` [rad/s] (:func:`motor_targets`): the motor
+    speeds (state 16–17) follow with the per-step factor ``lag`` (:func:`lag_factor`; 1: at once), then
+    :func:`step`. Hoisting the targets out of the step loop keeps the cost of ideal motors at that of the step."""
+    if lag >= 1.0:
+        s[16] = t_e
+        s[17] = t_d
+        for _ in range(n_steps):
+            step(s, p, t_e, t_d, dt, aux)
+    else:
+        for _ in range(n_steps):
+            s[16] += lag * (t_e - s[16])
+            s[17] += lag * (t_d - s[17])
+            step(s, p, s[16], s[17], dt, aux)
+
+
+@njit(cache=True, inline="always")
+def _normal(mg, nb_coef, diff_coef, d1, h, fze, fzd, ffx, ffy):  # type: ignore[no-untyped-def]
+    """Quasi-static normal forces N_a, N_b, N_c [N] (plant.md §1.4), clipped at zero (no adhesion).
+
+    ``mg`` = M g [N]; ``nb_coef`` = 2h/(√3 l), ``diff_coef`` = 2/l [1/m]; ``d1``, ``h`` [m]; ``fze``, ``fzd``:
+    upward motor forces [N]; ``ffx``, ``ffy``: body-frame friction totals [N]. Scalars only, so that the
+    compiled step inlines it without reference counting.
+    """
+    w = mg - fze - fzd
+    nb = w * (1.0 / 3.0) + nb_coef * ffx
+    sum_ac = w - nb
+    diff_ac = diff_coef * (d1 * (fze - fzd) - h * ffy)
+    na = 0.5 * (sum_ac + diff_ac)
+    nc = 0.5 * (sum_ac - diff_ac)
+    return (na if na > 0.0 else 0.0), (nb if nb > 0.0 else 0.0), (nc if nc > 0.0 else 0.0)
+
+
+@njit(cache=True, inline="always")
+def normal_forces(p, fze, fzd, ffx, ffy, aux):  # type: ignore[no-untyped-def]
+    """:func:`_normal`'s N_a, N_b, N_c [N] for parameters ``p`` into ``aux[0:3]``, and ``ffx``, ``ffy`` [N]
+    into ``aux[3:5]``."""
+    aux[0], aux[1], aux[2] = _normal(
+        p[_M] * p[_G], p[_NB_COEF], p[_DIFF_COEF], p[_D1], p[_H], fze, fzd, ffx, ffy
+    )
+    aux[3] = ffx
+    aux[4] = ffy
+
+
+@njit(cache=True, inline="always")
+def _rotate(c, sn, d):  # type: ignore[no-untyped-def]
+    """(cos, sin) of θ + ``d`` [rad] from ``c`` = cos θ, ``sn`` = sin θ, for |d| ≤ :data:`MAX_ROTATION`.
+
+    cos d = 1 − h and sin d from their Taylor series (h to d⁶, sin d to d⁵: truncation < 1e-17 at |d| = 0.01);
+    the update is written as small corrections to c and sn so that the rounding is that of one addition.
+    """
+    d2 = d * d
+    h = d2 * (0.5 - d2 * (1.0 / 24.0 - d2 * (1.0 / 720.0)))
+    sd = d * (1.0 - d2 * (1.0 / 6.0 - d2 * (1.0 / 120.0)))
+    return c - (c * h + sn * sd), sn - (sn * h - c * sd)
+
+
+@njit(cache=True, inline="always")
+def _rotate_small(c, sn, d):  # type: ignore[no-untyped-def]
+    """:func:`_rotate` for |d| ≤ :data:`MAX_ROTATION_PHI` [rad], with two terms fewer (h to d⁴, sin d to d³:
+    truncation < 1e-17): yaw's rotation is on the step's longest dependency chain, so it is kept short."""
+    d2 = d * d
+    h = d2 * (0.5 - d2 * (1.0 / 24.0))
+    sd = d * (1.0 - d2 * (1.0 / 6.0))
+    return c - (c * h + sn * sd), sn - (sn * h - c * sd)
+
+
+@njit(cache=True, inline="always")
+def _arm(c, sn, x, y):  # type: ignore[no-untyped-def]
+    """ρ = R(φ)(``x``, ``y``) [m]: a body point's offset from the CM in world axes, for c, sn = cos φ, sin φ."""
+    return c * x - sn * y, sn * x + c * y
+
+
+@njit(cache=True, inline="always")
+def _slide(k, limit, mu_k_n, sx, sy):  # type: ignore[no-untyped-def]
+    """The friction law of plant.md §1.5 on a leg's trial deflection (``sx``, ``sy``) = s* [m]: kept if
+    k|s*| ≤ ``limit`` = μ N [N] (stick), else scaled back onto the friction cone by ``mu_k_n`` = μ N / k [m]
+    over |s*| (slip)."""
+    r = math.sqrt(sx * sx + sy * sy)
+    if k * r > limit:  # slip
+        scale = _divide(mu_k_n, r)  # r > 0 here
+        return sx * scale, sy * scale
+    return sx, sy
+
+
+@njit(cache=True, inline="always")
+def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
+    """Advance state ``s`` in place by one step ``dt`` [s] at motor speeds ``w_e``, ``w_d`` [rad/s].
+
+    ``p`` is :func:`pack_params`'s vector; ``aux`` (length :data:`N_AUX`) receives the normal forces used for
+    this step's friction update and the body-frame friction totals. No allocation. The cos/sin of the angles
+    come from the state and are advanced by the rotation recurrence (module datasheet); :func:`step_exact`
+    computes them with sin/cos.
+
+    The step is latency-bound (each step needs the last one's leg deflections), so the equations are arranged
+    for a short dependency chain; they are those of plant.md §1.2–1.5 and §4, regrouped.
+    """
+    # Actuator forces in the body frame (plant.md §1.2).
+    fe = p[_MRE] * w_e * w_e
+    fd = p[_MRD] * w_d * w_d
+    sin_e = s[19]
+    sin_d = s[21]
+    fx_act = -fe * sin_e + fd * sin_d
+    tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
+
+    # Leg forces f_i = -k s_i (world frame, plant.md §1.5). Eqs 17-18 rotate the body-frame friction back into
+    # the world, so they take the world sum -k Σ s_i as it is; eq 19's moment Σ (x_i f_iy - y_i f_ix) of the
+    # body-frame forces is the world one Σ ρ_i × f_i with the arms ρ_i = R(φ)(x_i, y_i). The body-frame totals
+    # F_fx, F_fy are for the normal forces (§1.4).
+    c = s[14]
+    sn = s[15]
+    k = p[_K]
+    sax, say, sbx, sby, scx, scy = s[8], s[9], s[10], s[11], s[12], s[13]
+    rax, ray = _arm(c, sn, p[_LEGX], p[_LEGY])
+    rbx, rby = _arm(c, sn, p[_LEGX + 1], p[_LEGY + 1])
+    rcx, rcy = _arm(c, sn, p[_LEGX + 2], p[_LEGY + 2])
+    fwx = -k * (sax + sbx + scx)
+    fwy = -k * (say + sby + scy)
+    ffx = c * fwx + sn * fwy
+    ffy = -sn * fwx + c * fwy
+    # ρ × f = k (ρ_y s_x - ρ_x s_y), with k folded into the arms (off the chain)
+    ta = (k * ray) * sax - (k * rax) * say
+    tb = (k * rby) * sbx - (k * rbx) * sby
+    tc = (k * rcy) * scx - (k * rcx) * scy
+    tau_f = ta + tb + tc
+
+    # Eqs 17-19, then semi-implicit Euler: velocities first, positions from the new velocities.
+    m_dt = p[_INV_M] * dt
+    vx = s[3] + (fx_act * c + fwx) * m_dt
+    vy = s[4] + (fx_act * sn + fwy) * m_dt
+    w = s[5] + (tau_f + tau_act) * (p[_INV_I] * dt)
+    s[3] = vx
+    s[4] = vy
+    s[5] = w
+    s[0] += vx * dt
+    s[1] += vy * dt
+    phi0 = s[2]
+    th_e = s[6]
+    th_d = s[7]
+    dphi = w * dt
+    s[2] = phi0 + dphi
+    s[6] = th_e + w_e * dt
+    s[7] = th_d + w_d * dt
+
+    # cos/sin at the new angles: rotated by the stored angles' increments, or recomputed (module datasheet).
+    # The legs' arms at the new yaw are the old ones rotated by φ̇Δt (which the stored increment equals up to
+    # the rounding of φ); they are on the chain, the cached cos/sin are not.
+    d_phi = s[2] - phi0
+    d_e = s[6] - th_e
+    d_d = s[7] - th_d
+    n_sync = s[22] + 1.0
+    if n_sync < RESYNC_STEPS and abs(d_phi) <= MAX_ROTATION_PHI and max(abs(d_e), abs(d_d)) <= MAX_ROTATION:
+        rax, ray = _rotate_small(rax, ray, dphi)
+        rbx, rby = _rotate_small(rbx, rby, dphi)
+        rcx, rcy = _rotate_small(rcx, rcy, dphi)
+        c, sn = _rotate_small(c, sn, d_phi)
+        cos_e, sin_e = _rotate(s[18], sin_e, d_e)
+        cos_d, sin_d = _rotate(s[20], sin_d, d_d)
+    else:
+        c = math.cos(s[2])
+        sn = math.sin(s[2])
+        cos_e = math.cos(s[6])
+        sin_e = math.sin(s[6])
+        cos_d = math.cos(s[7])
+        sin_d = math.sin(s[7])
+        n_sync = 0.0
+        rax, ray = _arm(c, sn, p[_LEGX], p[_LEGY])
+        rbx, rby = _arm(c, sn, p[_LEGX + 1], p[_LEGY + 1])
+        rcx, rcy = _arm(c, sn, p[_LEGX + 2], p[_LEGY + 2])
+    s[14] = c
+    s[15] = sn
+    s[18] = cos_e
+    s[19] = sin_e
+    s[20] = cos_d
+    s[21] = sin_d
+    s[22] = n_sync
+
+    # Friction update (plant.md §1.5) at the new time: N (§1.4) from the motors' vertical forces at the new
+    # angles and the friction totals of the step just taken (the "previous step's friction"). Evaluating the
+    # vertical forces at the new angles keeps the scheme consistent: the speed at 3 V then changes by < 0.01 %
+    # from dt = 2e-5 to 2.5e-6 s (plant.md T12), against 1.3 % with the old angles.
+    # Trial deflection s* = s + v Δt with the contact velocity v = (Ẋ - φ̇ ρ_y, Ẏ + φ̇ ρ_x).
+    mg = p[_M] * p[_G]
+    na, nb, nc = _normal(mg, p[_NB_COEF], p[_DIFF_COEF], p[_D1], p[_H], fe * cos_e, fd * cos_d, ffx, ffy)
+    mu = p[_MU]
+    mu_k = _divide(mu, k)
+    xdt = vx * dt
+    ydt = vy * dt
+    sax, say = _slide(k, mu * na, mu_k * na, (sax + xdt) - dphi * ray, (say + ydt) + dphi * rax)
+    sbx, sby = _slide(k, mu * nb, mu_k * nb, (sbx + xdt) - dphi * rby, (sby + ydt) + dphi * rbx)
+    scx, scy = _slide(k, mu * nc, mu_k * nc, (scx + xdt) - dphi * rcy, (scy + ydt) + dphi * rcx)
+    s[8], s[9], s[10], s[11], s[12], s[13] = sax, say, sbx, sby, scx, scy
+    aux[0] = na
+    aux[1] = nb
+    aux[2] = nc
+    aux[3] = ffx
+    aux[4] = ffy
+
+
+@njit(cache=True)
+def step_exact(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
+    """:func:`step` with every cos/sin computed by sin/cos from the angles, as the step was before the
+    recurrence: the reference :func:`step` is tested against. It makes the state's cached cos/sin exact and
+    sets the step count so that :func:`step` takes its recomputing branch."""
+    sync_trig(s)
+    s[22] = RESYNC_STEPS - 1.0
+    step(s, p, w_e, w_d, dt, aux)
+
+
+@njit(cache=True, inline="always")
+def body_x(s):  # type: ignore[no-untyped-def]
+    """x = X cos φ + Y sin φ (eq 21) [m] of state ``s``: the one place eq 21 is computed."""
+    return s[0] * s[14] + s[1] * s[15]
+
+
+@njit(cache=True)
+def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
+    """Advance ``s`` in place by ``n_steps`` steps at constant commanded motor speeds; returns the mean of x
+    (eq 21) [m] over the post-step states of the interval, the sampled-data measurement a controller sees.
+    """
+    acc = 0.0
+    lag = lag_factor(p, dt)
+    t_e, t_d = motor_targets(p, w_e, w_d)
+    motors_follow(s, t_e, t_d, lag)
+    for n in range(n_steps):
+        if n > 0 and lag < 1.0:
+            motors_follow(s, t_e, t_d, lag)
+        step(s, p, s[16], s[17], dt, aux)
+        acc += body_x(s)
+    return acc / n_steps if n_steps > 0 else body_x(s)
+
+
+@njit(cache=True)
+def _record(s, aux, row, out):  # type: ignore[no-untyped-def]
+    for j in range(8):
+        out[row, j] = s[j]
+    for j in range(N_AUX):
+        out[row, 8 + j] = aux[j]
+    out[row, 13] = s[16]
+    out[row, 14] = s[17]
+
+
+N_RECORD = 15
+"""Columns of :func:`integrate`'s record: state 0–7, aux 0–4, motor speeds ω_e, ω_d."""
+
+
+@njit(cache=True)
+def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  # type: ignore[no-untyped-def]
+    """Run ``n_steps`` steps from ``s`` (in place) with sample-and-hold commanded motor speeds.
+
+    ``omegas`` is (n_samples, 2) [rad/s]; sample j is held for ``steps_per_sample`` steps and the last one
+    after the end. Row r of ``out`` ((n_steps // record_every + 1, :data:`N_RECORD`)) is the state after
+    r·record_every steps; row 0 is the initial state with its normal forces. Ideal motors (τ_m = 0) are at
+    their commanded speed from t = 0; lagging ones start from the speeds in ``s`` (0 at rest).
+    """
+    aux = np.zeros(N_AUX)
+    n_samples = omegas.shape[0]
+    lag = lag_factor(p, dt)
+    if lag >= 1.0:
+        s[16] = p[_GAIN] * omegas[0, 0]
+        s[17] = p[_GAIN] * (1.0 + p[_MIS]) * omegas[0, 1]
+    # Initial normal forces include the motors' vertical forces at t = 0.
+    w_e = s[16]
+    w_d = s[17]
+    fze = p[_MRE] * w_e * w_e * s[18]
+    fzd = p[_MRD] * w_d * w_d * s[20]
+    normal_forces(p, fze, fzd, 0.0, 0.0, aux)
+    _record(s, aux, 0, out)
+    row = 1
+    n = 0
+    while n < n_steps:
+        j = min(n // steps_per_sample, n_samples - 1)
+        t_e, t_d = motor_targets(p, omegas[j, 0], omegas[j, 1])
+        # steps until the next record or the next input sample, whichever comes first
+        stop = min(n_steps, (n // record_every + 1) * record_every)
+        if j < n_samples - 1:
+            stop = min(stop, (j + 1) * steps_per_sample)
+        drive(s, p, t_e, t_d, lag, stop - n, dt, aux)
+        n = stop
+        if n % record_every == 0:
+            _record(s, aux, row, out)
+            row += 1
