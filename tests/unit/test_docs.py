@@ -4,11 +4,11 @@ import importlib
 import inspect
 import pkgutil
 import re
-from pathlib import Path
 
 import stickslip
+from tests import helpers
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = helpers.ROOT
 
 
 def test_every_public_function_and_class_has_a_docstring():

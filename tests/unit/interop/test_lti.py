@@ -5,7 +5,6 @@ import importlib.util
 import math
 import sys
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,9 +14,10 @@ ct = pytest.importorskip("control")
 from stickslip import LoopSettings, Mixer, ParameterError, PhaseAllocator, Primitives, RobotParams, simulate  # noqa: E402
 from stickslip.interop.lti import local_model, loop_model, operating_point  # noqa: E402
 from stickslip.robot.maps import SPINS, phase_map  # noqa: E402
+from tests import helpers  # noqa: E402
 
 P = RobotParams()
-EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "python_control_pid.py"
+EXAMPLE = helpers.EXAMPLES / "python_control_pid.py"
 
 
 def period_mean(t, f, t0, period):

@@ -18,10 +18,11 @@ from pathlib import Path
 import pytest
 
 from stickslip.report.deviations import DEVIATIONS
+from tests import helpers
 
 CHROMIUM = Path(os.environ.get("STICKSLIP_CHROMIUM", "/usr/bin/chromium"))
 CHROMEDRIVER = Path(os.environ.get("STICKSLIP_CHROMEDRIVER", "/usr/bin/chromedriver"))
-ARTIFACTS = Path(os.environ.get("STICKSLIP_ARTIFACTS", Path(__file__).parent / "artifacts"))
+ARTIFACTS = Path(os.environ.get("STICKSLIP_ARTIFACTS", helpers.ROOT / "tests" / "artifacts"))
 FLAGS = ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-dev-shm-usage",
          "--window-size=1280,2200")  # fmt: skip
@@ -104,7 +105,7 @@ def inspect(driver, url: str) -> dict:
 
 def test_the_checks_catch_a_broken_page(browser, tmp_path):
     """The inspection fails on what it must catch: an image that does not decode and a console error."""
-    good = base64.b64encode((Path(__file__).parent / "data" / "pixel.png").read_bytes()).decode()
+    good = base64.b64encode((helpers.DATA / "pixel.png").read_bytes()).decode()
     page = tmp_path / "broken.html"
     page.write_text(f'<!DOCTYPE html><html><body><img alt="ok" src="data:image/png;base64,{good}">'
                     '<img alt="bad" src="data:image/png;base64,AAAA"><table><tr><td>1</td></tr></table>'

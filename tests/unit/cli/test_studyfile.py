@@ -12,8 +12,9 @@ from stickslip.cli import studyfile
 from stickslip.cli.main import main
 from stickslip.runs import sweep as sweep_module
 from stickslip.studies.scenarios import SCENARIOS
+from tests import helpers
 
-EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+EXAMPLES = helpers.EXAMPLES
 EXAMPLE_FILES = sorted(EXAMPLES.glob("*.toml"))
 
 

@@ -6,8 +6,7 @@ import numpy as np
 import pytest
 
 from stickslip.control.metrics import METRICS, tracking_metrics
-
-T = np.arange(1000) * 0.01  # 10 s at 100 Hz
+from tests.helpers import T, closed_loop_log
 
 
 def test_first_order_step_response():
@@ -50,30 +49,19 @@ def test_window_from():
     assert m["iae"] == pytest.approx(5.0, rel=0.01)
 
 
-def _log(**signals):
-    from stickslip import LoopSettings, RobotParams
-    from stickslip.control.closed_loop import ClosedLoopResult
-    from stickslip.control.kernel import SIGNALS
-
-    base = {name: np.zeros_like(T) for name in SIGNALS}
-    base["t"] = T
-    base.update(signals)
-    return ClosedLoopResult(base, RobotParams(), LoopSettings(), {})
-
-
 def test_stall_time_counts_motors_running_robot_still_error_outside_band():
     from stickslip.control.metrics import run_metrics, stall_time
 
     running = np.full_like(T, 150.0)
-    stuck = _log(e_t=np.full_like(T, 1e-3), w_e=running, w_d=running)
+    stuck = closed_loop_log(e_t=np.full_like(T, 1e-3), w_e=running, w_d=running)
     assert stall_time(stuck) == pytest.approx(10.0)
-    moving = _log(e_t=np.full_like(T, 1e-3), w_e=running, w_d=running, X_m=1e-3 * T)  # 1 mm/s
+    moving = closed_loop_log(e_t=np.full_like(T, 1e-3), w_e=running, w_d=running, X_m=1e-3 * T)  # 1 mm/s
     assert stall_time(moving) == 0.0
-    off = _log(e_t=np.full_like(T, 1e-3))  # motors off: idle, not a stall
+    off = closed_loop_log(e_t=np.full_like(T, 1e-3))  # motors off: idle, not a stall
     assert stall_time(off) == 0.0
-    inside = _log(e_t=np.full_like(T, 1e-4), w_e=running, w_d=running)  # inside the 0.2 mm band
+    inside = closed_loop_log(e_t=np.full_like(T, 1e-4), w_e=running, w_d=running)  # inside the 0.2 mm band
     assert stall_time(inside) == 0.0
-    late = _log(e_t=np.where(T >= 8.0, 1e-3, 0.0), w_e=running, w_d=running)
+    late = closed_loop_log(e_t=np.where(T >= 8.0, 1e-3, 0.0), w_e=running, w_d=running)
     assert stall_time(late) == pytest.approx(2.0, abs=0.011)  # the run's end window is still whole
     assert run_metrics(stuck)["motor_effort"] == 0.0
 
@@ -83,7 +71,7 @@ def test_arrival_and_gain_variation():
 
     e = np.exp(-T)  # inside 0.2 mm once e <= 2e-4: t = -ln(2e-4) = 8.52 s
     kp = np.where(T < 5.0, 100.0, 50.0)
-    m = loop_metrics(_log(e_t=e, x_d=e, Kp_t=kp))["translation"]
+    m = loop_metrics(closed_loop_log(e_t=e, x_d=e, Kp_t=kp))["translation"]
     assert m["arrival_time"] == pytest.approx(-math.log(2e-4), abs=0.011)
     assert m["iae_after_arrival"] == pytest.approx(math.exp(-8.52) - math.exp(-T[-1]), rel=0.05)
     assert m["gains_tv"] == pytest.approx(0.5)  # one step of half the largest Kp

@@ -210,9 +210,9 @@ def test_the_phase_map_applies_the_motor_gain():
 
 def test_a_stuck_robot_has_not_run_a_closed_path():
     from stickslip.control.metrics import path_metrics
-    from tests.test_metrics import _log
+    from tests.helpers import closed_loop_log
 
     path = circle(0.01)
-    stuck = _log()  # at the origin, the start (and end) of the circle, for 10 s
+    stuck = closed_loop_log()  # at the origin, the start (and end) of the circle, for 10 s
     m = path_metrics(stuck, path)
     assert m["progress"] == 0.0 and m["cross_track_rms"] < 1e-12 and math.isnan(m["time_within_0.5mm"])

@@ -1,0 +1,29 @@
+"""Helpers shared by tests in several folders (import them from here, never from another test module)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+"""The repository's root folder."""
+EXAMPLES = ROOT / "examples"
+"""The example study files and scripts."""
+DATA = Path(__file__).resolve().parent / "data"
+"""Small files the tests read (tests/data)."""
+
+T = np.arange(1000) * 0.01
+"""10 s at 100 Hz: the time axis of :func:`closed_loop_log`."""
+
+
+def closed_loop_log(**signals):  # type: ignore[no-untyped-def]
+    """A made-up closed-loop result on :data:`T`: every logged signal zero except those given."""
+    from stickslip import LoopSettings, RobotParams
+    from stickslip.control.closed_loop import ClosedLoopResult
+    from stickslip.control.kernel import SIGNALS
+
+    base = {name: np.zeros_like(T) for name in SIGNALS}
+    base["t"] = T
+    base.update(signals)
+    return ClosedLoopResult(base, RobotParams(), LoopSettings(), {})
