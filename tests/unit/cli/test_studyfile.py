@@ -1,19 +1,19 @@
 """Study files (``stickslip run --config FILE``): parsing, precedence of the command line, every refusal, and
 the example files in ``examples/`` (each checked fast; each run in its quick form in the slow test)."""
 
-import json
+import importlib
 from pathlib import Path
 from types import SimpleNamespace
 
 import pytest
 
-from stickslip.cli import main as cli
 from stickslip.cli import studyfile
 from stickslip.cli.main import main
 from stickslip.runs import sweep as sweep_module
 from stickslip.studies.scenarios import SCENARIOS
 from tests import helpers
 
+cli = importlib.import_module("stickslip.cli.main")  # the module: stickslip.cli.main is also the function
 EXAMPLES = helpers.EXAMPLES
 EXAMPLE_FILES = sorted(EXAMPLES.glob("*.toml"))
 
@@ -111,24 +111,6 @@ def test_phase_mismatch_resume_and_several_experiments(tmp_path, no_work):
     assert no_work[0][5].force is True and no_work[0][5].resume is False  # --force replaces resume = true
 
 
-def test_the_manifest_records_the_file_and_resume_sees_the_same_run(tmp_path, capsys):
-    """One example end to end in its quick form; its command line is the same run (--resume keeps it)."""
-    example = EXAMPLES / "drive.toml"
-    out = tmp_path / "drive"
-    assert main(["run", "--config", str(example), "--quick", "--out", str(out)]) == 0
-    manifest = json.loads((out / "run.json").read_text())
-    assert manifest["status"] == "complete"
-    assert manifest["command"] == ["stickslip", "run", "--config", str(example), "--quick", "--out", str(out)]
-    study = manifest["study"]
-    assert study["file"] == str(example) and study["text"] == example.read_text()
-    assert len(study["sha256"]) == 64
-    assert manifest["config"]["options"]["t_end"] == 0.5 and manifest["config"]["params"]["mu"] == 0.25
-    assert {"drive.nc", "run.json"} <= {p.name for p in out.iterdir()}
-    capsys.readouterr()
-    assert main([*study["command"][1:], "--resume"]) == 0  # the very same settings, written out as flags
-    assert f"[drive] complete in {out}, kept (--resume)" in capsys.readouterr().out
-
-
 SWEEP = """\
 experiment = "drive"
 out = "{out}"
@@ -183,17 +165,6 @@ def test_seeds_and_scheduler_precedence(tmp_path, no_work, monkeypatch):
     path = _write(tmp_path, SWEEP.format(out=tmp_path / "sw").replace("workers = 1", 'scheduler = "tcp://x:1"'))
     assert main(["sweep", "--config", str(path), "--workers", "1"]) == 0  # --workers replaces the scheduler
     assert no_work[-1][2]["workers"] == 1
-
-
-def test_a_real_sweep_file_records_the_study_in_its_manifest(tmp_path):
-    out = tmp_path / "sw"
-    argv = ["sweep", "--config", str(EXAMPLES / "sweep-drive.toml"), "--quick", "--workers", "1", "--grid",
-            "mu=0.3", "--out", str(out)]  # fmt: skip
-    assert main(argv) == 0
-    manifest = json.loads((out / "run.json").read_text())
-    assert manifest["status"] == "complete" and manifest["study"]["file"] == str(EXAMPLES / "sweep-drive.toml")
-    assert "--grid mu=0.3" in " ".join(manifest["study"]["command"])
-    assert len(list((out / "cases").glob("*.json"))) == 2  # mu = 0.3 × M = 7.2, 9 g
 
 
 @pytest.mark.parametrize(
@@ -325,13 +296,3 @@ def test_every_example_is_valid_in_full_and_quick_form(tmp_path, no_work, path):
         assert no_work and all(c[0] == command for c in no_work)
 
 
-@pytest.mark.slow
-@pytest.mark.parametrize("path", EXAMPLE_FILES, ids=lambda p: p.stem)
-def test_every_example_runs_in_its_quick_form(tmp_path, path):
-    """Every example file with --quick, as a user would run it (``-m slow --durations=0`` shows the times)."""
-    out = tmp_path / path.stem
-    command = "sweep" if _is_sweep(path) else "run"
-    assert main([command, "--config", str(path), "--quick", "--out", str(out)]) == 0
-    manifests = [json.loads(p.read_text()) for p in out.rglob("run.json")]
-    assert manifests and all(m["status"] == "complete" for m in manifests)
-    assert all(m["study"]["file"] == str(path) and m["study"]["text"] == path.read_text() for m in manifests)

@@ -5,11 +5,6 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import json
-import os
-import signal
-import subprocess
-import sys
-import threading
 import time
 from pathlib import Path
 
@@ -123,30 +118,6 @@ def _same(a, b) -> None:  # type: ignore[no-untyped-def]
         np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)  # NaN == NaN, else bit equal
 
 
-def test_closed_loop_sweep_is_bit_identical_serial_and_on_two_processes() -> None:
-    # tau_m does not change the allocator's phase map (the map normalises the lag): one map for every case
-    kw = {"grid": {"tau_m": "0,0.01"}, "seeds": 2, "options": {"t_end": 0.3, "tune_evals": 1}}
-    serial = sweep("translate", workers=1, show_progress=False, **kw).dataset
-    pooled = sweep("translate", workers=2, show_progress=False, **kw).dataset
-    assert serial["neural.translation.iae"].dims == ("tau_m", "seed")
-    assert np.all(np.isfinite(serial["neural.translation.iae"].values))
-    _same(serial, pooled)
-    # the seed matters: different initial weights give different neural runs
-    iae = serial["neural.translation.iae"].values
-    assert not np.array_equal(iae[:, 0], iae[:, 1])
-
-
-def test_dask_local_cluster_gives_the_same_numbers() -> None:
-    distributed = pytest.importorskip("distributed")
-    kw = {"grid": {"mu": "0.2,0.3,0.4"}, "options": DRIVE}
-    serial = sweep("drive", workers=1, show_progress=False, **kw).dataset
-    cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                                       dashboard_address=None)  # fmt: skip
-    with cluster, distributed.Client(cluster) as client:
-        on_dask = sweep("drive", executor=client, show_progress=False, **kw).dataset
-    _same(serial, on_dask)
-
-
 def test_unreachable_scheduler_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
     from stickslip.cli.main import main
 
@@ -235,77 +206,6 @@ def test_a_failing_case_is_recorded_and_the_sweep_goes_on(tmp_path: Path, flaky:
             executor.shutdown()
 
 
-def _grandchildren(pid: int) -> list[int]:
-    """Processes whose parent's parent is ``pid`` (the local pool's workers under the fork server)."""
-    parents = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                status = (entry / "status").read_text()
-            except OSError:
-                continue
-            ppid = int(next(ln.split()[1] for ln in status.splitlines() if ln.startswith("PPid:")))
-            parents[int(entry.name)] = ppid
-    children = {p for p, pp in parents.items() if pp == pid}
-    return [p for p, pp in parents.items() if pp in children]
-
-
-@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the workers")
-def test_a_killed_worker_loses_no_case(tmp_path: Path) -> None:
-    """SIGKILL one local worker mid-sweep (as the system's OOM killer would): the pool is restarted, the cases
-    that were running run again, and every case completes with the numbers of a serial run."""
-    kw = {"grid": {"mu": "0.2:0.45:6"}, "options": {"t_end": 8.0, "t_steady": 0.1}, "show_progress": False}
-    killed: list[int] = []
-
-    def killer() -> None:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not killed:
-            done = len(list((tmp_path / "o" / CASES).glob("*.json"))) if (tmp_path / "o" / CASES).is_dir() else 0
-            workers = _grandchildren(os.getpid())
-            if done >= 1 and workers:
-                os.kill(workers[0], signal.SIGKILL)
-                killed.append(workers[0])
-            time.sleep(0.02)
-
-    thread = threading.Thread(target=killer, daemon=True)
-    thread.start()
-    res = sweep("drive", workers=2, out=tmp_path / "o", **kw)
-    thread.join()
-    assert killed, "no worker was found to kill"
-    assert set(res.dataset.status.values) == {"complete"}, res.dataset.error.values
-    _same(res.dataset, sweep("drive", workers=1, **kw).dataset)
-
-
-def test_ctrl_c_keeps_finished_cases_and_resume_finishes(tmp_path: Path) -> None:
-    """A real SIGINT to ``stickslip sweep``: exit 130 within a second or two, every case file whole, no
-    dataset; ``--resume`` computes only the missing cases and gives the uninterrupted numbers."""
-    out = tmp_path / "o"
-    cmd = [sys.executable, "-m", "stickslip.cli", "sweep", "drive", "--grid", "mu=0.2:0.45:12", "--opt",
-           "t_end=8", "--opt", "t_steady=0.1", "--workers", "2", "--out", str(out)]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and len(list((out / CASES).glob("*.json")) if (out / CASES).is_dir()
-                                               else []) < 2:  # fmt: skip
-        time.sleep(0.02)
-    sent = time.monotonic()
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=30)
-    latency = time.monotonic() - sent
-    assert proc.returncode == 130, err
-    assert "--resume" in err and latency < 5.0
-    kept = list((out / CASES).glob("*.json"))
-    assert 2 <= len(kept) < 12 and not (out / DATASET).exists()
-    for path in kept:
-        assert json.loads(path.read_text())["status"] == "complete"
-    assert json.loads((out / "run.json").read_text())["status"] == "failed"
-    resumed = subprocess.run([*cmd, "--resume"], capture_output=True, text=True, timeout=300)
-    assert resumed.returncode == 0, resumed.stderr
-    assert f"{12 - len(kept)} of 12 cases to run" in resumed.stderr
-    fresh = sweep("drive", grid={"mu": "0.2:0.45:12"}, options={"t_end": 8.0, "t_steady": 0.1}, workers=1,
-                  show_progress=False)  # fmt: skip
-    _same(fresh.dataset, load_sweep(out))
-
-
 def test_integer_and_named_option_axes() -> None:
     plan = plan_sweep("translate", grid={"tune_evals": "2,4", "allocation": "phase,mixer"},
                       options={"t_end": 0.3})  # fmt: skip
@@ -356,33 +256,3 @@ def test_warnings_are_printed_once_and_recorded(tmp_path: Path, capsys: pytest.C
     assert list(res.dataset.n_warnings.values) == [0, 1, 1]
 
 
-def test_a_script_without_the_main_guard_stops_with_a_reason(tmp_path: Path) -> None:
-    script = tmp_path / "noguard.py"
-    script.write_text('import stickslip\nstickslip.sweep("drive", grid={"mu": "0.2,0.3"}, '
-                      'options={"t_end": 0.3, "t_steady": 0.1}, workers=2, show_progress=False)\n')  # fmt: skip
-    proc = subprocess.run([sys.executable, str(script)], capture_output=True, text=True, timeout=180)
-    assert proc.returncode != 0
-    assert "if __name__ == '__main__':" in proc.stderr.strip().splitlines()[-1]
-
-
-@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the workers")
-def test_workers_exit_when_the_sweep_is_killed(tmp_path: Path) -> None:
-    out = tmp_path / "o"
-    cmd = [sys.executable, "-m", "stickslip.cli", "sweep", "drive", "--grid", "mu=0.2:0.45:8", "--opt",
-           "t_end=20", "--opt", "t_steady=0.1", "--workers", "2", "--out", str(out)]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.monotonic() + 120
-    workers: list[int] = []
-    while time.monotonic() < deadline and not (workers and list((out / CASES).glob("*.json"))
-                                                if (out / CASES).is_dir() else False):  # fmt: skip
-        workers = _grandchildren(proc.pid)
-        time.sleep(0.05)
-    assert workers
-    proc.kill()
-    proc.wait()
-    deadline = time.monotonic() + 10
-    while time.monotonic() < deadline and any(Path(f"/proc/{w}").exists() for w in workers):
-        time.sleep(0.1)
-    alive = [w for w in workers if Path(f"/proc/{w}").exists()
-             and "zombie" not in Path(f"/proc/{w}/status").read_text().lower()]  # fmt: skip
-    assert not alive

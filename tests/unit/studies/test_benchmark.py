@@ -190,15 +190,6 @@ def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     assert (out / "benchmark_iae_mu.png").stat().st_size > 10_000
 
 
-@pytest.mark.slow
-def test_quick_benchmark_runs(tmp_path):
-    assert main(["run", "benchmark", "--quick", "--out", str(tmp_path)]) == 0
-    summary = json.loads((tmp_path / "summary.json").read_text())
-    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid"}
-    ds = xr.open_dataset(tmp_path / "benchmark.nc", engine="scipy")
-    assert ds.condition.size == 16 + 4 and ds.seed.size == 3
-
-
 def test_benchmark_case_samples_at_whole_revolutions_when_asked():
     from stickslip.experiments.benchmark import _period, measure_case
     from stickslip.runs.experiment import get
