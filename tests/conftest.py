@@ -11,11 +11,24 @@ Layers, by folder (the folder sets the marker; ``pyproject.toml`` deselects the 
 
 Inside each folder the tests mirror the package: ``tests/unit/robot/`` tests ``stickslip.robot``, and so on.
 Helpers shared by tests live in ``tests/helpers.py``.
+
+On worker processes (pytest-xdist, ``-n 2`` by default) a large run first shares out the work that many tests
+need and that would otherwise be done twice or in one worker while the other waits: compiling the Numba
+kernels into their cache (the closed loop on one worker, the plant's drivers, the re-play and the environment on
+the other) and the phase maps of the robots the tests and the validators ask for (each computed once, then
+handed to every worker with :func:`stickslip.robot.maps.preload_phase_map`). Each worker then waits for the
+others and runs its tests on a warm cache. This changes where and when the code compiles and the maps are
+computed, not what any test runs or checks; a serial run (``-n 0``) does none of it.
 """
 
 from __future__ import annotations
 
+import importlib
+import os
+import pickle
+import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import pytest
 
@@ -54,3 +67,125 @@ def translate_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     argv = ["run", "translate", "--quick", "--opt", "t_end=0.3", "--opt", "tune_evals=1", "--out", str(out)]
     assert main(argv) == 0
     return out
+
+
+@pytest.fixture
+def no_work(monkeypatch):
+    """Every check of ``run`` / ``sweep`` runs, but no experiment or case: record what would have run."""
+    calls: list[tuple] = []
+
+    def fake_run_one(exp, target, ctx, est, config, args):
+        calls.append(("run", exp.name, target, ctx, config, args))
+        return "done"
+
+    def fake_run_plan(plan, **kwargs):
+        calls.append(("sweep", plan, kwargs))
+        return SimpleNamespace(failed=[], computed=len(plan.cases))
+
+    cli = importlib.import_module("stickslip.cli.main")  # the module (stickslip.cli.main is also the function)
+    monkeypatch.setattr(cli, "_run_one", fake_run_one)
+    monkeypatch.setattr(importlib.import_module("stickslip.runs.sweep"), "run_plan", fake_run_plan)
+    return calls
+
+
+# -- sharing the cold-cache work between the worker processes --------------------------------------------------
+WARM_UP_MIN_TESTS = 200
+"""Share out the warm-up only for runs of at least this many tests (the default run), not for a few files."""
+WARM_UP_TIMEOUT = 600.0
+"""Seconds a worker waits for the others' warm-up before it goes on regardless."""
+
+
+def _map_robots() -> dict[str, object]:
+    """The robots whose phase maps (the allocator's default grid) the default run needs, by file name: the
+    nominal robot of every closed loop, and the off-nominal robots the validators check the maps of (``translate
+    --set mu=5`` gives no forward motion; ``rotate-low-friction`` runs at mu = 0.1; the sweep-translate example's
+    first case)."""
+    from stickslip.robot.params import RobotParams
+
+    return {"nominal": RobotParams(), "mu-0.1": RobotParams(mu=0.1), "mu-5": RobotParams(mu=5.0),
+            "mu-0.25-k-2e4": RobotParams(mu=0.25, k=2e4)}  # fmt: skip
+
+
+def _warm_map(name: str, shared: Path) -> None:
+    from stickslip.robot.maps import cached_phase_map
+
+    ds = cached_phase_map(_map_robots()[name])
+    tmp = shared / f".map-{name}.{os.getpid()}"
+    tmp.write_bytes(pickle.dumps(ds))
+    tmp.replace(shared / f"map-{name}.pickle")
+
+
+def _warm_closed_loop(shared: Path) -> None:
+    """The compiled closed loop with every block (phase allocation, guidance off, neural and fixed PIDs)."""
+    import numpy as np
+
+    from stickslip.control.closed_loop import LoopSettings, run_closed_loop
+    from stickslip.control.design import default_design, make_controllers, make_identifiers
+    from stickslip.robot.params import RobotParams
+
+    d = default_design(seed=0)
+    run_closed_loop(RobotParams(), np.full(5, 0.01), np.zeros(5), *make_controllers(d, "neural"),
+                    *make_identifiers(d), LoopSettings(ts=d.ts))  # fmt: skip
+
+
+def _warm_plant(shared: Path) -> None:
+    """The plant's own drivers: simulate's, the single steps, the re-play's and the environment's loops."""
+    import numpy as np
+
+    from stickslip.report.animate.replay import replay
+    from stickslip.robot import plant
+    from stickslip.robot.params import RobotParams
+    from stickslip.robot.simulation import simulate
+    from tests.helpers import constant_run
+
+    p = RobotParams()
+    simulate(p, voltages=(3.0, -3.0), t_end=0.01)
+    s, pp, aux = plant.initial_state((0.0, 0.0)), plant.pack_params(p), np.zeros(plant.N_AUX)
+    plant.step(s, pp, 150.0, -150.0, 1e-5, aux)
+    plant.step_exact(s, pp, 150.0, -150.0, 1e-5, aux)
+    replay(constant_run(p, 3.0, -3.0, t_end=0.02), np.array([0.01]))
+    try:
+        from stickslip.envs import StickSlipEnv
+    except ImportError:  # the rl extra is not installed
+        return
+    env = StickSlipEnv()
+    env.reset(seed=0)
+    env.step(np.array([1.0, -1.0], dtype=np.float32))
+
+
+WARM_UP_TASKS = (
+    (lambda shared: _warm_map("nominal", shared), _warm_closed_loop, lambda shared: _warm_map("mu-0.1", shared)),
+    (_warm_plant, lambda shared: _warm_map("mu-5", shared), lambda shared: _warm_map("mu-0.25-k-2e4", shared)),
+)
+"""Each worker's share, in order: the closed loop's worker starts with the nominal map, which compiles the map
+batch (the other worker's maps then load it from the cache)."""
+
+
+@pytest.fixture(scope="session", autouse=True)
+def _shared_warm_up(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> None:
+    """On xdist workers of a large run: do this worker's share of :data:`WARM_UP_TASKS`, wait for the others',
+    then preload every shared phase map. A task that fails is left to the tests that need it."""
+    workerinput = getattr(request.config, "workerinput", None)
+    if workerinput is None or len(request.session.items) < WARM_UP_MIN_TESTS:
+        return
+    index = int(workerinput["workerid"].removeprefix("gw"))
+    count = int(workerinput["workercount"])
+    shared = tmp_path_factory.getbasetemp().parent / "warm-up"
+    shared.mkdir(exist_ok=True)
+    for i, tasks in enumerate(WARM_UP_TASKS):
+        if i % count == index:
+            for task in tasks:
+                try:
+                    task(shared)
+                except Exception as exc:  # the tests that need it compile or compute it themselves
+                    print(f"warm-up task failed on gw{index}: {exc!r}")
+    (shared / f"done-gw{index}").touch()
+    deadline = time.monotonic() + WARM_UP_TIMEOUT
+    while time.monotonic() < deadline and not all((shared / f"done-gw{i}").exists() for i in range(count)):
+        time.sleep(0.05)
+    from stickslip.robot.maps import preload_phase_map
+
+    for name, robot in _map_robots().items():
+        path = shared / f"map-{name}.pickle"
+        if path.exists():
+            preload_phase_map(pickle.loads(path.read_bytes()), robot)

@@ -27,3 +27,14 @@ def closed_loop_log(**signals):  # type: ignore[no-untyped-def]
     base["t"] = T
     base.update(signals)
     return ClosedLoopResult(base, RobotParams(), LoopSettings(), {})
+
+
+def constant_run(params, v_e: float, v_d: float, t_end: float = 0.3):  # type: ignore[no-untyped-def]
+    """A made-up recorded run (``stickslip animate``) at constant voltages (no log to compare: X, Y, φ are NaN)."""
+    from stickslip.report.animate.replay import RecordedRun
+
+    n = round(t_end / 0.01)
+    nan = np.full(n, np.nan)
+    sig = {"t": np.arange(n) * 0.01, "V_e": np.full(n, v_e), "V_d": np.full(n, v_d), "theta_e": np.zeros(n),
+           "theta_d": np.zeros(n), "X": nan, "Y": nan, "phi_raw": nan}  # fmt: skip
+    return RecordedRun(Path("."), "translate", "neural", sig, params, None, n + 1, 0.01, 1e-5, None, "")

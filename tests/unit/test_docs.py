@@ -14,6 +14,8 @@ ROOT = helpers.ROOT
 def test_every_public_function_and_class_has_a_docstring():
     missing = []
     for info in pkgutil.walk_packages(stickslip.__path__, "stickslip."):
+        if info.name.endswith(".__main__"):  # ``python -m`` entry points run the command line when imported
+            continue
         if info.name.startswith("stickslip.envs") or info.name.startswith("stickslip.interop"):
             try:
                 mod = importlib.import_module(info.name)

@@ -117,3 +117,19 @@ def test_inputs_that_cannot_be_honoured_are_refused_before_any_work(tmp_path, ca
     assert not (tmp_path / "d").exists()
 
 
+
+
+@pytest.mark.parametrize("name", list(experiments.REGISTRY))
+def test_every_experiment_passes_its_checks_in_its_quick_form_and_refuses_an_unknown_option(tmp_path, capsys,
+                                                                                          no_work, name):
+    """Each experiment of the catalogue, through every check of ``run`` (the work itself stubbed): its quick
+    options are valid for it and recorded as quick, and an option it does not have is refused by name."""
+    out = tmp_path / "o"
+    assert main(["run", name, "--quick", "--out", str(out)]) == 0
+    ((kind, ran, target, ctx, config, _),) = no_work
+    assert (kind, ran, target) == ("run", name, out) and config["quick"] is True
+    assert set(ctx.options) == set(experiments.get(name).options)
+    assert main(["run", name, "--opt", "no_such_option=1", "--out", str(tmp_path / "p")]) == 2
+    err = capsys.readouterr().err
+    assert f"unknown option(s) no_such_option for experiment {name}" in err and err.count("\n") == 1
+    assert not (tmp_path / "p").exists()

@@ -1,19 +1,15 @@
 """Study files (``stickslip run --config FILE``): parsing, precedence of the command line, every refusal, and
 the example files in ``examples/`` (each checked fast; each run in its quick form in the slow test)."""
 
-import importlib
 from pathlib import Path
-from types import SimpleNamespace
 
 import pytest
 
 from stickslip.cli import studyfile
 from stickslip.cli.main import main
-from stickslip.runs import sweep as sweep_module
 from stickslip.studies.scenarios import SCENARIOS
 from tests import helpers
 
-cli = importlib.import_module("stickslip.cli.main")  # the module: stickslip.cli.main is also the function
 EXAMPLES = helpers.EXAMPLES
 EXAMPLE_FILES = sorted(EXAMPLES.glob("*.toml"))
 
@@ -26,24 +22,6 @@ def _write(tmp_path: Path, text: str, name: str = "study.toml") -> Path:
 
 def _is_sweep(path: Path) -> bool:
     return studyfile.load(path).is_sweep
-
-
-@pytest.fixture
-def no_work(monkeypatch):
-    """Every check of ``run`` / ``sweep`` runs, but no experiment or case: record what would have run."""
-    calls: list[tuple] = []
-
-    def fake_run_one(exp, target, ctx, est, config, args):
-        calls.append(("run", exp.name, target, ctx, config, args))
-        return "done"
-
-    def fake_run_plan(plan, **kwargs):
-        calls.append(("sweep", plan, kwargs))
-        return SimpleNamespace(failed=[], computed=len(plan.cases))
-
-    monkeypatch.setattr(cli, "_run_one", fake_run_one)
-    monkeypatch.setattr(sweep_module, "run_plan", fake_run_plan)
-    return calls
 
 
 BASE = """\

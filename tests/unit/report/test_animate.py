@@ -12,8 +12,9 @@ import pytest
 
 from stickslip.cli.main import main
 from stickslip.report.animate import geometry as geo
-from stickslip.report.animate.replay import LEG_STATES, RecordedRun, replay
+from stickslip.report.animate.replay import LEG_STATES, replay
 from stickslip.robot.params import RobotParams
+from tests.helpers import constant_run
 
 P = RobotParams()
 
@@ -80,13 +81,6 @@ def test_frame_times_and_view() -> None:
 
 
 # -- re-play -------------------------------------------------------------------------------------------------
-def _constant_run(params: RobotParams, v_e: float, v_d: float, t_end: float = 0.3) -> RecordedRun:
-    """A made-up recorded run at constant voltages (no log to compare: X, Y, φ are NaN)."""
-    n = round(t_end / 0.01)
-    nan = np.full(n, np.nan)
-    sig = {"t": np.arange(n) * 0.01, "V_e": np.full(n, v_e), "V_d": np.full(n, v_d), "theta_e": np.zeros(n),
-           "theta_d": np.zeros(n), "X": nan, "Y": nan, "phi_raw": nan}  # fmt: skip
-    return RecordedRun(Path("."), "translate", "neural", sig, params, None, n + 1, 0.01, 1e-5, None, "")
 
 
 def test_leg_states_stick_slip_lifted() -> None:
@@ -94,18 +88,18 @@ def test_leg_states_stick_slip_lifted() -> None:
     # at rest, and below the stick threshold (plant.md T5: ≈ 1.45 V), every leg sticks all the time (at 1.4 V
     # the legs already slip for 2 % of the first 0.1 s and 0.002 % later: micro-slip, |X| stays below 1 µm)
     for v in (0.0, 1.2):
-        rp = replay(_constant_run(P, v, -v), times)
+        rp = replay(constant_run(P, v, -v), times)
         assert np.all(rp.leg_fractions[:, :, 0] == 1.0), v
     # frictionless: every leg slides all the time
-    rp = replay(_constant_run(P.replace(mu=0.0), 3.0, -3.0), times)
+    rp = replay(constant_run(P.replace(mu=0.0), 3.0, -3.0), times)
     assert np.all(rp.leg_fractions[:, :, 1] == 1.0)
     # at 3 V on Table 1 the legs stick part of each motor period and slip the rest (it moves: T6)
-    rp = replay(_constant_run(P, 3.0, -3.0), times)
+    rp = replay(constant_run(P, 3.0, -3.0), times)
     slip = rp.leg_fractions[:, :, 1]
     assert np.all((slip > 0.3) & (slip < 1.0)) and np.all(rp.leg_fractions[:, :, 2] == 0.0)
     assert np.allclose(rp.leg_fractions.sum(axis=2), 1.0)
     # eccentrics strong enough to lift the robot (m r ω² > M g / 2 each): legs leave the ground at times
-    rp = replay(_constant_run(P.replace(m_e=3e-3, m_d=3e-3), 3.0, -3.0), times)
+    rp = replay(constant_run(P.replace(m_e=3e-3, m_d=3e-3), 3.0, -3.0), times)
     assert np.all(rp.leg_fractions[:, :, 2] > 0.0)
     assert LEG_STATES == ("stick", "slip", "lifted")
 
@@ -116,7 +110,7 @@ def test_slip_is_when_the_foot_moves_on_the_ground() -> None:
     from stickslip.robot import plant
     from stickslip.robot.actuator import motor_speed_scalar
 
-    rp = replay(_constant_run(P, 3.0, -3.0, t_end=0.1), np.array([0.08, 0.1]))
+    rp = replay(constant_run(P, 3.0, -3.0, t_end=0.1), np.array([0.08, 0.1]))
     s, p, aux = plant.initial_state((0.0, 0.0)), plant.pack_params(P), np.zeros(plant.N_AUX)
     w_e, w_d = motor_speed_scalar(3.0), motor_speed_scalar(-3.0)
     s[16], s[17] = w_e, w_d
@@ -139,7 +133,7 @@ def test_slip_is_when_the_foot_moves_on_the_ground() -> None:
 
 def test_replay_motor_angles_and_speeds() -> None:
     """The eccentrics turn at Ω(V) (eq 20: 154.76 rad/s at 3 V) from the logged start angle."""
-    run = _constant_run(P, 3.0, -3.0)
+    run = constant_run(P, 3.0, -3.0)
     rp = replay(run, np.array([0.05, 0.25]))
     assert np.allclose(rp.column("w_e"), 154.76, rtol=1e-3) and np.allclose(rp.column("w_d"), -154.76, rtol=1e-3)
     assert np.allclose(rp.column("theta_e"), rp.column("w_e") * rp.times, rtol=1e-9)
@@ -149,7 +143,7 @@ def test_replay_motor_angles_and_speeds() -> None:
 def test_replay_refuses_times_outside_the_run() -> None:
     from stickslip.common.validation import ParameterError
 
-    run = _constant_run(P, 3.0, -3.0)
+    run = constant_run(P, 3.0, -3.0)
     with pytest.raises(ParameterError, match="allowed: 0"):
         replay(run, np.array([0.1, 0.5]))
     with pytest.raises(ParameterError, match="ascending"):
@@ -277,7 +271,7 @@ def test_interrupt_leaves_nothing(result_dir: Path, tmp_path: Path, monkeypatch:
 def test_replay_at_frame_spacing_off_the_step_grid() -> None:
     """Frames 2/30 s apart fall between plant steps: each interval is the time since the previous frame."""
     times = geo.frame_times(0.0, 0.3, 2.0, 30)
-    rp = replay(_constant_run(P, 3.0, -3.0), times, window=2.0 / 30)
+    rp = replay(constant_run(P, 3.0, -3.0), times, window=2.0 / 30)
     assert rp.times.size == times.size and np.allclose(rp.times, times, atol=0.5e-5)
     assert np.allclose(rp.leg_fractions.sum(axis=2), 1.0)
     assert np.all(rp.leg_fractions[0, :, 0] == 1.0)  # t = 0: at rest, every leg sticks
