@@ -1,5 +1,5 @@
 """python-control interop (extra ``control``): the local model against an independent finite-difference
-linearisation from simulation, its structure, the loop model (the example's run is in tests/integration/interop)."""
+linearisation from simulation, its structure, the loop model (the example runs in tests/integration/interop)."""
 
 import math
 
