@@ -36,6 +36,11 @@ TESTS = Path(__file__).resolve().parent
 LAYER_MARKERS = {"integration": "integration", "system": "slow"}
 """The marker of each layer's folder; tests elsewhere are unit tests (no marker)."""
 
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # Two workers already keep both cores busy: a map batch's threads (Numba prange) would only wait for a
+    # core. The cases of a batch are independent, so their results do not depend on the thread count.
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
 
 def layer_of(path: Path) -> str:
     """The layer of a test file: its first folder under ``tests/`` if that is a layer's, else ``unit``."""
@@ -44,6 +49,18 @@ def layer_of(path: Path) -> str:
     except ValueError:
         return "unit"
     return parts[0] if len(parts) > 1 and parts[0] in LAYER_MARKERS else "unit"
+
+
+def pytest_ignore_collect(collection_path: Path, config: pytest.Config) -> bool | None:
+    """Do not even import a layer's folder whose marker the ``-m`` expression deselects (the default run)."""
+    layer = layer_of(collection_path) if collection_path.is_dir() else "unit"
+    marker = LAYER_MARKERS.get(layer)
+    if marker is None or not config.option.markexpr:
+        return None
+    from _pytest.mark.expression import Expression
+
+    selected = Expression.compile(config.option.markexpr).evaluate(lambda name, **kw: name == marker)
+    return None if selected else True
 
 
 @pytest.hookimpl(tryfirst=True)
