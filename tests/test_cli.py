@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from stickslip import experiments
 from stickslip.cli.main import main
+from stickslip.runs import experiment as experiments
 
 
 def test_list_names_every_experiment(capsys):
@@ -41,12 +41,12 @@ def test_run_friction_writes_netcdf_with_units_and_figures(tmp_path):
 @pytest.mark.slow
 def test_run_all_nests_outputs(tmp_path):
     assert main(["run", "all", "--out", str(tmp_path), "--quick"]) == 0
-    for name, exp in experiments.REGISTRY.items():
+    for name, exp in experiments.load_catalogues().items():
         if exp.in_all:
             assert list((tmp_path / name).glob("*.nc")), name
         else:  # the fair benchmark runs on its own
             assert not (tmp_path / name).exists(), name
-    assert {n for n, e in experiments.REGISTRY.items() if not e.in_all} == {"benchmark", "benchmark-case"}
+    assert {n for n, e in experiments.load_catalogues().items() if not e.in_all} == {"benchmark", "benchmark-case"}
 
 
 @pytest.mark.parametrize(
@@ -87,6 +87,7 @@ def test_one_failing_experiment_does_not_lose_the_others(tmp_path, monkeypatch, 
         "a": experiments.Experiment("a", "fails", "", boom, {}),
         "b": experiments.Experiment("b", "works", "", fine, {}),
     }
+    experiments.load_catalogues()  # the real catalogue loaded first: it must not register into the fake
     monkeypatch.setattr(experiments, "REGISTRY", fake)
     assert main(["run", "all", "--out", str(tmp_path)]) == 1
     assert (tmp_path / "b" / "ok.txt").read_text() == "ok"

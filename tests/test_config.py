@@ -7,9 +7,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from stickslip.cli import main as cli
 from stickslip.cli import studyfile
 from stickslip.cli.main import main
+from stickslip.runs import runner
 from stickslip.runs import sweep as sweep_module
 from stickslip.studies.scenarios import SCENARIOS
 
@@ -32,15 +32,15 @@ def no_work(monkeypatch):
     """Every check of ``run`` / ``sweep`` runs, but no experiment or case: record what would have run."""
     calls: list[tuple] = []
 
-    def fake_run_one(exp, target, ctx, est, config, args):
-        calls.append(("run", exp.name, target, ctx, config, args))
+    def fake_run_one(exp, target, ctx, est, config, command, extra=None):
+        calls.append(("run", exp.name, target, ctx, config, extra))
         return "done"
 
     def fake_run_plan(plan, **kwargs):
         calls.append(("sweep", plan, kwargs))
         return SimpleNamespace(failed=[], computed=len(plan.cases))
 
-    monkeypatch.setattr(cli, "_run_one", fake_run_one)
+    monkeypatch.setattr(runner, "run_one", fake_run_one)
     monkeypatch.setattr(sweep_module, "run_plan", fake_run_plan)
     return calls
 
@@ -63,7 +63,7 @@ t_steady = 0.2
 def test_a_study_file_becomes_the_command_line_it_stands_for(tmp_path, no_work, capsys):
     path = _write(tmp_path, BASE.format(out=tmp_path / "o"))
     assert main(["run", "--config", str(path)]) == 0
-    (_, name, target, ctx, config, args) = no_work[0]
+    (_, name, target, ctx, config, extra) = no_work[0]
     assert name == "drive" and target == tmp_path / "o"
     assert ctx.params.mu == 0.3 and ctx.params.k == 2e4 and set(ctx.overridden) == {"mu", "k"}
     assert ctx.options["ve"] == 2.5 and ctx.options["t_steady"] == 0.2
@@ -73,7 +73,7 @@ def test_a_study_file_becomes_the_command_line_it_stands_for(tmp_path, no_work, 
     expected = (f"stickslip run drive --out {tmp_path / 'o'} --set mu=0.3 --set k=20000.0 --opt ve=2.5 "
                 "--opt t_steady=0.2 --quick")  # fmt: skip
     assert f"[study] {path}: {expected}" in out
-    assert args.study.command == expected.split()
+    assert extra["study"]["command"] == expected.split()
 
 
 def test_the_command_line_overrides_the_file_name_by_name(tmp_path, no_work):

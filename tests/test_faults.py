@@ -366,7 +366,7 @@ def test_read_only_out_is_one_line(tmp_path, capsys):
 
 
 def test_run_all_records_a_failing_experiment_and_goes_on(tmp_path, monkeypatch, capsys):
-    from stickslip import experiments
+    from stickslip.runs import experiment as experiments
 
     def boom(ctx):
         raise RuntimeError("diverged")
@@ -378,6 +378,7 @@ def test_run_all_records_a_failing_experiment_and_goes_on(tmp_path, monkeypatch,
         "a": experiments.Experiment("a", "fails", "", boom, {}),
         "b": experiments.Experiment("b", "works", "", fine, {}),
     }
+    experiments.load_catalogues()  # the real catalogue loaded first: it must not register into the fake
     monkeypatch.setattr(experiments, "REGISTRY", fake)
     assert main(["run", "all", "--out", str(tmp_path)]) == 1
     a = store.read_manifest(tmp_path / "a")
@@ -395,7 +396,7 @@ def test_run_all_records_a_failing_experiment_and_goes_on(tmp_path, monkeypatch,
 
 
 def test_an_interrupted_force_run_does_not_mix_old_and_new_results(tmp_path, monkeypatch):
-    from stickslip import experiments
+    from stickslip.runs import experiment as experiments
 
     def writer(tag):
         def run(ctx):
@@ -407,6 +408,7 @@ def test_an_interrupted_force_run_does_not_mix_old_and_new_results(tmp_path, mon
         raise KeyboardInterrupt
 
     fake = {n: experiments.Experiment(n, "", "", writer("old"), {}) for n in ("a", "b")}
+    experiments.load_catalogues()  # the real catalogue loaded first: it must not register into the fake
     monkeypatch.setattr(experiments, "REGISTRY", fake)
     assert main(["run", "all", "--out", str(tmp_path)]) == 0
     fake["a"] = experiments.Experiment("a", "", "", writer("new"), {})
@@ -420,7 +422,7 @@ def test_an_interrupted_force_run_does_not_mix_old_and_new_results(tmp_path, mon
 
 def test_an_error_caused_by_ctrl_c_counts_as_an_interrupt(tmp_path, monkeypatch, capsys):
     """Ctrl-C during the import of a C extension surfaces as ImportError; it is an interrupt, not a failure."""
-    from stickslip import experiments
+    from stickslip.runs import experiment as experiments
 
     def cut_short(ctx):
         try:
@@ -433,6 +435,7 @@ def test_an_error_caused_by_ctrl_c_counts_as_an_interrupt(tmp_path, monkeypatch,
         "a": experiments.Experiment("a", "", "", cut_short, {}),
         "b": experiments.Experiment("b", "", "", lambda ctx: ran.append(1) or [], {}),
     }
+    experiments.load_catalogues()  # the real catalogue loaded first: it must not register into the fake
     monkeypatch.setattr(experiments, "REGISTRY", fake)
     assert main(["run", "all", "--out", str(tmp_path)]) == 130
     assert ran == [] and "Traceback" not in capsys.readouterr().err
@@ -443,7 +446,7 @@ def test_an_error_caused_by_ctrl_c_counts_as_an_interrupt(tmp_path, monkeypatch,
 
 def test_a_ctrl_c_that_a_library_swallows_still_stops_the_run(tmp_path, monkeypatch, capsys):
     """Matplotlib can swallow a KeyboardInterrupt raised in a C callback and fail later with a ValueError."""
-    from stickslip import experiments
+    from stickslip.runs import experiment as experiments
 
     def swallowing(ctx):
         try:
@@ -458,6 +461,7 @@ def test_a_ctrl_c_that_a_library_swallows_still_stops_the_run(tmp_path, monkeypa
         "a": experiments.Experiment("a", "", "", swallowing, {}),
         "b": experiments.Experiment("b", "", "", lambda ctx: ran.append(1) or [], {}),
     }
+    experiments.load_catalogues()  # the real catalogue loaded first: it must not register into the fake
     monkeypatch.setattr(experiments, "REGISTRY", fake)
     assert main(["run", "all", "--out", str(tmp_path)]) == 130
     assert ran == [] and store.read_manifest(tmp_path / "a")["error"].startswith("interrupted")

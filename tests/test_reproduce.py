@@ -9,13 +9,13 @@ import re
 
 import pytest
 
-from stickslip import experiments
 from stickslip.cli.main import main
 from stickslip.common import atomic
 from stickslip.report.data import collect, json_tables, markdown_tables
 from stickslip.report.deviations import DEVIATIONS, deviations_markdown
 from stickslip.report.html import render
 from stickslip.report.reproduce import RECORD, plan, reproduce
+from stickslip.runs import experiment as experiments
 from stickslip.runs.store import RunRecord
 
 PNG = bytes.fromhex(
@@ -63,7 +63,7 @@ def test_resume_with_other_settings_is_refused(tmp_path, capsys):
 
 def test_plan_has_every_experiment_and_the_benchmark_first():
     names = [s.name for s in plan(False, 2)]
-    expected = [n for n, e in experiments.REGISTRY.items() if e.in_all] + ["benchmark"]
+    expected = [n for n, e in experiments.load_catalogues().items() if e.in_all] + ["benchmark"]
     assert sorted(names) == sorted(expected) and names[0] == "benchmark"
     quick = {s.name: s for s in plan(True, 2)}["benchmark"].options
     assert quick["robots"] == "4" and quick["seeds"] == "1" and quick["resume"] == "1"
@@ -93,6 +93,7 @@ def fakes(monkeypatch):
         "boom": experiments.Experiment("boom", "fails", "", boom, {}),
         "stop": experiments.Experiment("stop", "Ctrl-C", "", stop, {}),
     }
+    experiments.load_catalogues()  # the real catalogue loaded first: it must not register into the fake
     monkeypatch.setattr(experiments, "REGISTRY", fake)
     return state
 
@@ -223,9 +224,9 @@ def test_a_preloaded_phase_map_is_what_the_cache_returns():
 
 def test_resume_keeps_a_complete_benchmark_run_with_another_worker_count(tmp_path):
     """The benchmark's worker count does not change its results: --resume --workers N keeps it."""
-    from stickslip.cli.main import _config
     from stickslip.report.reproduce import _already_complete
     from stickslip.robot.params import RobotParams
+    from stickslip.runs.runner import run_config as _config
 
     step = {s.name: s for s in plan(True, 2)}["benchmark"]
     exp = experiments.get("benchmark")

@@ -32,35 +32,18 @@ from __future__ import annotations
 import argparse
 import contextlib
 import dataclasses
-import json
 import os
 import signal
 import sys
-import time
-import traceback
-import warnings
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import Any, TextIO
 
 from stickslip.cli.studyfile import Study, resolve_run, resolve_sweep, sweep_namespace
-from stickslip.common import atomic, progress
-from stickslip.common.atomic import json_safe
-from stickslip.common.budget import format_bytes, format_seconds
+from stickslip.common.interrupts import from_interrupt, noticing_ctrl_c
 from stickslip.common.validation import ParameterError, check_real
 from stickslip.robot.params import RobotParams
-from stickslip.runs.store import (
-    MANIFEST,
-    FolderLock,
-    RunRecord,
-    check_folder,
-    clear_run,
-    config_difference,
-    folder_state,
-)
-
-if TYPE_CHECKING:  # pragma: no cover
-    from stickslip.runs.experiment import Context, Estimate, Experiment
+from stickslip.runs.runner import run_experiments
 
 __all__ = ["main"]
 
@@ -144,7 +127,7 @@ def _build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true", help="keep complete experiments in DIR, run the rest")
     run.add_argument("--force", action="store_true", help="replace complete results of an earlier run in DIR")
     from stickslip.cli.animate import add_parser as add_animate
-    from stickslip.report.reproduce import add_parser as add_reproduce
+    from stickslip.cli.reproduce import add_parser as add_reproduce
 
     add_animate(sub)
     add_reproduce(sub)
@@ -152,7 +135,9 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_list() -> int:
-    from stickslip.runs.experiment import REGISTRY
+    from stickslip.runs.experiment import load_catalogues
+
+    REGISTRY = load_catalogues()
 
     width = max(len(n) for n in REGISTRY)
     for exp in REGISTRY.values():
@@ -165,7 +150,6 @@ def _cmd_list() -> int:
 
 
 def _cmd_params() -> int:
-    import dataclasses
 
     doc = RobotParams.__doc__ or ""
     for f in dataclasses.fields(RobotParams):
@@ -174,245 +158,22 @@ def _cmd_params() -> int:
     return 0
 
 
-_interrupt = {"seen": False}
-
-
-def _on_sigint(signum: int, frame: object) -> None:
-    """SIGINT handler: remember it (a library may swallow the KeyboardInterrupt), then raise it."""
-    _interrupt["seen"] = True
-    raise KeyboardInterrupt
-
-
-@contextlib.contextmanager
-def _noticing_ctrl_c() -> Iterator[None]:
-    """Install :func:`_on_sigint` for the block (main thread only), restoring the previous handler."""
-    _interrupt["seen"] = False
-    try:
-        previous = signal.signal(signal.SIGINT, _on_sigint)
-    except ValueError:  # not the main thread
-        yield
-        return
-    previous_hook = sys.unraisablehook
-
-    def quiet(unraisable: Any) -> None:
-        # A Ctrl-C that landed inside a callback Python cannot raise from (a weakref or GC callback) is printed as
-        # "Exception ignored in ..." with a traceback; it is ours and already noticed through _interrupt.
-        if isinstance(unraisable.exc_value, KeyboardInterrupt) and _interrupt["seen"]:
-            return
-        previous_hook(unraisable)
-
-    sys.unraisablehook = quiet
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGINT, previous)
-        sys.unraisablehook = previous_hook
-
-
-def _from_interrupt(err: BaseException) -> bool:
-    """Whether ``err`` was raised because of a Ctrl-C: caused by a KeyboardInterrupt (e.g. an ImportError of a C
-    extension cut short), or raised after one arrived and was swallowed (e.g. inside a C callback)."""
-    if _interrupt["seen"]:
-        return True
-    seen = set()
-    e: BaseException | None = err
-    while e is not None and id(e) not in seen:
-        if isinstance(e, KeyboardInterrupt):
-            return True
-        seen.add(id(e))
-        e = e.__cause__ or e.__context__
-    return False
-
-
-def _config(exp_name: str, params: RobotParams, options: dict, quick: bool, phase: float) -> dict[str, Any]:
-    """What makes two runs of an experiment the same run (compared by ``--resume``), JSON-normalised."""
-    cfg = {
-        "experiment": exp_name,
-        "params": dataclasses.asdict(params),
-        "options": options,
-        "quick": quick,
-        "phase_mismatch": phase,
-    }
-    return json.loads(json.dumps(json_safe(cfg)))
-
-
-def _decide(targets: dict[str, Path], configs: dict[str, dict], out: Path, args: argparse.Namespace) -> set[str]:
-    """Names of the experiments to keep (complete and equal, with ``--resume``); refuse what would be lost.
-
-    Raises :class:`ParameterError` when ``--out`` holds complete results of another run and neither
-    ``--resume`` (same settings) nor ``--force`` says what to do with them.
-    """
-    keep: set[str] = set()
-    foreign: list[str] = []
-    for name, target in targets.items():
-        st = folder_state(target)
-        if st.state != "complete" or args.force:
-            continue
-        diff = config_difference(st.manifest["config"], configs[name])  # type: ignore[index]
-        if args.resume and diff is None:
-            keep.add(name)
-        elif args.resume:
-            raise ParameterError(
-                f"--resume: {target} holds a complete {st.manifest['experiment']} run with other settings "  # type: ignore[index]
-                f"({diff}); use --force to replace it, or another --out"
-            )
-        else:
-            foreign.append(str(target.relative_to(out)) if target != out else str(out / MANIFEST))
-    nested = any(t != out for t in targets.values())
-    others = [out] if nested else [p.parent for p in sorted(out.glob(f"*/{MANIFEST}"))]
-    for folder in others:
-        if folder_state(folder).state == "complete" and not args.force:
-            foreign.append(str(folder / MANIFEST))
-    if foreign:
-        what = "complete results of another run" if not args.resume else "results of a different command"
-        raise ParameterError(
-            f"--out {out} holds {what} ({', '.join(foreign[:4])}{', ...' if len(foreign) > 4 else ''}); "
-            "use --resume to keep finished experiments and run the rest, --force to replace them, or another "
-            "folder"
-        )
-    if args.force:  # replace means replace: an interrupted forced run must not leave old and new mixed
-        for folder in [*others, *targets.values()]:
-            clear_run(folder)
-    return keep
-
-
-@contextlib.contextmanager
-def _one_line_warnings(sink: list[str]) -> Iterator[None]:
-    """Print each distinct warning once, as one line on stderr, and collect it for the manifest."""
-
-    def show(message, category, filename, lineno, file=None, line=None):  # type: ignore[no-untyped-def]
-        text = f"{category.__name__}: {message}"
-        if text not in sink:
-            sink.append(text)
-            print(f"stickslip: warning: {message}", file=sys.stderr)
-
-    with warnings.catch_warnings():
-        warnings.simplefilter("always")
-        warnings.showwarning = show
-        yield
-
-
-def _run_one(
-    exp: Experiment, target: Path, ctx: Context, est: Estimate | None, config: dict, args: argparse.Namespace
-) -> str:
-    """Run one experiment into ``target`` with its manifest; returns ``"done"`` or ``"failed"``.
-
-    ``KeyboardInterrupt`` is recorded (status failed, "interrupted") and propagates.
-    """
-    clear_run(target)  # an earlier incomplete (or --force replaced) run's files and temporaries
-    record = RunRecord(target, exp.name, config, ["stickslip", *args.argv])
-    record.data["set"] = sorted(ctx.overridden)
-    if getattr(args, "study", None) is not None:
-        record.data["study"] = args.study.record()
-    record.start()
-    note = ""
-    if est is not None:
-        note = f" (estimate: {est.steps:.2g} plant steps, about {format_seconds(est.seconds)}, "
-        note += f"{format_bytes(est.memory)})"
-    print(f"[{exp.name}] running ...{note}", flush=True)
-    t0 = time.perf_counter()
-    seen: list[str] = []
-    show_bar = est is not None and est.ticks and est.seconds > 3.0
-    with atomic.recording() as written:
-        try:
-            bar = progress.bar(f"[{exp.name}]", est.steps if est else 1, enabled=show_bar)
-            with _one_line_warnings(seen), bar:
-                paths = exp.run(ctx)
-        except KeyboardInterrupt:
-            with contextlib.suppress(OSError):  # the manifest still says "running" then: incomplete either way
-                record.fail("interrupted (KeyboardInterrupt)", written, seen)
-            raise
-        except Exception as exc:  # one bad experiment must not lose the others
-            if _from_interrupt(exc):
-                with contextlib.suppress(OSError):
-                    record.fail("interrupted (KeyboardInterrupt)", written, seen)
-                raise KeyboardInterrupt from exc
-            tb = traceback.format_exc()
-            last = tb.strip().splitlines()[-1]
-            try:
-                err_file = atomic.write_text(target / "error.txt", tb)
-                record.fail(tb, [*written, err_file], seen)
-                where = f"traceback in {err_file}"
-            except OSError as err:  # e.g. the disk is full: the manifest keeps saying "running"
-                where = f"and the failure could not be recorded ({err.strerror})"
-            print(f"[{exp.name}] FAILED ({last}); {where}", file=sys.stderr)
-            return "failed"
-        try:
-            record.complete([*written, *paths], seen)
-        except OSError as err:
-            print(f"[{exp.name}] FAILED: its manifest could not be written ({err.strerror})", file=sys.stderr)
-            return "failed"
-    print(f"[{exp.name}] done in {time.perf_counter() - t0:.1f} s:")
-    for p in paths:
-        print(f"    {p}")
-    return "done"
-
-
 def _cmd_run(args: argparse.Namespace) -> int:
-    from stickslip.runs.experiment import REGISTRY, Context, get
-
     study = resolve_run(args)  # --config: the file's settings, under the command line's
     if study is not None and study.is_sweep:
         return _cmd_sweep(sweep_namespace(args), study)
-    args.study = study
     if study is not None:
         print(f"[study] {study.path}: {' '.join(study.command)}", flush=True)
     if args.force and args.resume:
         raise ParameterError("--force and --resume: give one (replace the results, or keep the complete ones)")
     params, overridden = parse_overrides(args.set)
     phase = check_real("--phase-mismatch", args.phase_mismatch)
-    names = [n for n, e in REGISTRY.items() if e.in_all] if args.names == ["all"] else args.names
-    if len(set(names)) != len(names):
-        twice = sorted({n for n in names if names.count(n) > 1})
-        raise ParameterError(f"experiment {twice[0]} named twice; allowed: each experiment once")
-    experiments = [get(n) for n in names]  # unknown names fail here, before any work
-    given = _pairs(args.opt, "--opt")
-    if given and len(experiments) > 1:
-        raise ParameterError("--opt applies to one experiment at a time; run that experiment on its own")
-    nested = len(experiments) > 1 or args.names == ["all"]
-    plans = []
-    for exp in experiments:  # every input applied or refused, before any work
-        options = exp.parse_options(given, quick=args.quick)
-        est = exp.check(params, options, quick=args.quick, overridden=overridden, phase_mismatch=phase)
-        plans.append((exp, options, est))
-    check_folder(args.out)
-    targets = {exp.name: args.out / exp.name if nested else args.out for exp, _, _ in plans}
-    configs = {exp.name: _config(exp.name, params, opts, args.quick, phase) for exp, opts, _ in plans}
-
-    with FolderLock(args.out), _noticing_ctrl_c():
-        keep = _decide(targets, configs, args.out, args)
-        failed: list[str] = []
-        for exp, options, est in plans:
-            target = targets[exp.name]
-            if exp.name in keep:
-                print(f"[{exp.name}] complete in {target}, kept (--resume)", flush=True)
-                continue
-            try:
-                target.mkdir(parents=True, exist_ok=True)
-            except OSError as err:
-                failed.append(exp.name)
-                print(f"[{exp.name}] FAILED: cannot create {target} ({err.strerror})", file=sys.stderr)
-                continue
-            quick = args.quick and not exp.quick_in_options  # else --quick is already in the options
-            ctx = Context(params, target, phase, quick, options, overridden)
-            try:
-                if _run_one(exp, target, ctx, est, configs[exp.name], args) == "failed":
-                    failed.append(exp.name)
-                if _interrupt["seen"]:  # a Ctrl-C that a library swallowed still stops the run
-                    raise KeyboardInterrupt
-            except OSError as err:  # its manifest could not even be started (e.g. a full disk)
-                failed.append(exp.name)
-                print(f"[{exp.name}] FAILED: cannot write into {target} ({err.strerror})", file=sys.stderr)
-            except KeyboardInterrupt:
-                print(
-                    f"[{exp.name}] interrupted; finished experiments are kept (--resume continues)",
-                    file=sys.stderr,
-                )
-                return 130
-    if failed:
-        print(f"failed: {', '.join(failed)}", file=sys.stderr)
-        return 1
-    return 0
+    outcome = run_experiments(
+        args.names, args.out, params=params, overridden=overridden, options=_pairs(args.opt, "--opt"),
+        quick=bool(args.quick), phase_mismatch=phase, resume=args.resume, force=args.force,
+        command=["stickslip", *args.argv], extra={"study": study.record()} if study is not None else None,
+    )  # fmt: skip
+    return outcome.code
 
 
 def _cmd_sweep(args: argparse.Namespace, study: Study | None = None) -> int:
@@ -437,7 +198,7 @@ def _cmd_sweep(args: argparse.Namespace, study: Study | None = None) -> int:
                       params=params, options=options, quick=args.quick)  # fmt: skip
     client = connect_scheduler(args.scheduler) if args.scheduler is not None else None
     try:
-        with _noticing_ctrl_c():
+        with noticing_ctrl_c():
             try:
                 result = run_plan(plan, executor=client, workers=args.workers, out=args.out, resume=args.resume,
                                   force=args.force, command=["stickslip", *args.argv],
@@ -451,7 +212,7 @@ def _cmd_sweep(args: argparse.Namespace, study: Study | None = None) -> int:
                       "cases written are kept (--resume continues)", file=sys.stderr)  # fmt: skip
                 return 1
             except RuntimeError as err:
-                if _from_interrupt(err):
+                if from_interrupt(err):
                     raise
                 print(f"[sweep {args.name}] FAILED: {err}", file=sys.stderr)
                 return 1
@@ -540,7 +301,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
             return cmd_animate(args)
         if args.command == "reproduce":
-            from stickslip.report.reproduce import command as reproduce_command
+            from stickslip.cli.reproduce import command as reproduce_command
 
             return reproduce_command(args)
         return _cmd_run(args)
@@ -551,7 +312,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         print("stickslip: interrupted", file=sys.stderr)
         return 130
     except Exception as err:
-        if not _from_interrupt(err):
+        if not from_interrupt(err):
             raise
         print("stickslip: interrupted", file=sys.stderr)
         return 130

@@ -30,12 +30,11 @@ A study file holds exactly what the command line can say, under the same names, 
 The file is checked on its own first: malformed TOML, an unknown key (named with the closest valid one), a wrong
 type or a value out of range is refused in one line naming the file, the line where known, the key, the value
 and the allowed range (:class:`~stickslip.common.validation.ParameterError`, exit code 2, before any work). It is
-then
-turned into the command line it stands for, with the flags actually given on the command line overriding it
+then turned into the command line it stands for, with the flags actually given on the command line overriding it
 name by name (``--set mu`` replaces ``robot.mu``, and any axis of mu; ``--opt seed`` replaces ``options.seed``;
 ``--quick`` / ``--no-quick`` replace ``quick``; NAME replaces ``experiment``, ``--out`` replaces ``out``), and
-that command line goes through the usual checks. The run's manifest records the file (path, SHA-256, text)
-and the command it became.
+that command line goes through the usual checks. The run's manifest records the file (path, SHA-256, text) and the
+command it became.
 """
 
 from __future__ import annotations
@@ -210,7 +209,9 @@ def _is_number(value: Any) -> bool:
 
 def _experiments(study: Study, names: Sequence[str]) -> list[str]:
     """The experiment names: the command line's if any, else the file's ``experiment``."""
-    from stickslip.runs.experiment import REGISTRY
+    from stickslip.runs.experiment import load_catalogues
+
+    REGISTRY = load_catalogues()
 
     if "experiment" not in study.data and names:
         return list(names)

@@ -20,8 +20,7 @@ T_c and none after, end with the relation ψ + u T_c + ψ̇₀ τ (ψ̇₀ the r
 u = wrap(ψ* − ψ − ψ̇₀ τ̂) / T_c, clipped to ±``max_speed_difference``, which reaches ψ* in one period when it can
 (τ̂ is the allocator's model of the lag, the robot's ``tau_m`` by default). The relation and rates come from the
 encoder (:mod:`stickslip.control.measurement`), so a mismatch ε of the motors, which drifts the relation at ε Ω*,
-is
-corrected at every sample. A demand below ``stop_fraction`` of the reach on both loops switches the motors off
+is corrected at every sample. A demand below ``stop_fraction`` of the reach on both loops switches the motors off
 (the relation then stays as it is).
 """
 

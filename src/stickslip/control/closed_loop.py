@@ -1,12 +1,11 @@
 """Public entry point of the robot's closed loop (paper Fig. 11): :func:`run_closed_loop`, its settings and result.
 
 The loop is assembled from named blocks (:mod:`stickslip.control.kernel`): the plant, the measurement filter and
-the
-encoder (:mod:`stickslip.control.measurement`), two controllers and two identifiers, the allocation
+the encoder (:mod:`stickslip.control.measurement`), two controllers and two identifiers, the allocation
 (:mod:`stickslip.control.allocation`) and optionally a guidance loop that follows a path
-(:mod:`stickslip.control.guidance`).
-:class:`ClosedLoop` holds those blocks and runs them in chunks, so Ctrl-C stops a long run within a fraction
-of a second, and a run can be copied mid-way and continued (the identifier diagnostic replays a run that way).
+(:mod:`stickslip.control.guidance`). :class:`ClosedLoop` holds those blocks and runs them in chunks, so Ctrl-C
+stops a long run within a fraction of a second, and a run can be copied mid-way and continued (the identifier
+diagnostic replays a run that way).
 """
 
 from __future__ import annotations

@@ -9,14 +9,13 @@ Anti-windup (the paper is silent): conditional integration, Σe is frozen while 
 the error has the sign that drives it further into saturation.
 
 The neural PID computes its gains each sample from an MLP (:mod:`stickslip.control.nn`) fed with the normalised
-inputs
-[e / e_scale, Σe / i_scale, Δe / d_scale]:  K = K_max ⊙ (1 + o2) / 2 ∈ (0, K_max).  It learns online by gradient
-descent on E = ½ (e(k+1) / y_scale)² (eq 10), back-propagated through the plant with the identifier's Jacobian
-J_m = ∂ŷ(k+1)/∂u(k) (eq 16), through ∂u/∂K = [e, Σe, Δe] and both sigmoids (the full chain rule; eqs 12–15 as
-printed drop ∂u/∂K and f′). Signals are normalised (ũ = u / u_scale, J̃ = J_m / jacobian_scale), so η is
-dimensionless:  ∂E/∂o2_j = −(e(k+1)/y_scale) · J̃ · (term_j / u_scale) · K_max,j / 2.
-While the output is saturated ∂u/∂K = 0 and the network does not learn; optionally it waits ``learn_after``
-samples for the identifier to learn first.
+inputs [e / e_scale, Σe / i_scale, Δe / d_scale]:  K = K_max ⊙ (1 + o2) / 2 ∈ (0, K_max).  It learns online by
+gradient descent on E = ½ (e(k+1) / y_scale)² (eq 10), back-propagated through the plant with the identifier's
+Jacobian J_m = ∂ŷ(k+1)/∂u(k) (eq 16), through ∂u/∂K = [e, Σe, Δe] and both sigmoids (the full chain rule; eqs
+12–15 as printed drop ∂u/∂K and f′). Signals are normalised (ũ = u / u_scale, J̃ = J_m / jacobian_scale), so η is
+dimensionless:  ∂E/∂o2_j = −(e(k+1)/y_scale) · J̃ · (term_j / u_scale) · K_max,j / 2. While the output is
+saturated ∂u/∂K = 0 and the network does not learn; optionally it waits ``learn_after`` samples for the identifier
+to learn first.
 
 Safe adaptation (issue 9, item 4; each an option of :class:`NeuralPIDConfig`, all off by default, so the default
 and the paper's design are unchanged):

@@ -1,11 +1,10 @@
 """Estimators of the plant gain beside the paper's neural identifier: compact-form MFAC and RLS (issue 9, item 3).
 
 Both run inside an :data:`~stickslip.control.identifier.IdentifierBlock` (the record the compiled loops already
-pass
-around; the kind code sits in its ``cfg``), so the closed-loop kernel and
-:func:`~stickslip.control.siso.run_siso` use
-them unchanged: each sample ``observe(y(k))`` learns, ``predict(u(k))`` returns ŷ(k+1) and sets the Jacobian
-J(k) = ∂ŷ(k+1)/∂u(k) [y/u] that the controller's learning uses in place of the network's (eq 16).
+pass around; the kind code sits in its ``cfg``), so the closed-loop kernel and
+:func:`~stickslip.control.siso.run_siso` use them unchanged: each sample ``observe(y(k))`` learns,
+``predict(u(k))`` returns ŷ(k+1) and sets the Jacobian J(k) = ∂ŷ(k+1)/∂u(k) [y/u] that the controller's learning
+uses in place of the network's (eq 16).
 
 Output. With ``residual=False`` the estimators model the output level y; with ``residual=True`` (integrating
 plants, the robot's position) they model its increment v(k) = y(k) − y(k−1), whose response to u has one sign:

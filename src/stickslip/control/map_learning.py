@@ -2,9 +2,8 @@
 (forward speed, yaw rate) changes with μ; the allocator learns it from the motion it measures.
 
 The allocator's table (:class:`~stickslip.control.allocation.PhaseAllocator`) holds, per entry i (spins, Ω*, ψ*),
-the
-steady forward speed f₀ᵢ and yaw rate r₀ᵢ of the map it was built from, as fractions of the reach (F [m/s],
-R [rad/s]). With learning on, every controller sample k:
+the steady forward speed f₀ᵢ and yaw rate r₀ᵢ of the map it was built from, as fractions of the reach (F [m/s], R
+[rad/s]). With learning on, every controller sample k:
 
 1. the pose (X, Y, φ) at the sample comes from the encoder block (it reads it with the motor angles), and the
    motion over the last period T_c gives measured rates f = (ΔX cos φ̄ + ΔY sin φ̄) / (T_c F) and

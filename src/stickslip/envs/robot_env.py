@@ -2,8 +2,8 @@
 
 The plant is the compiled one of :mod:`stickslip.robot.plant`, advanced one controller period per ``step`` by
 :func:`stickslip.control.kernel.plant_advance`, the same code the closed loop runs (motors of eq 20 with their
-lag and
-mismatch, measurement filter of :mod:`stickslip.control.measurement`); nothing of the physics is written here.
+lag and mismatch, measurement filter of :mod:`stickslip.control.measurement`); nothing of the physics is written
+here.
 """
 
 from __future__ import annotations
@@ -92,13 +92,11 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     Datasheet
     ---------
     **Plant.** The robot of plant.md §1 (:class:`~stickslip.robot.params.RobotParams`, Table 1 by default),
-    integrated
-    at ``dt`` (1e-5 s) by the compiled step of :mod:`stickslip.robot.plant`. One ``step`` is one controller period
-    T_c = ``ts`` (default 10 ms = 1000 plant steps) with the voltages held (zero-order hold), through
-    :func:`stickslip.control.kernel.plant_advance`: eq 20 maps each voltage to a commanded motor speed, the
-    motors follow
-    with ``tau_m``, ``mismatch`` and ``motor_gain`` of the robot, the measurement filter (a moving average over
-    one motor period) sees every plant step.
+    integrated at ``dt`` (1e-5 s) by the compiled step of :mod:`stickslip.robot.plant`. One ``step`` is one
+    controller period T_c = ``ts`` (default 10 ms = 1000 plant steps) with the voltages held (zero-order hold),
+    through :func:`stickslip.control.kernel.plant_advance`: eq 20 maps each voltage to a commanded motor speed,
+    the motors follow with ``tau_m``, ``mismatch`` and ``motor_gain`` of the robot, the measurement filter (a
+    moving average over one motor period) sees every plant step.
 
     **Action** ``Box(-1, 1, (2,), float32)``: a = (a_e, a_d), the motor voltages as fractions of ``v_limit``:
     V_e = v_limit · a_e, V_d = v_limit · a_d [V] (v_limit = 3 V, the motors' limit). Actions outside [−1, 1]

@@ -292,8 +292,7 @@ def phase_map_sweep(
 
     ``name``, ``fields`` and ``values`` as in :func:`sweep`; ``voltages`` [V] and ``n_relation`` (ψ grid on
     [0, 2π)) as in :func:`stickslip.robot.maps.phase_map`, with its default timing (settle 0.3 s, Hann mean over
-    0.5 s)
-    and ideal motors. Returns the maps ``map_forward_speed``, ``map_lateral_speed`` [m/s], ``map_yaw_rate``
+    0.5 s) and ideal motors. Returns the maps ``map_forward_speed``, ``map_lateral_speed`` [m/s], ``map_yaw_rate``
     [rad/s] over (name, spin, voltage, relation) and, over ``name``: ``best_forward``, ``best_backward`` [m/s],
     ``best_yaw`` [rad/s], each with ``*_relation`` [rad], ``*_voltage`` [V] and ``*_spin``.
     """

@@ -287,7 +287,9 @@ def benchmark_tables(folder: Path) -> list[Table]:
 
 
 def _experiment(folder: Path, name: str, step: dict[str, Any] | None) -> ExperimentData:
-    from stickslip.runs.experiment import REGISTRY
+    from stickslip.runs.experiment import load_catalogues
+
+    REGISTRY = load_catalogues()
     from stickslip.runs.store import folder_state
 
     exp = REGISTRY.get(name)

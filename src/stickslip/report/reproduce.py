@@ -16,7 +16,6 @@ Exit codes: 0 all experiments complete; 1 some failed (the report lists them, wi
 
 from __future__ import annotations
 
-import argparse
 import concurrent.futures as cf
 import contextlib
 import io
@@ -35,7 +34,7 @@ from stickslip.common import atomic
 from stickslip.common.validation import ParameterError
 from stickslip.runs.store import FolderLock, check_folder, config_difference, folder_state, now_iso
 
-__all__ = ["QUICK_BENCHMARK", "RECORD", "Step", "StepResult", "add_parser", "command", "plan", "reproduce"]
+__all__ = ["QUICK_BENCHMARK", "RECORD", "Step", "StepResult", "plan", "reproduce"]
 
 RECORD = "reproduce.json"
 """The reproduce run's own record in DIR: its settings, every step's outcome, the machine."""
@@ -87,7 +86,9 @@ class StepResult:
 
 def plan(quick: bool, workers: int, names: list[str] | None = None) -> list[Step]:
     """The steps, longest first: every experiment of ``run all`` and the benchmark (or just ``names``)."""
-    from stickslip.runs.experiment import REGISTRY
+    from stickslip.runs.experiment import load_catalogues
+
+    REGISTRY = load_catalogues()
 
     chosen = names if names is not None else [n for n, e in REGISTRY.items() if e.in_all] + ["benchmark"]
     order = [n for n in _FIRST if n in chosen] + [n for n in chosen if n not in _FIRST]
@@ -109,28 +110,34 @@ def _settings(steps: list[Step], quick: bool) -> dict[str, Any]:
 
 
 def run_step(step: Step, out: Path, quick: bool, resume: bool, force: bool) -> StepResult:
-    """Run one step through the command line's ``run`` (in this process), its output captured; never raises."""
-    from stickslip.cli.main import main
+    """Run one step through the library's runner (:func:`stickslip.runs.runner.run_experiments`, the code
+    behind ``stickslip run``) in this process, its output captured; never raises."""
+    from stickslip.runs.runner import run_experiments
 
     started, t0, cpu0 = now_iso(), time.perf_counter(), _cpu_seconds()
     buf = io.StringIO()
-    code, error = 1, ""
+    status, code, error = "failed", 1, ""
     try:
         with contextlib.redirect_stdout(buf), contextlib.redirect_stderr(buf):
-            code = main(step.argv(out, quick, resume, force))
+            outcome = run_experiments([step.name], out / step.name, options=step.options, quick=quick,
+                                      resume=resume, force=force,
+                                      command=["stickslip", *step.argv(out, quick, resume, force)])  # fmt: skip
+        code = outcome.code
+        if outcome.interrupted:
+            status = "interrupted"
+        else:
+            status = {"done": "complete", "kept": "kept"}.get(outcome.statuses.get(step.name, ""), "failed")
+    except ParameterError as err:
+        status, code, error = "refused", 2, str(err)
+        buf.write(f"stickslip: error: {err}\n")
     except KeyboardInterrupt:
-        code = 130
-    except BaseException as exc:  # a crash of one experiment is that step's failure
+        status, code = "interrupted", 130
+    except BaseException:  # a crash of one experiment is that step's failure
         import traceback
 
-        code, error = 1, traceback.format_exc()
-        if isinstance(exc, SystemExit):
-            code = exc.code if isinstance(exc.code, int) else 1
+        error = traceback.format_exc()
     log = buf.getvalue()
-    status = {0: "complete", 2: "refused", 130: "interrupted"}.get(code, "failed")
-    if code == 0 and "kept (--resume)" in log:
-        status = "kept"
-    if status != "complete" and status != "kept" and not error:
+    if status not in ("complete", "kept") and not error:
         lines = [ln for ln in log.splitlines() if "FAILED" in ln or "error:" in ln or "interrupted" in ln]
         error = lines[-1].strip() if lines else f"exit code {code}"
     return StepResult(
@@ -185,15 +192,15 @@ def _refuse_foreign(out: Path, settings: dict[str, Any], steps: list[Step], resu
 def _already_complete(step: Step, out: Path, quick: bool) -> bool:
     """Whether ``out/step.name`` holds this step's complete run (same config as ``run`` would record; the
     benchmark's worker count, which does not change its results, left out)."""
-    from stickslip.cli.main import _config
     from stickslip.robot.params import RobotParams
     from stickslip.runs.experiment import get
+    from stickslip.runs.runner import run_config
 
     st = folder_state(out / step.name)
     if st.state != "complete" or st.manifest is None:
         return False
     exp = get(step.name)
-    new = _config(step.name, RobotParams(), exp.parse_options(step.options, quick=quick), quick, 0.0)
+    new = run_config(step.name, RobotParams(), exp.parse_options(step.options, quick=quick), quick, 0.0)
     old = json.loads(json.dumps(st.manifest.get("config") or {}))
     for cfg in (new, old):
         (cfg.get("options") or {}).pop("workers", None)
@@ -398,25 +405,3 @@ def write_report(out: Path, record: dict[str, Any], steps: list[Step]) -> Path:
 
     data = collect(out, record, [s.name for s in steps])
     return atomic.write_text(out / REPORT, render(data))
-
-
-def add_parser(sub: Any) -> None:
-    """Add the ``reproduce`` subcommand to the command line's subparsers."""
-    p = sub.add_parser("reproduce", help="run every experiment and write DIR/report.html")
-    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
-    p.add_argument("--quick", action="store_true", help="the short version (about a minute; CI runs it)")
-    p.add_argument(
-        "--workers",
-        type=int,
-        default=None,
-        metavar="N",
-        help="experiments at once on local processes, and the benchmark's workers (default: cores)",
-    )
-    p.add_argument("--resume", action="store_true", help="keep the complete experiments in DIR, run the rest")
-    p.add_argument("--force", action="store_true", help="replace what DIR holds")
-
-
-def command(args: argparse.Namespace) -> int:
-    """Run ``stickslip reproduce`` from parsed arguments."""
-    return reproduce(args.out, quick=args.quick, workers=args.workers, resume=args.resume, force=args.force,
-                     command=["stickslip", *args.argv])  # fmt: skip

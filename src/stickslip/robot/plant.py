@@ -40,11 +40,10 @@ count, so a continued run is bit for bit the uninterrupted one; shorter (older) 
 (:func:`complete_state`).
 
 Inputs: commanded motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.robot.actuator`). The
-motors
-that are not ideal (``RobotParams.tau_m``, ``mismatch``, ``motor_gain``) act in :func:`drive`: the target speed
-is motor_gain · (1, 1 + ε) · ω_cmd, and each motor's speed follows it with the exact first-order-lag update
-ω ← ω + (1 − e^(−Δt/τ_m)) (target − ω) (τ_m = 0: ω = target, eq 20 as is). :func:`step` takes the speeds.
-Outputs: x = X cos φ + Y sin φ (eq 21) and φ; also the normal forces N_a, N_b, N_c [N].
+motors that are not ideal (``RobotParams.tau_m``, ``mismatch``, ``motor_gain``) act in :func:`drive`: the target
+speed is motor_gain · (1, 1 + ε) · ω_cmd, and each motor's speed follows it with the exact first-order-lag update
+ω ← ω + (1 − e^(−Δt/τ_m)) (target − ω) (τ_m = 0: ω = target, eq 20 as is). :func:`step` takes the speeds. Outputs:
+x = X cos φ + Y sin φ (eq 21) and φ; also the normal forces N_a, N_b, N_c [N].
 
 Equations: rigid body eqs 17–19 with the friction forces of the legs in the body frame (evaluated as their
 world-frame sum and moment, the same equations); quasi-static normal forces (§1.4) from the previous step's

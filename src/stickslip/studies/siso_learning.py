@@ -63,9 +63,8 @@ CONTROLLERS = ("frozen", "learning", "tuned")
 
 def with_estimator(id_config: NeuralIdentifierConfig, estimator: str) -> NeuralIdentifierConfig:
     """``id_config`` with the plant-gain estimator ``estimator`` (:mod:`stickslip.control.estimators`): MFAC or
-    RLS on the
-    output level, starting from a gain of 1 with the sign +1 (every plant of the suite has ∂y/∂u ≥ 0; the
-    README's plant 3 u² is 0 at u = 0); ``neural``: unchanged."""
+    RLS on the output level, starting from a gain of 1 with the sign +1 (every plant of the suite has ∂y/∂u ≥ 0;
+    the README's plant 3 u² is 0 at u = 0); ``neural``: unchanged."""
     if estimator == "neural":
         return id_config
     gain = GainEstimatorConfig(phi0=1.0, mu=0.01, sign=1, floor=0.01, eps_phi=0.01, eps_du=1e-5)

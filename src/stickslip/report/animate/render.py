@@ -2,11 +2,10 @@
 
 :class:`Scene` builds one matplotlib figure (no pyplot state) with the plane on the left and a panel on the
 right, and redraws it for each frame of a :class:`~stickslip.report.animate.replay.Replay`: the leg triangle with
-the legs
-coloured by the fraction of the frame's interval they slipped, the two motors with their eccentric masses
-at the frame instant (and a short tail behind each mass, pointing back along its spin), the heading, the
-reference (the line x = x_d of eq 21 and the heading φ_d, or the path of a guidance run), the trace of the
-centre, and a clock. :func:`write_animation` writes the file whole or not at all.
+the legs coloured by the fraction of the frame's interval they slipped, the two motors with their eccentric masses
+at the frame instant (and a short tail behind each mass, pointing back along its spin), the heading, the reference
+(the line x = x_d of eq 21 and the heading φ_d, or the path of a guidance run), the trace of the centre, and a
+clock. :func:`write_animation` writes the file whole or not at all.
 """
 
 from __future__ import annotations

@@ -1,13 +1,11 @@
 """Re-play of a recorded closed-loop run at the plant step, for drawing what the log cannot hold.
 
 A closed-loop log (:data:`stickslip.control.kernel.SIGNALS`) is kept at the controller period T_c (10 ms), but
-the legs
-stick and slip within one motor period (about 40 ms at 3 V, many times per sample) and the eccentric masses
-turn by radians per sample. The voltages V_e, V_d of every sample are in the log, and the plant is
+the legs stick and slip within one motor period (about 40 ms at 3 V, many times per sample) and the eccentric
+masses turn by radians per sample. The voltages V_e, V_d of every sample are in the log, and the plant is
 deterministic, so the run is re-played open loop: the same compiled :func:`stickslip.robot.plant.step` at the same
-Δt, from the same initial state (at rest, motor angles θ_e(0), θ_d(0) of the log), each sample's voltages
-held for n_sub = T_c/Δt steps through eq 20 and the motors' lag as :func:`stickslip.control.kernel.plant_advance`
-does,
+Δt, from the same initial state (at rest, motor angles θ_e(0), θ_d(0) of the log), each sample's voltages held for
+n_sub = T_c/Δt steps through eq 20 and the motors' lag as :func:`stickslip.control.kernel.plant_advance` does,
 with the robot switched to ``params_after`` at the sample of a robustness run's change. The re-play then
 reproduces the logged X, Y, φ (bit for bit with the same build; :attr:`Replay.max_deviation` reports it), and
 gives at chosen instants (the frames of an animation) the plant state and, over the interval before each, the
