@@ -39,13 +39,14 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
-from stickslip.cli.studyfile import Study, resolve_run, resolve_sweep, sweep_namespace
+from stickslip.cli.study_command import resolve_run, resolve_sweep, sweep_namespace
+from stickslip.cli.studyfile import Study
 from stickslip.common.interrupts import from_interrupt, noticing_ctrl_c
 from stickslip.common.validation import ParameterError, check_real
 from stickslip.robot.params import RobotParams
 from stickslip.runs.runner import run_experiments
 
-__all__ = ["main"]
+__all__ = ["build_parser", "main"]
 
 
 def _pairs(items: Sequence[str], flag: str) -> dict[str, str]:
@@ -83,7 +84,8 @@ _CONFIG_HELP = (
 )
 
 
-def _build_parser() -> argparse.ArgumentParser:
+def build_parser() -> argparse.ArgumentParser:
+    """The ``stickslip`` argument parser, every subcommand included (the docs' CLI reference is built from it)."""
     parser = argparse.ArgumentParser(
         prog="stickslip", description="Simulate and control a vibration-driven stick-slip micro-robot."
     )
@@ -277,7 +279,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     """
     console = argv is None  # the console script (not a call from Python)
     argv = list(sys.argv[1:] if argv is None else argv)
-    parser = _build_parser()
+    parser = build_parser()
     args = parser.parse_args(argv)
     args.argv = argv
     guard = _PipeGuard(sys.stdout)
