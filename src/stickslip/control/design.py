@@ -46,9 +46,9 @@ class ControlDesign:
         neural_t, neural_r: neural self-tuning PIDs of the translation and rotation loops.
         ident_t, ident_r: their identifiers.
         fixed_t, fixed_r: (Kp, Ki, Kd) of the fixed PIDs [V/m, V/(m s), V s/m] and [V/rad, V/(rad s), V s/rad].
-        map_learning: online learning of the phase allocator's map (:mod:`stickslip.control.map_learning`) in the
-        runs
-            of this design's neural controllers; None = the map as given. Applied by :func:`design_settings`.
+        map_learning: online learning of the phase allocator's map (:mod:`stickslip.control.map_learning`) in
+            the runs of this design's neural controllers; None = the map as given. Applied by
+            :func:`design_settings`.
     """
 
     neural_t: NeuralPIDConfig
