@@ -67,8 +67,9 @@ AllocationBlock = namedtuple("AllocationBlock", "kind v_limit v_min prims dwell 
 weight] and
 ``mem`` [chosen entry or primitive, samples held, spin e, spin d, target ψ, commanded ψ̇, time in this spin,
 samples the entry in use had been held before this one, then map learning's segment: on, its entry, its periods,
-pose X, Y, φ at its start]; map learning (:mod:`stickslip.control.map_learning`): ``table0`` the map's own rates (the table as built), ``stats`` (m, 3) per entry [samples learned,
-forward, yaw] and ``fam`` (4, 4) per spin family the forgotten sums [Σ f f₀, Σ f₀², Σ r r₀, Σ r₀²]."""
+pose X, Y, φ at its start]; map learning (:mod:`stickslip.control.map_learning`): ``table0`` the map's own rates
+(the table as built), ``stats`` (m, 3) per entry [samples learned, forward, yaw] and ``fam`` (4, 4) per spin
+family the forgotten sums [Σ f f₀, Σ f₀², Σ r r₀, Σ r₀²]."""
 _ENTRY, _HELD, _SE, _SD, _PSI_T, _RATE, _SPIN_T, _RUN = range(8)
 N_MEM = 14
 N_CFG = 23

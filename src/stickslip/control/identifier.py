@@ -195,7 +195,8 @@ class NeuralIdentifierConfig:
         init_scale: initial weights uniform in ±init_scale.
         seed: seed of the numpy Generator that draws the initial weights.
         estimator: ``"neural"`` (this network, the paper's), ``"mfac"`` or ``"rls"``
-            (:mod:`stickslip.control.estimators`; they use ``u_scale``, ``y_scale``, ``dy_scale`` and ``residual`` too, not the network).
+            (:mod:`stickslip.control.estimators`; they use ``u_scale``, ``y_scale``, ``dy_scale`` and ``residual``
+            too, not the network).
         gain: the MFAC/RLS settings (None: :class:`~stickslip.control.estimators.GainEstimatorConfig` defaults).
     """
 
