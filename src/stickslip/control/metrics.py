@@ -19,6 +19,11 @@ gains_tv               total variation Σ |ΔK| of Kp, Ki and Kd, each divided b
 gain_jump_max          largest change of one gain in one sample, as a fraction of its K_max (0: fixed) [1]
 output_free_fraction   fraction of samples with every network output |o2| < 0.95, i.e. not pinned at a
                        gain bound (NaN for a fixed PID)                               [1]
+limit_iae              the IAE of the robot's limit response to the same reference from the same start
+                       (:mod:`stickslip.robot.limits`: moving at its top speeds towards the reference as
+                       it is now); only when the robot's limits are given             [y s]
+limit_ratio            iae / limit_iae: how far the loop is from what the robot can do (≥ 1 but for the
+                       one-sample discretisation; NaN when limit_iae is 0, a reference the robot starts on) [1]
 =====================  ==============================================================================
 
 Whole-run metrics, the same for both loops (under the key ``run``):
@@ -47,6 +52,7 @@ from scipy.integrate import trapezoid
 
 from stickslip.control.closed_loop import ClosedLoopResult
 from stickslip.control.guidance import Path
+from stickslip.robot.limits import RobotLimits, limit_iae
 
 __all__ = ["BANDS", "LOOP_UNITS", "METRICS", "RUN_METRICS", "loop_metrics", "path_metrics", "path_progress",
            "run_metrics", "stall_time", "tracking_metrics"]  # fmt: skip
@@ -162,9 +168,16 @@ def run_metrics(result: ClosedLoopResult) -> dict[str, float]:
     }
 
 
-def loop_metrics(result: ClosedLoopResult, t_from: float = 0.0) -> dict[str, dict[str, float]]:
+_LIMIT_RATES = {"translation": ("forward", "backward"), "rotation": ("yaw_ccw", "yaw_cw")}
+"""Per loop: the fields of :class:`~stickslip.robot.limits.RobotLimits` that bound its output's rate either way."""
+
+
+def loop_metrics(
+    result: ClosedLoopResult, t_from: float = 0.0, limits: RobotLimits | None = None
+) -> dict[str, dict[str, float]]:
     """``{loop: {metric: value}}`` for the translation and rotation loops of ``result`` (samples t ≥ ``t_from``),
-    and ``run``: the whole-run metrics."""
+    and ``run``: the whole-run metrics. With the robot's ``limits`` (whole runs only: ``t_from`` 0), each loop
+    also gets ``limit_iae`` and ``limit_ratio`` (module table)."""
     out: dict[str, dict[str, float]] = {}
     sel = result.t >= t_from
     for loop, (r, y, e, u, s) in _LOOPS.items():
@@ -176,6 +189,11 @@ def loop_metrics(result: ClosedLoopResult, t_from: float = 0.0) -> dict[str, dic
         m["output_free_fraction"] = (
             float(np.mean(peak < 0.95)) if peak.size and np.all(np.isfinite(peak)) else math.nan
         )
+        if limits is not None and t_from == 0.0 and result.t.size >= 2:
+            up, down = (getattr(limits, name) for name in _LIMIT_RATES[loop])
+            bound = limit_iae(result[r], result.t, up, down, start=float(result[y][0]))
+            m["limit_iae"] = bound
+            m["limit_ratio"] = m["iae"] / bound if bound > 0.0 else math.nan
         out[loop] = m
     out["run"] = run_metrics(result)
     return out

@@ -74,6 +74,22 @@ def _row(folder: Path) -> str | None:
         raise ValueError(f"scenario.json or metrics.json lacks {err}") from None
 
 
+def _limit_row(folder: Path) -> str | None:
+    """The row of the limit table: each loop's IAE over the limit IAE of the robot (None: no limits recorded)."""
+    metrics = _read_json(folder / "metrics.json")
+    run = _read_json(folder / "scenario.json")
+    cells = []
+    for loop in ("translation", "rotation"):
+        iae_unit, iae_scale, _, _ = LOOP_UNITS[loop]
+        n = metrics.get("neural", {}).get(loop, {})
+        f = metrics.get("fixed", {}).get(loop, {})
+        if "limit_iae" not in n:
+            return None
+        cells.append(f"{_fmt(n['limit_iae'], iae_scale)} {iae_unit}")
+        cells.append(f"{_fmt(n.get('limit_ratio'))} / {_fmt(f.get('limit_ratio'))}")
+    return f"| {run['scenario']} | " + " | ".join(cells) + " |"
+
+
 def _path_row(folder: Path) -> str | None:
     """The path-table row of a guidance scenario's folder (None for a reference-tracking scenario)."""
     metrics = _read_json(folder / "metrics.json")
@@ -120,6 +136,7 @@ def summary_markdown(folder: str | Path) -> str:
     ]
     incomplete: list[str] = []
     paths: list[str] = []
+    limits: list[str] = []
     for f in candidates:
         st = folder_state(f)
         if st.state != "complete":
@@ -128,8 +145,11 @@ def summary_markdown(folder: str | Path) -> str:
         try:
             row = _row(f)
             path_row = _path_row(f)
+            limit_row = _limit_row(f)
             if row:
                 rows.append(row)
+            if limit_row:
+                limits.append(limit_row)
         except ValueError as err:
             incomplete.append(f"{f.name} ({err})")
             continue
@@ -152,6 +172,18 @@ def summary_markdown(folder: str | Path) -> str:
             "| final distance to the end [mm] | within 0.5 mm of the end from [s] | final heading error [rad] |",
             "|---|---|---|---|---|---|---|",
             *paths,
+        ]
+    if limits:
+        rows += [
+            "",
+            "| scenario | limit IAE of x | IAE / limit of x, neural / fixed | limit IAE of φ "
+            "| IAE / limit of φ, neural / fixed |",
+            "|---|---|---|---|---|",
+            *limits,
+            "",
+            "Limit IAE: the IAE of the robot's limit response (moving at its top speeds, from its own phase map, "
+            "towards the reference as it is now); IAE / limit ≥ 1 is how far a controller is from what the robot "
+            "can do (– where the reference never leaves the start).",
         ]
     if incomplete:
         rows.append("")

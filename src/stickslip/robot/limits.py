@@ -15,6 +15,7 @@ robot can do.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -34,6 +35,7 @@ __all__ = [
     "robot_limits",
     "turn_drive_turn_time",
     "turn_time",
+    "widest",
 ]
 
 STRAIGHT_YAW = 0.02
@@ -72,6 +74,15 @@ class RobotLimits:
     def top_yaw(self) -> float:
         """The larger of the top yaw rates either way [rad/s]."""
         return max(self.yaw_ccw, self.yaw_cw)
+
+
+def widest(*limits: RobotLimits) -> RobotLimits:
+    """The limits of a robot that may be any of ``limits`` (each field the largest): the bound of a run whose
+    robot changes on the way (a μ step, a payload)."""
+    if not limits:
+        raise ParameterError("widest: no limits given; allowed: one RobotLimits or more")
+    names = [f.name for f in dataclasses.fields(RobotLimits)]
+    return RobotLimits(**{n: max(getattr(lim, n) for lim in limits) for n in names})
 
 
 def robot_limits(phase_map: xr.Dataset) -> RobotLimits:

@@ -29,6 +29,8 @@ from stickslip.control.measurement import Encoder
 from stickslip.control.metrics import loop_metrics, path_metrics
 from stickslip.control.siso import LoopDivergedError
 from stickslip.control.tuning import tune_gains
+from stickslip.robot.limits import RobotLimits, robot_limits, widest
+from stickslip.robot.maps import cached_phase_map
 from stickslip.robot.params import RobotParams
 
 __all__ = [
@@ -281,10 +283,18 @@ class ScenarioOutcome:
     hand_iae: float
 
 
-def _metrics(res: ClosedLoopResult, t_change: float | None, path: Path | None) -> dict[str, dict[str, float]]:
+def scenario_limits(scenario: Scenario, params: RobotParams) -> RobotLimits:
+    """The limits (:mod:`stickslip.robot.limits`) of the robot ``scenario`` runs on ``params``, from its own
+    phase map; with a mid-run change, the widest of the robot before and after."""
+    robots = [params] + ([scenario.change(params)] if scenario.change is not None else [])
+    return widest(*(robot_limits(cached_phase_map(p)) for p in robots))
+
+
+def _metrics(res: ClosedLoopResult, t_change: float | None, path: Path | None,
+             limits: RobotLimits | None = None) -> dict[str, dict[str, float]]:  # fmt: skip
     if res.n <= 1:
         return {}
-    m = loop_metrics(res)
+    m = loop_metrics(res, limits=limits)
     if t_change is not None:
         after = loop_metrics(res, t_from=t_change)
         for loop in ("translation", "rotation"):
@@ -350,7 +360,8 @@ def run_scenario(
             results[name] = err.partial  # type: ignore[assignment]
             errors[name] = str(err)
     t_change = t_end / 2 if scenario.change is not None else None
-    metrics = {name: _metrics(res, t_change, path) for name, res in results.items()}
+    limits = scenario_limits(scenario, plant_params)
+    metrics = {name: _metrics(res, t_change, path, limits) for name, res in results.items()}
     # The hand design on the same plant the controllers met (change included), so the rows compare alike.
     try:
         hand = run_fixed(design.fixed_t, design.fixed_r, True)
