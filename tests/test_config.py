@@ -7,6 +7,7 @@ from types import SimpleNamespace
 
 import pytest
 
+from stickslip.cli import main as cli_main
 from stickslip.cli import studyfile
 from stickslip.cli.main import main
 from stickslip.runs import runner
@@ -27,10 +28,18 @@ def _is_sweep(path: Path) -> bool:
     return studyfile.load(path).is_sweep
 
 
+class _Calls(list):
+    """The calls ``no_work`` recorded, and the keyword arguments each ``run`` handed the runner."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.runner_kwargs: list[dict] = []
+
+
 @pytest.fixture
 def no_work(monkeypatch):
     """Every check of ``run`` / ``sweep`` runs, but no experiment or case: record what would have run."""
-    calls: list[tuple] = []
+    calls = _Calls()
 
     def fake_run_one(exp, target, ctx, est, config, command, extra=None):
         calls.append(("run", exp.name, target, ctx, config, extra))
@@ -40,7 +49,14 @@ def no_work(monkeypatch):
         calls.append(("sweep", plan, kwargs))
         return SimpleNamespace(failed=[], computed=len(plan.cases))
 
+    real_run_experiments = cli_main.run_experiments
+
+    def recording_run_experiments(names, out, **kwargs):
+        calls.runner_kwargs.append(kwargs)
+        return real_run_experiments(names, out, **kwargs)
+
     monkeypatch.setattr(runner, "run_one", fake_run_one)
+    monkeypatch.setattr(cli_main, "run_experiments", recording_run_experiments)
     monkeypatch.setattr(sweep_module, "run_plan", fake_run_plan)
     return calls
 
@@ -103,11 +119,12 @@ def test_phase_mismatch_resume_and_several_experiments(tmp_path, no_work):
     assert main(["run", "--config", str(path), "--quick"]) == 0
     assert [c[1] for c in no_work] == ["leg-stiffness", "friction"]
     assert all(c[3].phase_mismatch == 0.05 and c[2].name == c[1] for c in no_work)
-    assert no_work[0][5].resume is True
+    assert no_work.runner_kwargs[0]["resume"] is True
     no_work.clear()
     assert main(["run", "--config", str(path), "--quick", "--phase-mismatch", "0", "--force"]) == 0
     assert no_work[0][3].phase_mismatch == 0.0  # the command line's value
-    assert no_work[0][5].force is True and no_work[0][5].resume is False  # --force replaces resume = true
+    kwargs = no_work.runner_kwargs[-1]
+    assert kwargs["force"] is True and kwargs["resume"] is False  # --force replaces resume = true
 
 
 def test_the_manifest_records_the_file_and_resume_sees_the_same_run(tmp_path, capsys):

@@ -1,5 +1,2 @@
-"""The ``stickslip`` command line: parsing and dispatch only (:mod:`.main`), ``animate`` and study files."""
-
-from stickslip.cli.main import main
-
-__all__ = ["main"]
+"""The ``stickslip`` command line: parsing and dispatch (:mod:`.main`, whose :func:`~stickslip.cli.main.main` is
+the console script), ``animate``, ``reproduce`` and study files (:mod:`.studyfile`, :mod:`.study_command`)."""
