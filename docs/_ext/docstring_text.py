@@ -1,0 +1,118 @@
+"""Read the package's docstrings as the plain text they are written in, before napoleon turns them into RST.
+
+The docstrings use mathematical notation that reStructuredText would misread: ``|V|`` (an absolute value) is an
+RST substitution reference, and the datasheet tables (``=====  ====`` borders) are aligned by eye, with
+symbols that take no column of their own (x̄, φ̄). Two rewrites, nothing else:
+
+- a bare ``|`` outside inline literals and literal blocks is escaped, so ``|V|`` prints as written;
+- a simple table (a line of ``=`` runs as its border) becomes a literal block, shown as aligned in the source;
+- an indented block that follows a blank line and steps its indentation (a usage synopsis, say) becomes a
+  literal block, as it is laid out in the source, instead of a block quote with unexpected indents.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+_BORDER = re.compile(r"^\s*=+(\s+=+)+\s*$")
+_LITERAL_SPAN = re.compile(r"(``.+?``)")
+_BAR = re.compile(r"(?<!\\)\|")
+
+
+def _indent(line: str) -> int:
+    return len(line) - len(line.lstrip())
+
+
+def _escape_bars(line: str) -> str:
+    """``|`` escaped outside ````inline literals````."""
+    parts = _LITERAL_SPAN.split(line)
+    return "".join(p if p.startswith("``") else _BAR.sub(r"\\|", p) for p in parts)
+
+
+def _tables_as_literals(lines: list[str]) -> list[str]:
+    """Each simple table (from its first border to its last) as a literal block."""
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        if not _BORDER.match(lines[i]):
+            out.append(lines[i])
+            i += 1
+            continue
+        j = i + 1
+        borders = 1
+        while j < len(lines) and lines[j].strip():
+            if _BORDER.match(lines[j]):
+                borders += 1
+                if borders == 3:
+                    break
+            j += 1
+        end = min(j, len(lines) - 1) if borders == 3 else j - 1
+        base = " " * _indent(lines[i])
+        if out and out[-1].strip():
+            out.append("")
+        out += [base + "::", ""]
+        out += ["    " + line for line in lines[i : end + 1]]
+        out.append("")
+        i = end + 1
+    return out
+
+
+def _stepped_blocks_as_literals(lines: list[str]) -> list[str]:
+    """An indented block after a blank line whose own lines step in and out becomes a literal block."""
+    out: list[str] = []
+    i = 0
+    while i < len(lines):
+        line = lines[i]
+        prev = out[-1] if out else ""
+        before = next((p for p in reversed(out) if p.strip()), "")
+        if (
+            line.strip()
+            and not prev.strip()
+            and before
+            and _indent(line) > _indent(before)
+            and not before.rstrip().endswith("::")
+        ):
+            j = i
+            while j < len(lines) and lines[j].strip() and _indent(lines[j]) >= _indent(line):
+                j += 1
+            block = lines[i:j]
+            if len({_indent(b) for b in block}) > 1 and not block[0].lstrip().startswith((">>>", "- ", "* ")):
+                out[-1:] = ["", " " * _indent(before) + "::", ""]
+                out += block
+                i = j
+                continue
+        out.append(line)
+        i += 1
+    return out
+
+
+def _escape_outside_literals(lines: list[str]) -> list[str]:
+    out: list[str] = []
+    literal_indent: int | None = None
+    for line in lines:
+        if literal_indent is not None:
+            if line.strip() and _indent(line) <= literal_indent:
+                literal_indent = None
+            else:
+                out.append(line)
+                continue
+        if line.lstrip().startswith((">>>", "...")):
+            out.append(line)
+            continue
+        out.append(_escape_bars(line))
+        if line.rstrip().endswith("::"):
+            literal_indent = _indent(line)
+    return out
+
+
+def process_docstring(app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
+    """autodoc-process-docstring handler: rewrite ``lines`` in place (see the module docstring)."""
+    rewritten = _escape_outside_literals(_stepped_blocks_as_literals(_tables_as_literals(list(lines))))
+    lines[:] = rewritten
+
+
+def setup(app: Any) -> dict[str, Any]:
+    """Run before napoleon (priority 500), so napoleon sees the rewritten text."""
+    app.connect("autodoc-process-docstring", process_docstring, priority=400)
+    return {"parallel_read_safe": True, "parallel_write_safe": True}
