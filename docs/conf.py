@@ -24,7 +24,7 @@ import stickslip  # noqa: E402
 
 project = "stickslip"
 author = "stickslip maintainers"
-copyright = "2026, stickslip maintainers"  # noqa: A001 - Sphinx's name
+copyright = "2026, stickslip maintainers"
 release = stickslip.__version__
 version = release
 
@@ -36,6 +36,7 @@ extensions = [
     "sphinx_autodoc_typehints",
     "sphinxarg.ext",
     "docstring_text",
+    "cli_output",
 ]
 
 source_suffix = {".md": "markdown"}

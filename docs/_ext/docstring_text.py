@@ -7,17 +7,31 @@ symbols that take no column of their own (x̄, φ̄). Two rewrites, nothing else
 - a bare ``|`` outside inline literals and literal blocks is escaped, so ``|V|`` prints as written;
 - a simple table (a line of ``=`` runs as its border) becomes a literal block, shown as aligned in the source;
 - an indented block that follows a blank line and steps its indentation (a usage synopsis, say) becomes a
-  literal block, as it is laid out in the source, instead of a block quote with unexpected indents.
+  literal block, as it is laid out in the source, instead of a block quote with unexpected indents; a line
+  that ends in ``:`` and is not one of napoleon's section headers (``Args:``, ``Returns:``, ...) gets a blank
+  line before the indented block it introduces, so that block is read the same way;
+- a line inside a list item that lost its indentation (a reflow slip) is indented back to the item's text;
+- an entry of a class's ``Attributes:`` section that names one of its properties is left to the property's
+  own docstring, so the attribute is described once.
+
+Each rewrite touches only text that reStructuredText would otherwise reject with an error or a warning.
 """
 
 from __future__ import annotations
 
+import inspect
 import re
 from typing import Any
 
 _BORDER = re.compile(r"^\s*=+(\s+=+)+\s*$")
 _LITERAL_SPAN = re.compile(r"(``.+?``)")
 _BAR = re.compile(r"(?<!\\)\|")
+_BULLET = re.compile(r"^(\s*)([-*+] )")
+_SECTION = re.compile(
+    r"^\s*(Args|Arguments|Attributes|Example|Examples|Keyword Args|Keyword Arguments|Methods|Note|Notes|"
+    r"Other Parameters|Parameters|Return|Returns|Raise|Raises|References|See Also|Todo|Warning|Warnings|Warns|"
+    r"Yield|Yields|Receive|Receives)\s*:\s*$"
+)
 
 
 def _indent(line: str) -> int:
@@ -55,6 +69,39 @@ def _tables_as_literals(lines: list[str]) -> list[str]:
         out += ["    " + line for line in lines[i : end + 1]]
         out.append("")
         i = end + 1
+    return out
+
+
+def _list_items_reindented(lines: list[str]) -> list[str]:
+    """A line that follows a list item's text without a blank line but starts left of that text joins it."""
+    out: list[str] = []
+    text_column: int | None = None
+    for line in lines:
+        bullet = _BULLET.match(line)
+        if bullet:
+            text_column = len(bullet.group(1)) + len(bullet.group(2))
+        elif not line.strip() or _SECTION.match(line):
+            text_column = None
+        elif text_column is not None and _indent(line) < text_column:
+            line = " " * text_column + line.lstrip()
+        out.append(line)
+    return out
+
+
+def _colon_lines_separated(lines: list[str]) -> list[str]:
+    """A blank line between a non-section line ending in ``:`` and the indented block right after it."""
+    out: list[str] = []
+    for i, line in enumerate(lines):
+        out.append(line)
+        nxt = lines[i + 1] if i + 1 < len(lines) else ""
+        if (
+            line.rstrip().endswith(":")
+            and not line.rstrip().endswith("::")
+            and not _SECTION.match(line)
+            and nxt.strip()
+            and _indent(nxt) > _indent(line)
+        ):
+            out.append("")
     return out
 
 
@@ -106,9 +153,36 @@ def _escape_outside_literals(lines: list[str]) -> list[str]:
     return out
 
 
+def _properties_left_to_their_docstrings(lines: list[str], cls: type) -> list[str]:
+    """Drop the ``Attributes:`` entries (with their continuation lines) that name a property of ``cls``."""
+    out: list[str] = []
+    section: int | None = None
+    dropping: int | None = None
+    for line in lines:
+        if re.match(r"^\s*Attributes:\s*$", line):
+            section = _indent(line)
+            out.append(line)
+            continue
+        if section is not None and line.strip() and _indent(line) <= section:
+            section = None
+        if dropping is not None:
+            if line.strip() and _indent(line) > dropping:
+                continue
+            dropping = None
+        entry = re.match(r"^(\s*)(\w+): ", line) if section is not None else None
+        if entry and isinstance(inspect.getattr_static(cls, entry.group(2), None), property):
+            dropping = len(entry.group(1))
+            continue
+        out.append(line)
+    return out
+
+
 def process_docstring(app: Any, what: str, name: str, obj: Any, options: Any, lines: list[str]) -> None:
     """autodoc-process-docstring handler: rewrite ``lines`` in place (see the module docstring)."""
-    rewritten = _escape_outside_literals(_stepped_blocks_as_literals(_tables_as_literals(list(lines))))
+    text = _list_items_reindented(_tables_as_literals(list(lines)))
+    rewritten = _escape_outside_literals(_stepped_blocks_as_literals(_colon_lines_separated(text)))
+    if what == "class" and isinstance(obj, type):
+        rewritten = _properties_left_to_their_docstrings(rewritten, obj)
     lines[:] = rewritten
 
 
