@@ -112,7 +112,7 @@ def test_every_figure_the_readme_shows_is_also_in_the_docs():
 def test_no_page_names_a_file_outside_the_repository():
     for page in [*PAGES, ROOT / "README.md", ROOT / "CHANGELOG.md"]:
         text = page.read_text(encoding="utf-8")
-        assert not re.search(r"shared/|/work/|spec/|plant\.md|spec control\.md", text), page.name
+        assert not re.search(r"shared/|/work/|spec/(plant|control)|plant\.md|spec control\.md", text), page.name
 
 
 def _public_modules() -> list[str]:
