@@ -166,11 +166,15 @@ def test_benchmark_tunes_the_nominal_pid_on_the_nominal_robot_only(tiny_benchmar
 def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     out, _ = tiny_benchmark
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid"}
+    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"}
+    limit_keys = {"limit_ratio_median", "limit_ratio_mean", "limit_ratio_worst", "robots_over_2x",
+                  "limit_ratio_nominal"}  # fmt: skip
+    assert set(summary.pop("robust_pid")) == limit_keys
     for row in summary.values():
-        assert set(row) == {"iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio"}
+        assert set(row) == {"iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio", *limit_keys}
         assert isinstance(row["divergences"], int) and row["iae_ratio_mean"] > 0
         assert row["iae_ratio_worst"] >= row["iae_ratio_mean"]
+        assert row["limit_ratio_worst"] >= row["limit_ratio_mean"] >= 1.0
     assert summary["nominal_pid"]["nominal_ratio"] == 1.0
     ds = xr.open_dataset(out / "benchmark.nc", engine="scipy")
     assert list(ds.condition.values) == ["robot-0", "robot-1", "nominal", "mu-step", "mu-drift", "payload"]
@@ -187,7 +191,14 @@ def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     record = json.loads((out / "benchmark.json").read_text())
     assert record["training"]["nominal_pid"]["gains"] == list(HAND_T)
     assert set(record["changes"]) == {"mu-step", "mu-drift", "payload"}
-    assert (out / "benchmark_iae_mu.png").stat().st_size > 10_000
+    assert (out / "benchmark_limit_ratio.png").stat().st_size > 10_000
+    # each condition's limit: from the robot's own phase map, and no run of any controller beats it
+    lim = ds.limit_iae
+    assert lim.attrs["units"] == "m s" and np.all(lim.values > 0)
+    assert np.all(ds.top_forward.values > 0) and np.all(ds.top_backward.values > 0)
+    assert np.all(ds.iae.values >= lim.values[None, :, None])
+    own = bm.limit_score(0, bm.Population().draw(2, 0, NOMINAL)[0], 1.0)[0]
+    assert float(lim.sel(condition="robot-0")) == own
 
 
 @pytest.mark.slow

@@ -26,19 +26,17 @@ from stickslip.common.validation import ParameterError
 from stickslip.control.design import DESIGNS, HAND_T, default_design
 from stickslip.control.tuning import tune_gains
 from stickslip.plots import figures as plots
+from stickslip.plots.benchmark import benchmark_figure
 from stickslip.robot.maps import cached_phase_map
 from stickslip.robot.params import RobotParams
 from stickslip.runs import executors
 from stickslip.runs.experiment import Context, Option, register
 from stickslip.studies import protocol as bm
 from stickslip.studies.premise import controller_period
+from stickslip.studies.scores import FIXED, LIMIT, VARIANTS, benchmark_tables, collect
 
-__all__ = ["VARIANTS", "benchmark_tables", "measure_case"]
+__all__ = ["VARIANTS", "benchmark_tables", "measure_case"]  # the tables live in stickslip.studies.scores
 
-VARIANTS = (*DESIGNS, "nominal_pid", "robust_pid", "oracle_pid")
-"""Every controller of the benchmark: the named neural designs (:data:`~stickslip.control.design.DESIGNS`) and
-the three fixed-PID baselines."""
-FIXED = ("nominal_pid", "robust_pid")
 _MAP_NOTE = {
     "nominal": "the nominal robot's (every controller), tau_model = nominal tau_m",
     "own": "each test robot's own (diagnostic; tuning on the nominal map), tau_model = nominal tau_m",
@@ -89,6 +87,13 @@ def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
                                _period(o))  # fmt: skip
     t_end = float(o["t_end"])
     variant = str(o["variant"])
+    fields = ("mu", "M", "k", "motor_gain", "mismatch", "tau_m")
+    robot_fields = {f: float(getattr(robot, f)) for f in fields}
+    if variant == LIMIT:  # no controller: the robot's own limit on this condition
+        bound, lim = bm.limit_score(code, robot, t_end, settings.ts)
+        rates = {name: float(getattr(lim, name)) for name in
+                 ("forward", "backward", "yaw_ccw", "yaw_cw", "forward_straight", "backward_straight")}
+        return {"iae": bound, **rates, **robot_fields}
     extra: dict[str, float] = {}
     if variant in DESIGNS:
         design, pair = bm.neural_pair(variant, int(o["seed"]), settings.ts)
@@ -108,10 +113,9 @@ def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
             s = run(tuned.gains)
             extra = {"kp": tuned.gains[0], "ki": tuned.gains[1], "kd": tuned.gains[2],
                      "evaluations": float(tuned.evaluations)}  # fmt: skip
-    fields = ("mu", "M", "k", "motor_gain", "mismatch", "tau_m")
     scores = {"iae": s.iae, "iae_after_change": s.iae_after_change, "max_error": s.max_error,
               "diverged": float(s.diverged), "max_phi": s.max_phi, "final_x": s.final_x}  # fmt: skip
-    return {**scores, **{f: float(getattr(robot, f)) for f in fields}, **extra}
+    return {**scores, **robot_fields, **extra}
 
 
 def _case_validate(params: RobotParams, o: dict[str, Any]) -> None:
@@ -135,7 +139,8 @@ def _gain_options() -> dict[str, Option]:
     in_all=False,
     measure=measure_case,
     validate=_case_validate,
-    variant=Option("neural", "controller", choices=VARIANTS),
+    variant=Option("neural", "controller, or 'limit': no controller, the robot's own limit on the condition (its "
+                   "limit IAE and top rates)", choices=(*VARIANTS, LIMIT)),
     condition=Option(-1, "test robot index, or -1 nominal, -2 mu step, -3 mu drift, -4 payload", low=0,
                      special=(-1.0, -2.0, -3.0, -4.0)),
     seed=Option(0, "seed of the neural design's initial weights", low=0),
@@ -174,106 +179,6 @@ def _validate(params: RobotParams, o: dict[str, Any]) -> None:
     if int(o["oracle_robots"]) > int(o["robots"]):
         raise ParameterError(f"option oracle_robots = {o['oracle_robots']}; allowed: -1 (all) or 0 … "
                              f"{o['robots']} (robots)")  # fmt: skip
-
-
-def _stats(ratios: np.ndarray) -> tuple[float, float]:
-    r = ratios[np.isfinite(ratios)]
-    return (float(np.mean(r)), float(np.max(r))) if r.size else (float("nan"), float("nan"))
-
-
-def benchmark_tables(ds: xr.Dataset) -> dict[str, Any]:
-    """``summary`` (summary.json) and ``changes`` from the collected runs ``ds`` (:func:`collect`).
-
-    Ratios per robot (and seed) to the robust PID's IAE on the same robot; mean and worst over the runs with a
-    finite IAE; divergences counted over every run of the variant (population, nominal and changes, all seeds);
-    nominal_ratio: the variant's IAE on the nominal robot (mean over seeds) over the nominal PID's.
-    """
-    robots = [c for c in ds.condition.values if str(c).startswith("robot-")]
-    pop = ds.iae.sel(condition=robots)
-    robust = pop.sel(variant="robust_pid").isel(seed=0)
-    nominal_pid = float(ds.iae.sel(variant="nominal_pid", condition="nominal").isel(seed=0))
-    summary: dict[str, Any] = {}
-    changes: dict[str, Any] = {}
-    for v in (*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"):
-        seeds = slice(None) if v in DESIGNS else slice(0, 1)
-        ratio = (pop.sel(variant=v) / robust).isel(seed=seeds).values
-        mean, worst = _stats(ratio)
-        div = ds.diverged.sel(variant=v).isel(seed=seeds).values
-        nom = float(ds.iae.sel(variant=v, condition="nominal").isel(seed=seeds).mean())
-        if v != "robust_pid":
-            summary[v] = {"iae_ratio_mean": mean, "iae_ratio_worst": worst,
-                          "divergences": int(np.nansum(div)), "nominal_ratio": nom / nominal_pid}  # fmt: skip
-        for c in bm.CHANGES.values():
-            if c == "nominal":
-                continue
-            sel = ds.sel(variant=v, condition=c).isel(seed=seeds)
-            after = float(sel.iae_after_change.mean())
-            ref = float(ds.iae_after_change.sel(variant="nominal_pid", condition=c).isel(seed=0))
-            changes.setdefault(c, {})[v] = {"iae": float(sel.iae.mean()), "iae_after_change": after,
-                                            "after_change_ratio_to_nominal_pid": after / ref,
-                                            "divergences": int(np.nansum(sel.diverged.values))}  # fmt: skip
-    n_oracle = int(np.isfinite(pop.sel(variant="oracle_pid").isel(seed=0).values).sum())
-    return {"summary": summary, "changes": changes, "oracle_robots": n_oracle}
-
-
-def collect(parts: dict[str, xr.Dataset], n_seeds: int, conditions: list[int]) -> xr.Dataset:
-    """One dataset over (variant, condition, seed) from the three sweeps (fixed PIDs and the oracle do not
-    depend on the seed: their one run is repeated along ``seed``; NaN where a variant was not run)."""
-    names = [bm.condition_name(c) for c in conditions]
-    shape = (len(VARIANTS), len(conditions), n_seeds)
-    metrics = ("iae", "iae_after_change", "max_error", "diverged")
-    data = {m: np.full(shape, np.nan) for m in metrics}
-    for key, ds in parts.items():
-        for vi, v in enumerate(VARIANTS):
-            if key == "oracle":
-                if v != "oracle_pid":
-                    continue
-                sub = ds
-            else:
-                if v not in [str(x) for x in ds.variant.values]:
-                    continue
-                sub = ds.sel(variant=v)
-            for ci, c in enumerate(conditions):
-                if str(c) not in [str(x) for x in sub.condition.values]:
-                    continue
-                row = sub.sel(condition=next(x for x in sub.condition.values if str(x) == str(c)))
-                for m in metrics:
-                    vals = np.atleast_1d(row[m].values).astype(float) if m in row else np.array([np.nan])
-                    data[m][vi, ci, :] = vals if vals.size == n_seeds else vals[0]
-    out = xr.Dataset(
-        {
-            "iae": (("variant", "condition", "seed"), data["iae"], {"units": "m s", "long_name": "IAE of x"}),
-            "iae_after_change": (("variant", "condition", "seed"), data["iae_after_change"],
-                                 {"units": "m s", "long_name": "IAE of x from the change on"}),
-            "max_error": (("variant", "condition", "seed"), data["max_error"], {"units": "m"}),
-            "diverged": (("variant", "condition", "seed"), data["diverged"],
-                         {"long_name": f"NaN/inf, or |e| > {bm.DIVERGENCE_ERROR:g} m"}),
-        },
-        coords={"variant": list(VARIANTS), "condition": names, "seed": list(range(n_seeds))},
-    )
-    return out
-
-
-def _figure(ds: xr.Dataset, mu: np.ndarray) -> Any:
-    from matplotlib.figure import Figure
-
-    fig = Figure(figsize=(7.5, 4.5))
-    ax = fig.add_subplot(1, 1, 1)
-    robots = [c for c in ds.condition.values if str(c).startswith("robot-")]
-    marks = iter("oxDP*hd+")
-    styles = {**{v: next(marks) for v in DESIGNS}, "nominal_pid": "s", "robust_pid": "^", "oracle_pid": "v"}
-    for v, mk in styles.items():
-        y = ds.iae.sel(variant=v, condition=robots).mean("seed").values * 1e3
-        ok = np.isfinite(y)
-        if ok.any():
-            ax.scatter(mu[ok], y[ok], marker=mk, s=18, label=v, alpha=0.8)
-    ax.set_yscale("log")
-    ax.set_xlabel("μ of the test robot [-]")
-    ax.set_ylabel("IAE of x [mm s] (neural: mean over seeds)")
-    ax.set_title("benchmark: held-out staircase on robots unknown to the controllers")
-    ax.legend(fontsize=8)
-    ax.grid(True, which="both", alpha=0.3)
-    return fig
 
 
 @register(
@@ -344,6 +249,9 @@ def run_benchmark(ctx: Context) -> list[Path]:
             "fixed": ({"condition": [str(c) for c in conditions], "variant": list(FIXED)}, None, {}),
             "oracle": ({"condition": [str(c) for c in oracle_conditions]}, None,
                        {"variant": "oracle_pid", "oracle_evals": int(o["oracle_evals"])}),
+            # the change conditions first: the drift's limit takes the phase maps of its 21 robots
+            LIMIT: ({"condition": [str(c) for c in sorted(bm.CHANGES)] + [str(c) for c in range(n)]}, None,
+                    {"variant": LIMIT}),
         }  # fmt: skip
         for key, (grid, seeds, extra) in specs.items():
             res = sweep(
@@ -359,13 +267,13 @@ def run_benchmark(ctx: Context) -> list[Path]:
         if pool is not None:
             executors.stop_executor(pool, kill=False)
     ds = collect(parts, n_seeds, conditions)
-    mu = np.array([r.mu for r in test])
     for f in ("mu", "M", "k", "motor_gain", "mismatch", "tau_m"):
         vals = [getattr(r, f) for r in test] + [getattr(nominal, f)] * len(bm.CHANGES)
         ds = ds.assign_coords({f: ("condition", np.asarray(vals, dtype=float))})
     tables = benchmark_tables(ds)
-    for stat in ("iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio"):
-        col = [tables["summary"][v][stat] if v in tables["summary"] else np.nan for v in VARIANTS]
+    for stat in ("iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio", "limit_ratio_median",
+                 "limit_ratio_mean", "limit_ratio_worst", "robots_over_2x", "limit_ratio_nominal"):
+        col = [tables["summary"].get(v, {}).get(stat, np.nan) for v in VARIANTS]
         ds[f"table_{stat}"] = ("variant", np.asarray(col, dtype=float), {"long_name": f"summary.json {stat}"})
     elapsed = time.perf_counter() - t0
     ds.attrs.update(
@@ -387,6 +295,10 @@ def run_benchmark(ctx: Context) -> list[Path]:
         "neural IAE after a mu step <= 0.8 x nominal PID": after["neural"]["after_change_ratio_to_nominal_pid"]
         <= 0.8,
         "64 robots x 3 seeds in <= 10 min (this run's size and time)": n >= 64 and n_seeds >= 3 and elapsed <= 600,
+        "neural IAE / limit: median <= 1.30": s["neural"]["limit_ratio_median"] <= 1.30,
+        "neural IAE / limit: worst <= 2.0": s["neural"]["limit_ratio_worst"] <= 2.0,
+        "neural mean IAE / limit >= 25 % below the robust PID's": s["neural"]["limit_ratio_mean"]
+        <= 0.75 * s["robust_pid"]["limit_ratio_mean"],
     }
     record = {
         "summary": s,
@@ -408,11 +320,16 @@ def run_benchmark(ctx: Context) -> list[Path]:
         "workers": workers,
     }
     written.append(write_json(ctx.out / "benchmark.json", record))
-    written.append(plots.save(_figure(ds, mu), ctx.out / "benchmark_iae_mu.png"))
-    print("    variant             IAE ratio to robust PID: mean / worst   divergences   nominal ratio")
+    written.append(plots.save(benchmark_figure(ds), ctx.out / "benchmark_limit_ratio.png"))
+    print("    variant             IAE ratio to robust PID: mean / worst   divergences   nominal ratio"
+          "   IAE / limit: median / mean / worst, robots over 2x")  # fmt: skip
     for v, row in s.items():
+        if "iae_ratio_mean" not in row:
+            continue
         stats = f"{row['iae_ratio_mean']:.3f} / {row['iae_ratio_worst']:.3f}"
-        print(f"    {v:<18}  {stats:>32}   {row['divergences']:>11}   {row['nominal_ratio']:.3f}")
+        lim = (f"{row['limit_ratio_median']:.2f} / {row['limit_ratio_mean']:.2f} / "
+               f"{row['limit_ratio_worst']:.2f}, {row['robots_over_2x']}")  # fmt: skip
+        print(f"    {v:<18}  {stats:>32}   {row['divergences']:>11}   {row['nominal_ratio']:.3f}   {lim:>36}")
     ratios = ", ".join(f"{v} {after[v]['after_change_ratio_to_nominal_pid']:.3f}" for v in DESIGNS)
     print(f"    after the mu step, IAE after the change / the nominal PID's: {ratios}")
     for name, ok in targets.items():

@@ -54,6 +54,7 @@ from stickslip.control.kernel import FAULTS
 from stickslip.control.measurement import Encoder
 from stickslip.control.metrics import loop_metrics
 from stickslip.control.tuning import TuningResult, tune_gains
+from stickslip.robot.limits import RobotLimits, limit_iae, robot_limits, widest
 from stickslip.robot.maps import cached_phase_map
 from stickslip.robot.params import RobotParams
 from stickslip.robot.plant import pack_params
@@ -69,8 +70,10 @@ __all__ = [
     "Population",
     "RunScore",
     "check_range",
+    "condition_limits",
     "condition_name",
     "condition_robot",
+    "limit_score",
     "run_condition",
     "settings_for",
     "training_cost",
@@ -306,6 +309,22 @@ def run_condition(
     res, fault = run_schedule(steps, x_d, np.zeros_like(x_d), pair, design, settings)
     t_c = change_time(code, t_end)
     return score(res, fault, None if t_c is None else round(t_c / settings.ts) * settings.ts)
+
+
+def condition_limits(code: int, robot: RobotParams, n_samples: int) -> RobotLimits:
+    """The limits (:mod:`stickslip.robot.limits`) of condition ``code``'s robot from its own phase map; for a
+    condition whose robot changes on the way, the widest over every robot of its :func:`schedule`."""
+    return widest(*(robot_limits(cached_phase_map(p)) for _, p in schedule(code, robot, n_samples)))
+
+
+def limit_score(code: int, robot: RobotParams, t_end: float = TEST_T_END, ts: float = TS
+                ) -> tuple[float, RobotLimits]:  # fmt: skip
+    """(limit IAE [m s], limits) of condition ``code``: the IAE of the robot's limit response to the held-out
+    staircase (top forward and backward speeds towards the reference as it is now, from x = 0), on the same
+    controller samples and by the same rule as a run's IAE (:func:`score`)."""
+    x_d = _reference(t_end, ts)
+    lim = condition_limits(code, robot, x_d.size)
+    return limit_iae(x_d, np.arange(x_d.size) * ts, lim.forward, lim.backward, start=0.0), lim
 
 
 def fixed_pair(gains: Sequence[float], ts: float = TS) -> tuple[FixedPID, FixedPID]:
