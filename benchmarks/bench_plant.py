@@ -47,10 +47,10 @@ def compiled_ns_per_step(n_steps: int = 1_000_000) -> float:
     w = float(motor_speed(3.0))
     aux = np.zeros(plant.N_AUX)
     s = plant.initial_state()
-    plant.advance(s, p, w, -w, 10, 1e-5, aux)  # warm-up (loads or compiles)
+    plant.advance(s, p, w, -w, 10, plant.PLANT_DT, aux)  # warm-up (loads or compiles)
 
     def run() -> None:
-        plant.advance(plant.initial_state(), p, w, -w, n_steps, 1e-5, aux)
+        plant.advance(plant.initial_state(), p, w, -w, n_steps, plant.PLANT_DT, aux)
 
     return best_of(run, 5) / n_steps * 1e9
 
@@ -90,12 +90,13 @@ def python_ns_per_step(n_steps: int = 20_000, lists: bool = True, name: str = "s
     s = plant.initial_state()
     if lists:  # plain Python lists index faster than NumPy arrays in the interpreter
         p, aux, s = p.tolist(), aux.tolist(), s.tolist()
+    dt = plant.PLANT_DT
     with interpreted(plant, [name]) as funcs:
         step = funcs[name]
 
         def run() -> None:
             for _ in range(n_steps):
-                step(s, p, w, -w, 1e-5, aux)
+                step(s, p, w, -w, dt, aux)
 
         return best_of(run, 3) / n_steps * 1e9
 

@@ -36,6 +36,8 @@ from numba import njit
 from scipy.integrate import solve_ivp
 
 from stickslip import RobotParams, motor_speed, simulate
+from stickslip.common.validation import short
+from stickslip.robot.plant import PLANT_DT
 
 TAU_RELAX = 1e-6
 """Relaxation time [s] of a deflection beyond its friction cone onto the cone."""
@@ -181,14 +183,14 @@ def main() -> None:
     t_grid = np.arange(round(t_end / 1e-4) + 1) * 1e-4
 
     ref = ours(t_end, 1e-6)
-    x = ours(t_end, 1e-5)
+    x = ours(t_end, PLANT_DT)
     err_ours = float(np.max(np.abs(x - ref)))
-    ours(t_end, 1e-5)  # warm
-    wall_ours = min(_timed(lambda: ours(t_end, 1e-5)) for _ in range(5))
+    ours(t_end, PLANT_DT)  # warm
+    wall_ours = min(_timed(lambda: ours(t_end, PLANT_DT)) for _ in range(5))
     print(f"case: 3 V translation, {t_end:g} s; reference: our stepper at dt = 1e-6 s "
           f"(max |X| {np.max(np.abs(ref)):.3g} m)")  # fmt: skip
-    print(f"our stepper, dt = 1e-5 s: max |X - X_ref| = {err_ours:.3g} m, wall {wall_ours * 1e3:.3f} ms "
-          "(simulate, best of 5)")  # fmt: skip
+    print(f"our stepper, dt = {short(PLANT_DT)} s: max |X - X_ref| = {err_ours:.3g} m, "
+          f"wall {wall_ours * 1e3:.3f} ms (simulate, best of 5)")  # fmt: skip
     results: dict = {"t_end_s": t_end, "ours": {"error_m": err_ours, "wall_s": wall_ours}, "solve_ivp": {}}
     rhs(0.0, np.zeros(14), 1.0, 1.0, constants(RobotParams()), np.empty(14))  # compile
     for compiled in [kind == "numba" for kind in args.rhs.split(",")]:

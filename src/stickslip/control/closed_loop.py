@@ -56,7 +56,7 @@ class LoopSettings:
     """
 
     ts: float = 1e-2
-    dt: float = 1e-5
+    dt: float = plant.PLANT_DT
     filter: MeasurementFilter = field(default_factory=MeasurementFilter)
     allocation: Allocation = field(default_factory=PhaseAllocator)
     encoder: Encoder = field(default_factory=Encoder)

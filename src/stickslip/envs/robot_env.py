@@ -31,7 +31,7 @@ from stickslip.control.measurement import (
 )
 from stickslip.robot.actuator import motor_speed_scalar
 from stickslip.robot.params import RobotParams
-from stickslip.robot.plant import N_AUX, initial_state, pack_params
+from stickslip.robot.plant import N_AUX, PLANT_DT, initial_state, pack_params
 from stickslip.robot.simulation import stability_error
 
 __all__ = ["OBSERVATION", "StickSlipEnv"]
@@ -166,7 +166,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         params: RobotParams | None = None,
         *,
         ts: float = 1e-2,
-        dt: float = 1e-5,
+        dt: float = PLANT_DT,
         horizon: float = 30.0,
         v_limit: float = 3.0,
         goal_x: tuple[float, float] = (-0.02, 0.02),

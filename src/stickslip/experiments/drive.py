@@ -18,8 +18,9 @@ from stickslip.common.validation import ParameterError
 from stickslip.plots import figures as plots
 from stickslip.robot.analysis import steady_rates
 from stickslip.robot.params import RobotParams
+from stickslip.robot.plant import PLANT_DT
 from stickslip.robot.simulation import BYTES_PER_SAMPLE, simulate
-from stickslip.runs.experiment import PLANT_DT, Context, Estimate, Option, register
+from stickslip.runs.experiment import Context, Estimate, Option, register
 
 __all__ = ["drive_rates"]
 

@@ -22,7 +22,8 @@ from stickslip.common.validation import ParameterError
 from stickslip.control.design import TS, default_design, make_controllers
 from stickslip.plots import figures as plots
 from stickslip.robot.params import RobotParams
-from stickslip.runs.experiment import PLANT_DT, Context, Estimate, Option, register
+from stickslip.robot.plant import PLANT_DT
+from stickslip.runs.experiment import Context, Estimate, Option, register
 from stickslip.studies.premise import premise_study
 from stickslip.studies.scenarios import SCENARIOS, scenario_settings, start_loop
 from stickslip.studies.scenarios import SCENARIOS as _SC

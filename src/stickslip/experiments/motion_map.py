@@ -20,7 +20,7 @@ import xarray as xr
 from stickslip.common.atomic import write_netcdf
 from stickslip.plots import figures as plots
 from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, map_steps, motion_map, phase_map
-from stickslip.robot.plant import N_STATE
+from stickslip.robot.plant import N_STATE, PLANT_DT
 from stickslip.runs.experiment import Context, Estimate, Option, register
 
 __all__ = ["PHASE_MAP_MU"]
@@ -64,7 +64,8 @@ def _phase_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estima
     n_v = len(_QUICK_VOLTAGES if quick else PHASE_MAP_VOLTAGES)
     n_mu = 2 if quick else len(PHASE_MAP_MU)
     cases = n_mu * len(SPINS) * n_v * int(options["relations"])
-    return Estimate(cases * 0.8 / 1e-5, cases * 8 * (N_STATE + 12), threads=numba.get_num_threads(), ticks=True)
+    return Estimate(cases * 0.8 / PLANT_DT, cases * 8 * (N_STATE + 12), threads=numba.get_num_threads(),
+                    ticks=True)  # fmt: skip
 
 
 @register(

@@ -58,9 +58,10 @@ from stickslip.plots import figures as plots
 from stickslip.robot.analysis import steady_rates
 from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, phase_map
 from stickslip.robot.params import RobotParams
+from stickslip.robot.plant import PLANT_DT
 from stickslip.robot.plausibility import MOTOR_SPEED, UNLOADED, allowing
 from stickslip.robot.simulation import BYTES_PER_SAMPLE, check_stable, simulate
-from stickslip.runs.experiment import PLANT_DT, Context, Estimate, Option, register
+from stickslip.runs.experiment import Context, Estimate, Option, register
 
 __all__ = [
     "DRIVES",
@@ -468,7 +469,7 @@ def _register(study: Study) -> None:
         estimate=_estimate(study),
         validate=_validate(study),
         duration=Option(2.0, "simulated time of each run [s]", low=0.4, quick=0.5),
-        record_interval=Option(2e-4, "recording interval of the trajectories [s]", low=1e-5),
+        record_interval=Option(2e-4, "recording interval of the trajectories [s]", low=PLANT_DT),
         relations=Option(study.relations, relations_help, low=4, high=720, special=(0,),
                          quick=8 if study.relations else None),
         map_voltages=Option("coarse", "phase-map voltages: coarse = 2.6 and 3.0 V, full = 2.2 ... 3.0 V in 0.2 V "

@@ -15,6 +15,7 @@ import xarray as xr
 
 from stickslip.common.atomic import write_json, write_netcdf
 from stickslip.plots import figures as plots
+from stickslip.robot.plant import PLANT_DT
 from stickslip.runs.experiment import Context, Estimate, Option, register
 from stickslip.studies.ablation import ABLATION, CONDITIONS, ablation, ablation_table
 
@@ -60,7 +61,7 @@ def _figure(ds: xr.Dataset) -> Any:
 
 def _estimate(params: Any, options: dict, quick: bool) -> Estimate:
     n = len(ABLATION) * int(options["seeds"])
-    return Estimate(n * 4 * 20.0 / 1e-5, 64e6)  # ~20 s of plant time per condition, four conditions
+    return Estimate(n * 4 * 20.0 / PLANT_DT, 64e6)  # ~20 s of plant time per condition, four conditions
 
 
 @register(

@@ -16,14 +16,15 @@ from typing import Any
 
 from stickslip.common import progress
 from stickslip.common.atomic import write_json, write_netcdf
-from stickslip.common.validation import ParameterError
+from stickslip.common.validation import ParameterError, short
 from stickslip.control.closed_loop import LoopSettings
 from stickslip.control.design import DESIGNS, TS, design_named, with_estimator
 from stickslip.control.estimators import ESTIMATORS
 from stickslip.control.kernel import N_LOG
 from stickslip.control.metrics import BANDS, LOOP_UNITS
 from stickslip.plots import figures as plots
-from stickslip.runs.experiment import PLANT_DT, Context, Estimate, Option, register
+from stickslip.robot.plant import PLANT_DT
+from stickslip.runs.experiment import Context, Estimate, Option, register
 from stickslip.studies.premise import controller_period
 from stickslip.studies.scenarios import SCENARIOS, Scenario, ScenarioOutcome, run_scenario, scenario_settings
 from stickslip.studies.seeds import design_study, seed_study
@@ -136,8 +137,8 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
                          choices=tuple(DESIGNS)),
         "estimator": Option("design", "plant-gain estimator of both loops instead of the design's (design: keep)",
                             choices=("design", *ESTIMATORS)),
-        "ts": Option(0.0, f"controller period T_c [s] (a whole multiple of 1e-5 s; 0: {TS:g} s, or --opt cycles)",
-                     low=1e-4, high=1.0, special=(0.0,)),
+        "ts": Option(0.0, f"controller period T_c [s] (a whole multiple of {short(PLANT_DT)} s; 0: {TS:g} s, or "
+                     "--opt cycles)", low=1e-4, high=1.0, special=(0.0,)),
         "cycles": Option(0, "sample every N motor revolutions at 3 V, T_c = N 2pi/Omega(3 V) = N x 40.6 ms "
                          "(eq 20); 0: T_c = ts", low=0, high=20),
         "allocation": Option(scenario.allocation, "allocation to the motors",

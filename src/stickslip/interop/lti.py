@@ -29,6 +29,7 @@ from stickslip.common.validation import ParameterError, check_real
 from stickslip.robot.actuator import motor_speed
 from stickslip.robot.maps import SPINS, phase_map
 from stickslip.robot.params import RobotParams
+from stickslip.robot.plant import PLANT_DT
 
 if TYPE_CHECKING:  # pragma: no cover
     import control
@@ -91,7 +92,7 @@ def operating_point(
     dpsi: float = 0.02,
     t_settle: float = 0.3,
     t_measure: float = 0.5,
-    dt: float = 1e-5,
+    dt: float = PLANT_DT,
 ) -> OperatingPoint:
     """The steady rates at (``spin``, ``voltage``, ``relation``) and their slopes, from the phase map.
 

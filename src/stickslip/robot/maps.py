@@ -31,6 +31,7 @@ from stickslip.robot.params import RobotParams
 from stickslip.robot.plant import (
     N_AUX,
     N_STATE,
+    PLANT_DT,
     initial_state,
     lag_factor,
     motor_targets,
@@ -85,7 +86,7 @@ def _rates_span(p, omegas, n_settle, n_measure, k0, k1, dt, states, acc):  # typ
 
 
 def batch_rates(params: RobotParams, omegas: NDArray[np.float64], phases: NDArray[np.float64], t_settle: float,
-                windows: NDArray[np.float64], dt: float = 1e-5,
+                windows: NDArray[np.float64], dt: float = PLANT_DT,
                 chunk_steps: int = CHUNK_STEPS) -> NDArray[np.float64]:  # fmt: skip
     """Steady body-frame rates (n, 3) [m/s, m/s, rad/s] for constant commanded motor speeds ``omegas`` (n, 2)
     [rad/s], each case from rest with motor angles ``phases`` (n, 2) [rad].
@@ -123,7 +124,7 @@ def map_steps(n: int, t_settle: float, t_measure: float, t_max: float, v_max: fl
     v = np.linspace(-v_max, v_max, n)
     ve, vd = np.meshgrid(v, v, indexing="ij")
     omegas = motor_speed(np.column_stack([ve.ravel(), vd.ravel()]))
-    return float(np.sum(t_settle + measuring_windows(omegas, t_measure, t_max)) / 1e-5)
+    return float(np.sum(t_settle + measuring_windows(omegas, t_measure, t_max)) / PLANT_DT)
 
 
 def measuring_windows(omegas: NDArray[np.float64], t_measure: float, t_max: float) -> NDArray[np.float64]:
@@ -149,7 +150,7 @@ def motion_map(
     t_measure: float = 1.0,
     t_max: float = 20.0,
     phases: tuple[float, float] = (0.0, 0.0),
-    dt: float = 1e-5,
+    dt: float = PLANT_DT,
 ) -> xr.Dataset:
     """Steady body-frame rates on an ``n`` × ``n`` grid of constant (V_e, V_d) in [−v_max, v_max]² [V].
 
@@ -204,7 +205,7 @@ def phase_map(
     spins: tuple[str, ...] = tuple(SPINS),
     t_settle: float = 0.3,
     t_measure: float = 0.5,
-    dt: float = 1e-5,
+    dt: float = PLANT_DT,
 ) -> xr.Dataset:
     """Steady rates against the motors' phase relation ψ, for each spin and voltage magnitude.
 

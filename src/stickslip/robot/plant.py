@@ -73,6 +73,7 @@ __all__ = [
     "N_RECORD",
     "N_STATE",
     "N_STATE_ACCEPTED",
+    "PLANT_DT",
     "RESYNC_STEPS",
     "advance",
     "body_x",
@@ -89,6 +90,9 @@ __all__ = [
     "sync_trig",
 ]
 
+PLANT_DT = 1e-5
+"""The plant step Δt [s] (plant.md §4): the default step of every simulation, map and closed loop, and the one
+place its value is written."""
 N_STATE = 23
 """Length of the state vector (see the module datasheet)."""
 N_STATE_MIN = 14
@@ -99,10 +103,11 @@ RESYNC_STEPS = 1000
 """Steps between exact recomputations of the cached cos/sin (entries 14–15, 18–21) from the angles."""
 MAX_ROTATION = 0.01
 """Largest angle increment per step [rad] that the cos/sin recurrence takes (its Taylor truncation is below
-1e-17 there); a step with a larger one recomputes them exactly. At dt = 1e-5 s that is |ω| ≤ 1000 rad/s."""
+1e-17 there); a step with a larger one recomputes them exactly. At dt = :data:`PLANT_DT` that is
+|ω| ≤ 1000 rad/s."""
 MAX_ROTATION_PHI = 1e-3
 """The same for yaw [rad], whose shorter series (:func:`_rotate_small`) holds to 1e-17 up to here: |φ̇| ≤ 100
-rad/s at dt = 1e-5 s."""
+rad/s at dt = :data:`PLANT_DT`."""
 _SYNC_TOL = 1e-9
 """A full state whose cached cos/sin differ from the angles' by more than this is recomputed (an edited state)."""
 N_AUX = 5

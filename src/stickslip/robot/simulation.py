@@ -21,7 +21,6 @@ from stickslip.robot.results import SimulationResult
 __all__ = [
     "BYTES_PER_SAMPLE",
     "CHUNK_STEPS",
-    "DEFAULT_DT",
     "DEFAULT_RECORD_INTERVAL",
     "check_stable",
     "simulate",
@@ -29,8 +28,6 @@ __all__ = [
     "stability_error",
 ]
 
-DEFAULT_DT = 1e-5
-"""Default plant step [s] (plant.md §4)."""
 DEFAULT_RECORD_INTERVAL = 1e-4
 """Default recording interval [s]: ``record_every = round(1e-4 / dt)`` (≥ 80 samples per motor period)."""
 CHUNK_STEPS = 2_000_000
@@ -168,7 +165,7 @@ def simulate(
     voltages: ArrayLike | None = None,
     omegas: ArrayLike | None = None,
     t_end: float,
-    dt: float = DEFAULT_DT,
+    dt: float = plant.PLANT_DT,
     phases: tuple[float, float] = (0.0, 0.0),
     record_every: int | None = None,
     sample_period: float | None = None,

@@ -24,14 +24,12 @@ from typing import Any
 from stickslip.common.budget import STEP_SECONDS, format_bytes, memory_limit
 from stickslip.common.validation import ParameterError, check_int, check_real, short
 from stickslip.robot.params import RobotParams
+from stickslip.robot.plant import PLANT_DT
 
 __all__ = [
-    "CATALOGUE_GROUP", "PLANT_DT", "REGISTRY", "Context", "Estimate", "Experiment", "Option", "get",
+    "CATALOGUE_GROUP", "REGISTRY", "Context", "Estimate", "Experiment", "Option", "get",
     "load_catalogues", "register",
 ]  # fmt: skip
-
-PLANT_DT = 1e-5
-"""Plant step [s] every experiment integrates with."""
 
 
 def _range_note(low: float | None, high: float | None) -> str:
