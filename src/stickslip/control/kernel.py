@@ -49,7 +49,20 @@ from stickslip.control.measurement import (
     filter_set_window,
 )
 from stickslip.robot.actuator import motor_speed_scalar
-from stickslip.robot.plant import body_x, lag_factor, motor_targets, motors_follow, step
+from stickslip.robot.plant import (
+    S_OMEGA_D,
+    S_OMEGA_E,
+    S_PHI,
+    S_THETA_D,
+    S_THETA_E,
+    S_X,
+    S_Y,
+    body_x,
+    lag_factor,
+    motor_targets,
+    motors_follow,
+    step,
+)
 
 __all__ = [
     "COL",
@@ -151,7 +164,7 @@ def plant_advance(plant, p, filt, enc, v_e, v_d):  # type: ignore[no-untyped-def
     for n in range(plant.n_sub):
         if n > 0 and lag < 1.0:
             motors_follow(s, t_e, t_d, lag)
-        step(s, p, s[16], s[17], plant.dt, plant.aux)
+        step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], plant.dt, plant.aux)
         filter_push(filt, s)
     encoder_update(enc, plant.s, w_e, w_d, plant.n_sub * plant.dt)
 
@@ -170,11 +183,11 @@ def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidan
         p = plant.p_before if k < plant.k_change else plant.p_after
         # Measurement.
         x_raw = body_x(s)
-        phi_raw = s[2]
+        phi_raw = s[S_PHI]
         x_m = _measured(filt, X_BODY, x_raw)
         phi_m = _measured(filt, PHI, phi_raw)
-        X_m = _measured(filt, X_WORLD, s[0])
-        Y_m = _measured(filt, Y_WORLD, s[1])
+        X_m = _measured(filt, X_WORLD, s[S_X])
+        Y_m = _measured(filt, Y_WORLD, s[S_Y])
         if not math.isfinite(x_m) or not math.isfinite(X_m):
             return k, 1
         if not math.isfinite(phi_m):
@@ -220,8 +233,8 @@ def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidan
         row[COL.x] = x_m
         row[COL.phi_d] = phi_d
         row[COL.phi] = phi_m
-        row[COL.X] = s[0]
-        row[COL.Y] = s[1]
+        row[COL.X] = s[S_X]
+        row[COL.Y] = s[S_Y]
         row[COL.X_m] = X_m
         row[COL.Y_m] = Y_m
         row[COL.x_raw] = x_raw
@@ -232,10 +245,10 @@ def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidan
         row[COL.u_r] = u_r
         row[COL.V_e] = v_e
         row[COL.V_d] = v_d
-        row[COL.w_e] = s[16]
-        row[COL.w_d] = s[17]
-        row[COL.theta_e] = s[6]
-        row[COL.theta_d] = s[7]
+        row[COL.w_e] = s[S_OMEGA_E]
+        row[COL.w_d] = s[S_OMEGA_D]
+        row[COL.theta_e] = s[S_THETA_E]
+        row[COL.theta_d] = s[S_THETA_D]
         row[COL.Kp_t] = ctl_t.gains[0]
         row[COL.Ki_t] = ctl_t.gains[1]
         row[COL.Kd_t] = ctl_t.gains[2]

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from stickslip.common.validation import ParameterError, check_real
-from stickslip.robot.plant import body_x
+from stickslip.robot.plant import S_OMEGA_D, S_OMEGA_E, S_PHI, S_THETA_D, S_THETA_E, S_X, S_Y, body_x
 
 __all__ = [
     "PHI",
@@ -107,9 +107,9 @@ def filter_push(f, s):  # type: ignore[no-untyped-def]
     n_ring = f.ring.shape[0]
     head = int(f.mem[_HEAD])
     f.sums[X_BODY] += body_x(s)
-    f.sums[PHI] += s[2]
-    f.sums[X_WORLD] += s[0]
-    f.sums[Y_WORLD] += s[1]
+    f.sums[PHI] += s[S_PHI]
+    f.sums[X_WORLD] += s[S_X]
+    f.sums[Y_WORLD] += s[S_Y]
     for j in range(N_SIGNALS):
         f.ring[head, j] = f.sums[j]
     f.mem[_HEAD] = (head + 1) % n_ring
@@ -154,7 +154,8 @@ class Encoder:
 
     def block(self, state: np.ndarray) -> EncoderBlock:
         """An encoder that starts from the angles and speeds of plant ``state``."""
-        mem = np.array([state[6], state[7], state[16], state[17], state[0], state[1], state[2]])
+        mem = np.array([state[S_THETA_E], state[S_THETA_D], state[S_OMEGA_E], state[S_OMEGA_D], state[S_X],
+                        state[S_Y], state[S_PHI]])  # fmt: skip
         return EncoderBlock(_ENC_SOURCES.index(self.source), mem)
 
 
@@ -163,18 +164,18 @@ def encoder_update(enc, s, w_cmd_e, w_cmd_d, ts):  # type: ignore[no-untyped-def
     """After a controller period ``ts`` [s] at commanded speeds ``w_cmd_*`` [rad/s]: read, or estimate, the
     motors."""
     if enc.mode == 0:
-        enc.mem[0] = s[6]
-        enc.mem[1] = s[7]
-        enc.mem[2] = s[16]
-        enc.mem[3] = s[17]
+        enc.mem[0] = s[S_THETA_E]
+        enc.mem[1] = s[S_THETA_D]
+        enc.mem[2] = s[S_OMEGA_E]
+        enc.mem[3] = s[S_OMEGA_D]
     else:
         enc.mem[0] += w_cmd_e * ts
         enc.mem[1] += w_cmd_d * ts
         enc.mem[2] = w_cmd_e
         enc.mem[3] = w_cmd_d
-    enc.mem[4] = s[0]
-    enc.mem[5] = s[1]
-    enc.mem[6] = s[2]
+    enc.mem[4] = s[S_X]
+    enc.mem[5] = s[S_Y]
+    enc.mem[6] = s[S_PHI]
 
 
 @njit(cache=True)

@@ -32,6 +32,13 @@ from stickslip.robot.plant import (
     N_AUX,
     N_STATE,
     PLANT_DT,
+    S_COS_PHI,
+    S_OMEGA_D,
+    S_OMEGA_E,
+    S_PHIDOT,
+    S_SIN_PHI,
+    S_XDOT,
+    S_YDOT,
     initial_state,
     lag_factor,
     motor_targets,
@@ -73,15 +80,15 @@ def _rates_span(p, omegas, n_settle, n_measure, k0, k1, dt, states, acc):  # typ
         end = min(k1, n_settle + nm)
         for k in range(k0, end):
             motors_follow(s, t_e, t_d, lag)
-            step(s, p, s[16], s[17], dt, aux)
+            step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], dt, aux)
             if k >= n_settle:
                 n = k - n_settle
                 w = 1.0 - math.cos(2.0 * math.pi * (n + 0.5) / nm)
-                c = s[14]
-                sn = s[15]
-                acc[i, 1] += w * (s[3] * c + s[4] * sn)
-                acc[i, 2] += w * (-s[3] * sn + s[4] * c)
-                acc[i, 3] += w * s[5]
+                c = s[S_COS_PHI]
+                sn = s[S_SIN_PHI]
+                acc[i, 1] += w * (s[S_XDOT] * c + s[S_YDOT] * sn)
+                acc[i, 2] += w * (-s[S_XDOT] * sn + s[S_YDOT] * c)
+                acc[i, 3] += w * s[S_PHIDOT]
                 acc[i, 0] += w
 
 

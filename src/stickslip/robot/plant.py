@@ -27,6 +27,10 @@ index  name      unit    meaning
 22     n_sync    –       steps since 14–15 and 18–21 were last recomputed from the angles (0 … RESYNC_STEPS − 1)
 =====  ========  ======  ==============================================================
 
+Each slot has a named integer constant, ``S_`` and its name in capitals (:data:`S_PHI`, :data:`S_OMEGA_E`,
+:data:`S_N_SYNC`; the legs' deflections :data:`S_SA_X`, :data:`S_SA_Y` … :data:`S_SC_Y`): index a state with
+those, in compiled code too, never with the numbers.
+
 Trigonometry by rotation: the angles θ_e, θ_d, φ (entries 6, 7, 2) are integrated as always, and their cosines
 and sines (14–15, 18–21) are carried along: each step rotates them by the angle's actual increment δ (the
 difference of the stored angles, so they follow the stored angle, rounding included), with cos δ and sin δ from
@@ -75,6 +79,29 @@ __all__ = [
     "N_STATE_ACCEPTED",
     "PLANT_DT",
     "RESYNC_STEPS",
+    "S_COS_D",
+    "S_COS_E",
+    "S_COS_PHI",
+    "S_N_SYNC",
+    "S_OMEGA_D",
+    "S_OMEGA_E",
+    "S_PHI",
+    "S_PHIDOT",
+    "S_SA_X",
+    "S_SA_Y",
+    "S_SB_X",
+    "S_SB_Y",
+    "S_SC_X",
+    "S_SC_Y",
+    "S_SIN_D",
+    "S_SIN_E",
+    "S_SIN_PHI",
+    "S_THETA_D",
+    "S_THETA_E",
+    "S_X",
+    "S_XDOT",
+    "S_Y",
+    "S_YDOT",
     "advance",
     "body_x",
     "complete_state",
@@ -95,6 +122,27 @@ PLANT_DT = 1e-5
 place its value is written."""
 N_STATE = 23
 """Length of the state vector (see the module datasheet)."""
+
+# Slots of the state vector, by the names of the module datasheet: plain integers, so compiled code indexes with
+# them at no cost (``s[S_PHI]``).
+S_X, S_Y, S_PHI = 0, 1, 2
+"""World position X, Y of the centre of mass [m] and yaw φ [rad]."""
+S_XDOT, S_YDOT, S_PHIDOT = 3, 4, 5
+"""World velocity Ẋ, Ẏ [m/s] and yaw rate φ̇ [rad/s]."""
+S_THETA_E, S_THETA_D = 6, 7
+"""Angles θ_e, θ_d of the motors' eccentrics [rad] (0 = mass at the top)."""
+S_SA_X, S_SA_Y, S_SB_X, S_SB_Y, S_SC_X, S_SC_Y = range(8, 14)
+"""Tangential deflections of legs a, b, c [m], world x and y."""
+S_COS_PHI, S_SIN_PHI = 14, 15
+"""cos φ, sin φ (derived, advanced by the rotation recurrence)."""
+S_OMEGA_E, S_OMEGA_D = 16, 17
+"""Speeds ω_e, ω_d of the motors [rad/s]."""
+S_COS_E, S_SIN_E, S_COS_D, S_SIN_D = 18, 19, 20, 21
+"""cos θ_e, sin θ_e, cos θ_d, sin θ_d (derived, like cos φ)."""
+S_N_SYNC = 22
+"""Steps since the derived cos/sin were last recomputed from the angles (0 … RESYNC_STEPS − 1)."""
+_TRIG_SLOTS = (S_COS_PHI, S_SIN_PHI, S_COS_E, S_SIN_E, S_COS_D, S_SIN_D)
+
 N_STATE_MIN = 14
 """Entries a user-given state needs: the rest (cos/sin, motor speeds) is derived or starts at 0."""
 N_STATE_ACCEPTED = (14, 16, 18, N_STATE)
@@ -165,31 +213,30 @@ def pack_params(params: RobotParams) -> NDArray[np.float64]:
 def sync_trig(s):  # type: ignore[no-untyped-def]
     """Recompute the derived cos/sin of φ, θ_e, θ_d (entries 14–15, 18–21) from the angles, in place, and restart
     the recurrence's step count (entry 22)."""
-    s[14] = math.cos(s[2])
-    s[15] = math.sin(s[2])
-    s[18] = math.cos(s[6])
-    s[19] = math.sin(s[6])
-    s[20] = math.cos(s[7])
-    s[21] = math.sin(s[7])
-    s[22] = 0.0
+    s[S_COS_PHI] = math.cos(s[S_PHI])
+    s[S_SIN_PHI] = math.sin(s[S_PHI])
+    s[S_COS_E] = math.cos(s[S_THETA_E])
+    s[S_SIN_E] = math.sin(s[S_THETA_E])
+    s[S_COS_D] = math.cos(s[S_THETA_D])
+    s[S_SIN_D] = math.sin(s[S_THETA_D])
+    s[S_N_SYNC] = 0.0
 
 
 def initial_state(phases: tuple[float, float] = (0.0, 0.0)) -> NDArray[np.float64]:
     """Zero state (at rest, legs relaxed) with motor angles θ_e, θ_d = ``phases`` [rad]."""
     s = np.zeros(N_STATE)
-    s[6], s[7] = phases
+    s[S_THETA_E], s[S_THETA_D] = phases
     sync_trig(s)
     return s
 
 
 def _trig_in_sync(a: NDArray[np.float64]) -> bool:
-    n = a[22]
+    n = a[S_N_SYNC]
     if not (0.0 <= n < RESYNC_STEPS and n == math.floor(n)):
         return False
-    exact = np.array(
-        [math.cos(a[2]), math.sin(a[2]), math.cos(a[6]), math.sin(a[6]), math.cos(a[7]), math.sin(a[7])]
-    )
-    return bool(np.all(np.abs(a[[14, 15, 18, 19, 20, 21]] - exact) <= _SYNC_TOL))
+    angles = (a[S_PHI], a[S_THETA_E], a[S_THETA_D])
+    exact = np.array([f(angle) for angle in angles for f in (math.cos, math.sin)])
+    return bool(np.all(np.abs(a[list(_TRIG_SLOTS)] - exact) <= _SYNC_TOL))
 
 
 def complete_state(state: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -202,12 +249,12 @@ def complete_state(state: NDArray[np.float64]) -> NDArray[np.float64]:
     """
     a = np.asarray(state, dtype=np.float64)
     s = np.zeros(N_STATE)
-    s[:14] = a[:14]
-    if a.size >= 18:
-        s[16:18] = a[16:18]
+    s[:N_STATE_MIN] = a[:N_STATE_MIN]
+    if a.size >= S_OMEGA_D + 1:
+        s[S_OMEGA_E : S_OMEGA_D + 1] = a[S_OMEGA_E : S_OMEGA_D + 1]
     if a.size == N_STATE and _trig_in_sync(a):
-        s[14:16] = a[14:16]
-        s[18:] = a[18:]
+        s[S_COS_PHI : S_SIN_PHI + 1] = a[S_COS_PHI : S_SIN_PHI + 1]
+        s[S_COS_E :] = a[S_COS_E :]
     else:
         sync_trig(s)
     return s
@@ -231,11 +278,11 @@ def motor_targets(p, cmd_e, cmd_d):  # type: ignore[no-untyped-def]
 def motors_follow(s, t_e, t_d, lag):  # type: ignore[no-untyped-def]
     """One step of the motors' lag toward ``t_e``, ``t_d`` [rad/s] (ideal motors, ``lag`` = 1: set at once)."""
     if lag >= 1.0:
-        s[16] = t_e
-        s[17] = t_d
+        s[S_OMEGA_E] = t_e
+        s[S_OMEGA_D] = t_d
     else:
-        s[16] += lag * (t_e - s[16])
-        s[17] += lag * (t_d - s[17])
+        s[S_OMEGA_E] += lag * (t_e - s[S_OMEGA_E])
+        s[S_OMEGA_D] += lag * (t_d - s[S_OMEGA_D])
 
 
 @njit(cache=True)
@@ -244,15 +291,15 @@ def drive(s, p, t_e, t_d, lag, n_steps, dt, aux):  # type: ignore[no-untyped-def
     speeds (state 16–17) follow with the per-step factor ``lag`` (:func:`lag_factor`; 1: at once), then
     :func:`step`. Hoisting the targets out of the step loop keeps the cost of ideal motors at that of the step."""
     if lag >= 1.0:
-        s[16] = t_e
-        s[17] = t_d
+        s[S_OMEGA_E] = t_e
+        s[S_OMEGA_D] = t_d
         for _ in range(n_steps):
             step(s, p, t_e, t_d, dt, aux)
     else:
         for _ in range(n_steps):
-            s[16] += lag * (t_e - s[16])
-            s[17] += lag * (t_d - s[17])
-            step(s, p, s[16], s[17], dt, aux)
+            s[S_OMEGA_E] += lag * (t_e - s[S_OMEGA_E])
+            s[S_OMEGA_D] += lag * (t_d - s[S_OMEGA_D])
+            step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], dt, aux)
 
 
 @njit(cache=True, inline="always")
@@ -339,8 +386,8 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     # Actuator forces in the body frame (plant.md §1.2).
     fe = p[_MRE] * w_e * w_e
     fd = p[_MRD] * w_d * w_d
-    sin_e = s[19]
-    sin_d = s[21]
+    sin_e = s[S_SIN_E]
+    sin_d = s[S_SIN_D]
     fx_act = -fe * sin_e + fd * sin_d
     tau_act = -p[_D1] * (fe * sin_e + fd * sin_d)
 
@@ -348,10 +395,10 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     # the world, so they take the world sum -k Σ s_i as it is; eq 19's moment Σ (x_i f_iy - y_i f_ix) of the
     # body-frame forces is the world one Σ ρ_i × f_i with the arms ρ_i = R(φ)(x_i, y_i). The body-frame totals
     # F_fx, F_fy are for the normal forces (§1.4).
-    c = s[14]
-    sn = s[15]
+    c = s[S_COS_PHI]
+    sn = s[S_SIN_PHI]
     k = p[_K]
-    sax, say, sbx, sby, scx, scy = s[8], s[9], s[10], s[11], s[12], s[13]
+    sax, say, sbx, sby, scx, scy = s[S_SA_X], s[S_SA_Y], s[S_SB_X], s[S_SB_Y], s[S_SC_X], s[S_SC_Y]
     rax, ray = _arm(c, sn, p[_LEGX], p[_LEGY])
     rbx, rby = _arm(c, sn, p[_LEGX + 1], p[_LEGY + 1])
     rcx, rcy = _arm(c, sn, p[_LEGX + 2], p[_LEGY + 2])
@@ -367,54 +414,54 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
 
     # Eqs 17-19, then semi-implicit Euler: velocities first, positions from the new velocities.
     m_dt = p[_INV_M] * dt
-    vx = s[3] + (fx_act * c + fwx) * m_dt
-    vy = s[4] + (fx_act * sn + fwy) * m_dt
-    w = s[5] + (tau_f + tau_act) * (p[_INV_I] * dt)
-    s[3] = vx
-    s[4] = vy
-    s[5] = w
-    s[0] += vx * dt
-    s[1] += vy * dt
-    phi0 = s[2]
-    th_e = s[6]
-    th_d = s[7]
+    vx = s[S_XDOT] + (fx_act * c + fwx) * m_dt
+    vy = s[S_YDOT] + (fx_act * sn + fwy) * m_dt
+    w = s[S_PHIDOT] + (tau_f + tau_act) * (p[_INV_I] * dt)
+    s[S_XDOT] = vx
+    s[S_YDOT] = vy
+    s[S_PHIDOT] = w
+    s[S_X] += vx * dt
+    s[S_Y] += vy * dt
+    phi0 = s[S_PHI]
+    th_e = s[S_THETA_E]
+    th_d = s[S_THETA_D]
     dphi = w * dt
-    s[2] = phi0 + dphi
-    s[6] = th_e + w_e * dt
-    s[7] = th_d + w_d * dt
+    s[S_PHI] = phi0 + dphi
+    s[S_THETA_E] = th_e + w_e * dt
+    s[S_THETA_D] = th_d + w_d * dt
 
     # cos/sin at the new angles: rotated by the stored angles' increments, or recomputed (module datasheet).
     # The legs' arms at the new yaw are the old ones rotated by φ̇Δt (which the stored increment equals up to
     # the rounding of φ); they are on the chain, the cached cos/sin are not.
-    d_phi = s[2] - phi0
-    d_e = s[6] - th_e
-    d_d = s[7] - th_d
-    n_sync = s[22] + 1.0
+    d_phi = s[S_PHI] - phi0
+    d_e = s[S_THETA_E] - th_e
+    d_d = s[S_THETA_D] - th_d
+    n_sync = s[S_N_SYNC] + 1.0
     if n_sync < RESYNC_STEPS and abs(d_phi) <= MAX_ROTATION_PHI and max(abs(d_e), abs(d_d)) <= MAX_ROTATION:
         rax, ray = _rotate_small(rax, ray, dphi)
         rbx, rby = _rotate_small(rbx, rby, dphi)
         rcx, rcy = _rotate_small(rcx, rcy, dphi)
         c, sn = _rotate_small(c, sn, d_phi)
-        cos_e, sin_e = _rotate(s[18], sin_e, d_e)
-        cos_d, sin_d = _rotate(s[20], sin_d, d_d)
+        cos_e, sin_e = _rotate(s[S_COS_E], sin_e, d_e)
+        cos_d, sin_d = _rotate(s[S_COS_D], sin_d, d_d)
     else:
-        c = math.cos(s[2])
-        sn = math.sin(s[2])
-        cos_e = math.cos(s[6])
-        sin_e = math.sin(s[6])
-        cos_d = math.cos(s[7])
-        sin_d = math.sin(s[7])
+        c = math.cos(s[S_PHI])
+        sn = math.sin(s[S_PHI])
+        cos_e = math.cos(s[S_THETA_E])
+        sin_e = math.sin(s[S_THETA_E])
+        cos_d = math.cos(s[S_THETA_D])
+        sin_d = math.sin(s[S_THETA_D])
         n_sync = 0.0
         rax, ray = _arm(c, sn, p[_LEGX], p[_LEGY])
         rbx, rby = _arm(c, sn, p[_LEGX + 1], p[_LEGY + 1])
         rcx, rcy = _arm(c, sn, p[_LEGX + 2], p[_LEGY + 2])
-    s[14] = c
-    s[15] = sn
-    s[18] = cos_e
-    s[19] = sin_e
-    s[20] = cos_d
-    s[21] = sin_d
-    s[22] = n_sync
+    s[S_COS_PHI] = c
+    s[S_SIN_PHI] = sn
+    s[S_COS_E] = cos_e
+    s[S_SIN_E] = sin_e
+    s[S_COS_D] = cos_d
+    s[S_SIN_D] = sin_d
+    s[S_N_SYNC] = n_sync
 
     # Friction update (plant.md §1.5) at the new time: N (§1.4) from the motors' vertical forces at the new
     # angles and the friction totals of the step just taken (the "previous step's friction"). Evaluating the
@@ -430,7 +477,7 @@ def step(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     sax, say = _slide(k, mu * na, mu_k * na, (sax + xdt) - dphi * ray, (say + ydt) + dphi * rax)
     sbx, sby = _slide(k, mu * nb, mu_k * nb, (sbx + xdt) - dphi * rby, (sby + ydt) + dphi * rbx)
     scx, scy = _slide(k, mu * nc, mu_k * nc, (scx + xdt) - dphi * rcy, (scy + ydt) + dphi * rcx)
-    s[8], s[9], s[10], s[11], s[12], s[13] = sax, say, sbx, sby, scx, scy
+    s[S_SA_X], s[S_SA_Y], s[S_SB_X], s[S_SB_Y], s[S_SC_X], s[S_SC_Y] = sax, say, sbx, sby, scx, scy
     aux[0] = na
     aux[1] = nb
     aux[2] = nc
@@ -444,14 +491,14 @@ def step_exact(s, p, w_e, w_d, dt, aux):  # type: ignore[no-untyped-def]
     recurrence: the reference :func:`step` is tested against. It makes the state's cached cos/sin exact and
     sets the step count so that :func:`step` takes its recomputing branch."""
     sync_trig(s)
-    s[22] = RESYNC_STEPS - 1.0
+    s[S_N_SYNC] = RESYNC_STEPS - 1.0
     step(s, p, w_e, w_d, dt, aux)
 
 
 @njit(cache=True, inline="always")
 def body_x(s):  # type: ignore[no-untyped-def]
     """x = X cos φ + Y sin φ (eq 21) [m] of state ``s``: the one place eq 21 is computed."""
-    return s[0] * s[14] + s[1] * s[15]
+    return s[S_X] * s[S_COS_PHI] + s[S_Y] * s[S_SIN_PHI]
 
 
 @njit(cache=True)
@@ -466,19 +513,19 @@ def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
     for n in range(n_steps):
         if n > 0 and lag < 1.0:
             motors_follow(s, t_e, t_d, lag)
-        step(s, p, s[16], s[17], dt, aux)
+        step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], dt, aux)
         acc += body_x(s)
     return acc / n_steps if n_steps > 0 else body_x(s)
 
 
 @njit(cache=True)
 def _record(s, aux, row, out):  # type: ignore[no-untyped-def]
-    for j in range(8):
+    for j in range(S_THETA_D + 1):  # pose, velocities, motor angles: slots 0-7
         out[row, j] = s[j]
     for j in range(N_AUX):
         out[row, 8 + j] = aux[j]
-    out[row, 13] = s[16]
-    out[row, 14] = s[17]
+    out[row, 13] = s[S_OMEGA_E]
+    out[row, 14] = s[S_OMEGA_D]
 
 
 N_RECORD = 15
@@ -498,13 +545,13 @@ def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  
     n_samples = omegas.shape[0]
     lag = lag_factor(p, dt)
     if lag >= 1.0:
-        s[16] = p[_GAIN] * omegas[0, 0]
-        s[17] = p[_GAIN] * (1.0 + p[_MIS]) * omegas[0, 1]
+        s[S_OMEGA_E] = p[_GAIN] * omegas[0, 0]
+        s[S_OMEGA_D] = p[_GAIN] * (1.0 + p[_MIS]) * omegas[0, 1]
     # Initial normal forces include the motors' vertical forces at t = 0.
-    w_e = s[16]
-    w_d = s[17]
-    fze = p[_MRE] * w_e * w_e * s[18]
-    fzd = p[_MRD] * w_d * w_d * s[20]
+    w_e = s[S_OMEGA_E]
+    w_d = s[S_OMEGA_D]
+    fze = p[_MRE] * w_e * w_e * s[S_COS_E]
+    fzd = p[_MRD] * w_d * w_d * s[S_COS_D]
     normal_forces(p, fze, fzd, 0.0, 0.0, aux)
     _record(s, aux, 0, out)
     row = 1
