@@ -3,7 +3,7 @@
     python benchmarks/bench_plant.py [--json out.json]
 
 Measures, in one run on one core (the stepper is single-threaded):
-  1. ns per plant step of the compiled stepper (``plant.advance``, 10⁶ steps, best of 5, after warm-up);
+  1. ns per plant step of the compiled stepper (``loops.advance``, 10⁶ steps, best of 5, after warm-up);
   2. ns per plant step of the same algorithm run by the Python interpreter (``plant.step.py_func``, with the
      ``py_func`` of every compiled helper it calls), on plain Python lists (the fastest way to run it
      interpreted) and on NumPy arrays, and the ratios; also the interpreted step that calls sin/cos every step
@@ -30,7 +30,7 @@ import numpy as np
 from numba.core.registry import CPUDispatcher
 
 from stickslip import RobotParams, motor_speed, simulate
-from stickslip.robot import plant
+from stickslip.robot import loops, plant
 
 
 def best_of(fn, repeats: int) -> float:
@@ -47,10 +47,10 @@ def compiled_ns_per_step(n_steps: int = 1_000_000) -> float:
     w = float(motor_speed(3.0))
     aux = np.zeros(plant.N_AUX)
     s = plant.initial_state()
-    plant.advance(s, p, w, -w, 10, plant.PLANT_DT, aux)  # warm-up (loads or compiles)
+    loops.advance(s, p, w, -w, 10, plant.PLANT_DT, aux)  # warm-up (loads or compiles)
 
     def run() -> None:
-        plant.advance(plant.initial_state(), p, w, -w, n_steps, plant.PLANT_DT, aux)
+        loops.advance(plant.initial_state(), p, w, -w, n_steps, plant.PLANT_DT, aux)
 
     return best_of(run, 5) / n_steps * 1e9
 
@@ -111,11 +111,11 @@ _FRESH = textwrap.dedent(
     import json, time
     t0 = time.perf_counter()
     import stickslip
-    from stickslip import plant
+    from stickslip.robot import loops
     t1 = time.perf_counter()
     stickslip.simulate(voltages=(3.0, -3.0), t_end=0.01)
     t2 = time.perf_counter()
-    s = plant.integrate.stats
+    s = loops.integrate.stats
     print(json.dumps({"import_s": t1 - t0, "first_call_s": t2 - t1,
                       "cache_hits": sum(s.cache_hits.values()), "cache_misses": sum(s.cache_misses.values())}))
     """

@@ -69,7 +69,7 @@ def _rates_span(p, omegas, n_settle, n_measure, k0, k1, dt, states, acc):  # typ
 
     ``states`` (n, N_STATE) and ``acc`` (n, 4: Hann weight sum, forward, lateral, yaw accumulators) carry each
     case between calls; the arithmetic per case is the same sequence as one uninterrupted loop. The motors'
-    lag, mismatch and gain act as in :func:`stickslip.robot.plant.drive`.
+    lag, mismatch and gain act as in :func:`stickslip.robot.loops.drive`.
     """
     lag = lag_factor(p, dt)
     for i in prange(omegas.shape[0]):

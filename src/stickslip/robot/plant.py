@@ -1,4 +1,5 @@
-"""The robot's dynamics: one compiled step of plant.md §1.3–1.5, and the loops built on it.
+"""The robot's dynamics: one compiled step of plant.md §1.3–1.5 (the loops built on it are in
+:mod:`stickslip.robot.loops`).
 
 Datasheet
 ---------
@@ -44,8 +45,8 @@ count, so a continued run is bit for bit the uninterrupted one; shorter (older) 
 (:func:`complete_state`).
 
 Inputs: commanded motor speeds ω_e, ω_d [rad/s] (from voltages by eq 20, :mod:`stickslip.robot.actuator`). The
-motors
-that are not ideal (``RobotParams.tau_m``, ``mismatch``, ``motor_gain``) act in :func:`drive`: the target speed
+motors that are not ideal (``RobotParams.tau_m``, ``mismatch``, ``motor_gain``) act before each step
+(:func:`motor_targets`, :func:`motors_follow`; :func:`stickslip.robot.loops.drive`): the target speed
 is motor_gain · (1, 1 + ε) · ω_cmd, and each motor's speed follows it with the exact first-order-lag update
 ω ← ω + (1 − e^(−Δt/τ_m)) (target − ω) (τ_m = 0: ω = target, eq 20 as is). :func:`step` takes the speeds.
 Outputs: x = X cos φ + Y sin φ (eq 21) and φ; also the normal forces N_a, N_b, N_c [N].
@@ -56,7 +57,8 @@ friction; Coulomb friction with elastic legs (§1.5). Integrator: fixed-step
 semi-implicit Euler (§4): velocities from forces, then positions and motor angles from the new velocities, then
 the friction update.
 
-The step is written once, :func:`step`; the batch loops below call it, and ``step.py_func`` is the same
+The step is written once, :func:`step`; the batch loops of :mod:`stickslip.robot.loops` call it, and
+``step.py_func`` is the same
 algorithm run by the Python interpreter (used by the benchmark, with its helpers' ``py_func``).
 """
 
@@ -74,7 +76,6 @@ __all__ = [
     "MAX_ROTATION",
     "MAX_ROTATION_PHI",
     "N_AUX",
-    "N_RECORD",
     "N_STATE",
     "N_STATE_ACCEPTED",
     "PLANT_DT",
@@ -102,15 +103,14 @@ __all__ = [
     "S_XDOT",
     "S_Y",
     "S_YDOT",
-    "advance",
     "body_x",
     "complete_state",
-    "drive",
+    "initial_aux",
     "initial_state",
-    "integrate",
     "lag_factor",
     "motor_targets",
     "motors_follow",
+    "normal_forces",
     "pack_params",
     "step",
     "step_exact",
@@ -283,23 +283,6 @@ def motors_follow(s, t_e, t_d, lag):  # type: ignore[no-untyped-def]
     else:
         s[S_OMEGA_E] += lag * (t_e - s[S_OMEGA_E])
         s[S_OMEGA_D] += lag * (t_d - s[S_OMEGA_D])
-
-
-@njit(cache=True)
-def drive(s, p, t_e, t_d, lag, n_steps, dt, aux):  # type: ignore[no-untyped-def]
-    """``n_steps`` steps toward motor target speeds ``t_e``, ``t_d`` [rad/s] (:func:`motor_targets`): the motor
-    speeds (state 16–17) follow with the per-step factor ``lag`` (:func:`lag_factor`; 1: at once), then
-    :func:`step`. Hoisting the targets out of the step loop keeps the cost of ideal motors at that of the step."""
-    if lag >= 1.0:
-        s[S_OMEGA_E] = t_e
-        s[S_OMEGA_D] = t_d
-        for _ in range(n_steps):
-            step(s, p, t_e, t_d, dt, aux)
-    else:
-        for _ in range(n_steps):
-            s[S_OMEGA_E] += lag * (t_e - s[S_OMEGA_E])
-            s[S_OMEGA_D] += lag * (t_d - s[S_OMEGA_D])
-            step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], dt, aux)
 
 
 @njit(cache=True, inline="always")
@@ -502,69 +485,11 @@ def body_x(s):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
-    """Advance ``s`` in place by ``n_steps`` steps at constant commanded motor speeds; returns the mean of x
-    (eq 21) [m] over the post-step states of the interval, the sampled-data measurement a controller sees.
-    """
-    acc = 0.0
-    lag = lag_factor(p, dt)
-    t_e, t_d = motor_targets(p, w_e, w_d)
-    motors_follow(s, t_e, t_d, lag)
-    for n in range(n_steps):
-        if n > 0 and lag < 1.0:
-            motors_follow(s, t_e, t_d, lag)
-        step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], dt, aux)
-        acc += body_x(s)
-    return acc / n_steps if n_steps > 0 else body_x(s)
-
-
-@njit(cache=True)
-def _record(s, aux, row, out):  # type: ignore[no-untyped-def]
-    for j in range(S_THETA_D + 1):  # pose, velocities, motor angles: slots 0-7
-        out[row, j] = s[j]
-    for j in range(N_AUX):
-        out[row, 8 + j] = aux[j]
-    out[row, 13] = s[S_OMEGA_E]
-    out[row, 14] = s[S_OMEGA_D]
-
-
-N_RECORD = 15
-"""Columns of :func:`integrate`'s record: state 0–7, aux 0–4, motor speeds ω_e, ω_d."""
-
-
-@njit(cache=True)
-def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  # type: ignore[no-untyped-def]
-    """Run ``n_steps`` steps from ``s`` (in place) with sample-and-hold commanded motor speeds.
-
-    ``omegas`` is (n_samples, 2) [rad/s]; sample j is held for ``steps_per_sample`` steps and the last one
-    after the end. Row r of ``out`` ((n_steps // record_every + 1, :data:`N_RECORD`)) is the state after
-    r·record_every steps; row 0 is the initial state with its normal forces. Ideal motors (τ_m = 0) are at
-    their commanded speed from t = 0; lagging ones start from the speeds in ``s`` (0 at rest).
-    """
-    aux = np.zeros(N_AUX)
-    n_samples = omegas.shape[0]
-    lag = lag_factor(p, dt)
-    if lag >= 1.0:
-        s[S_OMEGA_E] = p[_GAIN] * omegas[0, 0]
-        s[S_OMEGA_D] = p[_GAIN] * (1.0 + p[_MIS]) * omegas[0, 1]
-    # Initial normal forces include the motors' vertical forces at t = 0.
+def initial_aux(s, p, aux):  # type: ignore[no-untyped-def]
+    """:func:`step`'s ``aux`` for state ``s`` before any step: the normal forces N_a, N_b, N_c [N] (§1.4) with the
+    motors' upward forces m r ω² cos θ at the state's speeds and angles and no friction yet (aux[3:5] = 0)."""
     w_e = s[S_OMEGA_E]
     w_d = s[S_OMEGA_D]
     fze = p[_MRE] * w_e * w_e * s[S_COS_E]
     fzd = p[_MRD] * w_d * w_d * s[S_COS_D]
     normal_forces(p, fze, fzd, 0.0, 0.0, aux)
-    _record(s, aux, 0, out)
-    row = 1
-    n = 0
-    while n < n_steps:
-        j = min(n // steps_per_sample, n_samples - 1)
-        t_e, t_d = motor_targets(p, omegas[j, 0], omegas[j, 1])
-        # steps until the next record or the next input sample, whichever comes first
-        stop = min(n_steps, (n // record_every + 1) * record_every)
-        if j < n_samples - 1:
-            stop = min(stop, (j + 1) * steps_per_sample)
-        drive(s, p, t_e, t_d, lag, stop - n, dt, aux)
-        n = stop
-        if n % record_every == 0:
-            _record(s, aux, row, out)
-            row += 1

@@ -12,7 +12,7 @@ from numpy.typing import ArrayLike, NDArray
 from stickslip.common import progress
 from stickslip.common.budget import format_bytes, memory_limit
 from stickslip.common.validation import ParameterError, check_int, check_real, short
-from stickslip.robot import plant
+from stickslip.robot import loops, plant
 from stickslip.robot.actuator import motor_speed
 from stickslip.robot.params import RobotParams
 from stickslip.robot.plausibility import PlausibilityWarning, check_motor_speeds, check_unloaded
@@ -32,7 +32,7 @@ DEFAULT_RECORD_INTERVAL = 1e-4
 """Default recording interval [s]: ``record_every = round(1e-4 / dt)`` (≥ 80 samples per motor period)."""
 CHUNK_STEPS = 2_000_000
 """Plant steps per call of the compiled loop (≈ 0.12 s of wall time), so that Ctrl-C acts between calls."""
-BYTES_PER_SAMPLE = 8 * (plant.N_RECORD + 20)
+BYTES_PER_SAMPLE = 8 * (loops.N_RECORD + 20)
 """Memory per recorded sample [bytes]: the raw record, the result's 17 arrays and temporaries."""
 
 _STIFFNESS_FIELDS = ("k", "M", "I", "l")
@@ -97,7 +97,8 @@ def simulation_memory(n_steps: int, record_every: int) -> float:
 
 
 def _integrate_chunked(s, p, table, steps_per_sample, n_steps, dt, record_every, out, chunk_steps):  # type: ignore[no-untyped-def]
-    """:func:`plant.integrate` over ``n_steps`` in calls of about ``chunk_steps`` steps, with identical results.
+    """:func:`~stickslip.robot.loops.integrate` over ``n_steps`` in calls of about ``chunk_steps`` steps, with
+    identical results.
 
     Each call starts on a recorded row (its first row re-records that row, which is restored) and on an input
     sample boundary, so chunks are whole multiples of ``record_every`` (and of ``steps_per_sample`` for tables
@@ -113,7 +114,7 @@ def _integrate_chunked(s, p, table, steps_per_sample, n_steps, dt, record_every,
         rows = out[r0 : r0 + (n1 - n0) // record_every + 1]
         saved = out[r0].copy()
         sub = table if n_samples == 1 else table[min(n0 // steps_per_sample, n_samples - 1) :]
-        plant.integrate(s, p, sub, steps_per_sample, n1 - n0, dt, record_every, rows)
+        loops.integrate(s, p, sub, steps_per_sample, n1 - n0, dt, record_every, rows)
         if n0 > 0:
             out[r0] = saved
         progress.advance(n1 - n0)
@@ -271,7 +272,7 @@ def simulate(
         s = plant.complete_state(s)
 
     n_rec = n_steps // record_every + 1
-    out = np.empty((n_rec, plant.N_RECORD))
+    out = np.empty((n_rec, loops.N_RECORD))
     _integrate_chunked(
         s, plant.pack_params(params), table, steps_per_sample, n_steps, dt, record_every, out, CHUNK_STEPS
     )
