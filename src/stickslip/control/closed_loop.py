@@ -229,8 +229,8 @@ class ClosedLoop:
         while self.k < k_end:
             k1 = min(k_end, self.k + chunk)
             done, fault = loop.closed_loop_kernel(
-                b["plant"], b["filter"], b["encoder"], b["ctl_t"], b["ctl_r"], b["id_t"], b["id_r"], b["alloc"],
-                b["guidance"], b["ref"], self.k, k1, self.log,
+                b["plant"], b["filter"], b["encoder"], (b["ctl_t"], b["ctl_r"]), (b["id_t"], b["id_r"]),
+                b["alloc"], b["guidance"], b["ref"], self.k, k1, self.log,
             )  # fmt: skip
             progress.advance(float((int(done) - self.k) * self.settings.steps_per_sample))
             self.k = int(done)

@@ -76,8 +76,13 @@ N_MEM = 14
 
 
 @njit(cache=True)
-def pid_control(cfg, mem, gains, W1, W2, x, o1, o2, adaptive, e):  # type: ignore[no-untyped-def]
-    """One sample of the control law for error ``e``; returns the saturated output u. Updates ``mem``/``gains``."""
+def pid_control(cfg, mem, gains, net, adaptive, e):  # type: ignore[no-untyped-def]
+    """One sample of the control law for error ``e``; returns the saturated output u. Updates ``mem``/``gains``.
+
+    ``net`` = (W1, W2, x, o1, o2): the network's weights and its pass (input, hidden and output vectors), which
+    the neural PID's gains come from (eqs 6–9); unused when not ``adaptive``.
+    """
+    W1, W2, x, o1, o2 = net
     ts = cfg[_TS]
     deriv = (e - mem[_EPREV]) / ts if mem[_STARTED] > 0.0 else 0.0
     if not (mem[_SAT] > 0.0 and e * mem[_URAW] > 0.0):  # conditional integration (anti-windup)
@@ -137,9 +142,17 @@ def _leak(W, W0, dW, sigma):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def pid_learn(cfg, mem, W1, W2, x, o1, o2, scratch3, delta2, dW1, dW2, e_next, jac, W1_0, W2_0):  # type: ignore[no-untyped-def]
+def pid_learn(cfg, mem, net, scratch, w0, e_next, jac):  # type: ignore[no-untyped-def]
     """Gradient step on ½ (e(k+1)/y_scale)² for the last control sample, with plant Jacobian ``jac`` [y/u]
-    (with the safe-adaptation options of the module docstring; ``W1_0``, ``W2_0``: the initial weights)."""
+    (eqs 10–16, with the safe-adaptation options of the module docstring).
+
+    ``net`` = (W1, W2, x, o1, o2) as for :func:`pid_control` (updated in place); ``scratch`` = (∂E/∂o2 (3),
+    output deltas (3), ∂E/∂W1, ∂E/∂W2) buffers; ``w0`` = (W1_0, W2_0), the initial weights (the leakage's
+    target).
+    """
+    W1, W2, x, o1, o2 = net
+    scratch3, delta2, dW1, dW2 = scratch
+    W1_0, W2_0 = w0
     if mem[_STARTED] == 0.0 or mem[_SAT] > 0.0 or mem[_COUNT] <= cfg[_WARM]:
         return
     if cfg[_JSIGN] != 0.0 and jac * cfg[_JSIGN] < 0.0:
@@ -179,15 +192,15 @@ target). Build it with ``controller.block()``."""
 @njit(cache=True)
 def pid_block_control(b, e):  # type: ignore[no-untyped-def]
     """:func:`pid_control` on a :data:`PIDBlock`: one sample for error ``e``; returns the saturated u."""
-    return pid_control(b.cfg, b.mem, b.gains, b.W1, b.W2, b.x, b.o1, b.o2, b.adaptive, e)
+    return pid_control(b.cfg, b.mem, b.gains, (b.W1, b.W2, b.x, b.o1, b.o2), b.adaptive, e)
 
 
 @njit(cache=True)
 def pid_block_learn(b, e_next, jac):  # type: ignore[no-untyped-def]
     """:func:`pid_learn` on a :data:`PIDBlock` (no-op for a fixed PID)."""
     if b.adaptive:
-        pid_learn(b.cfg, b.mem, b.W1, b.W2, b.x, b.o1, b.o2, b.d3, b.delta2, b.dW1, b.dW2, e_next, jac, b.W1_0,
-                  b.W2_0)
+        pid_learn(b.cfg, b.mem, (b.W1, b.W2, b.x, b.o1, b.o2), (b.d3, b.delta2, b.dW1, b.dW2), (b.W1_0, b.W2_0),
+                  e_next, jac)  # fmt: skip
 
 
 @njit(cache=True)

@@ -86,8 +86,14 @@ def _inputs(cfg, hist_u, hist_y, z):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def id_observe(cfg, mem, hist_u, hist_y, W1, W2, z, o1, o2, d1, delta, dW1, dW2, y):  # type: ignore[no-untyped-def]
-    """Take the plant's output ``y`` = y(k): learn from the prediction made at k−1, then shift it into history."""
+def id_observe(cfg, mem, hist_u, hist_y, net, scratch, y):  # type: ignore[no-untyped-def]
+    """Take the plant's output ``y`` = y(k): learn from the prediction made at k−1, then shift it into history.
+
+    ``net`` = (W1, W2, z, o1, o2): the network's weights and its last pass (input, hidden, output), as for
+    :func:`id_predict`; ``scratch`` = (output error (1), output delta (1), ∂E/∂W1, ∂E/∂W2) buffers.
+    """
+    W1, W2, z, o1, o2 = net
+    d1, delta, dW1, dW2 = scratch
     if mem[_STARTED] > 0.0:
         resid = cfg[_RESID] > 0.0
         out_scale = cfg[_DYSC] if resid else cfg[_YSC]
@@ -116,8 +122,12 @@ def id_observe(cfg, mem, hist_u, hist_y, W1, W2, z, o1, o2, d1, delta, dW1, dW2,
 
 
 @njit(cache=True)
-def id_predict(cfg, mem, hist_u, hist_y, W1, W2, z, o1, o2, u):  # type: ignore[no-untyped-def]
-    """Given u(k), predict ŷ(k+1) and J_m(k) = ∂ŷ(k+1)/∂u(k) (into ``mem``); returns ŷ(k+1)."""
+def id_predict(cfg, mem, hist_u, hist_y, net, u):  # type: ignore[no-untyped-def]
+    """Given u(k), predict ŷ(k+1) and J_m(k) = ∂ŷ(k+1)/∂u(k) (into ``mem``); returns ŷ(k+1).
+
+    ``net`` = (W1, W2, z, o1, o2): the network's weights and the vectors of its pass, filled here.
+    """
+    W1, W2, z, o1, o2 = net
     for i in range(hist_u.shape[0] - 1, 0, -1):
         hist_u[i] = hist_u[i - 1]
     hist_u[0] = u
@@ -165,13 +175,13 @@ IdentifierBlock = namedtuple("IdentifierBlock", "cfg mem hist_u hist_y W1 W2 z o
 @njit(cache=True)
 def id_block_observe(b, y):  # type: ignore[no-untyped-def]
     """:func:`id_observe` on an :data:`IdentifierBlock`."""
-    id_observe(b.cfg, b.mem, b.hist_u, b.hist_y, b.W1, b.W2, b.z, b.o1, b.o2, b.d1, b.delta, b.dW1, b.dW2, y)
+    id_observe(b.cfg, b.mem, b.hist_u, b.hist_y, (b.W1, b.W2, b.z, b.o1, b.o2), (b.d1, b.delta, b.dW1, b.dW2), y)
 
 
 @njit(cache=True)
 def id_block_predict(b, u):  # type: ignore[no-untyped-def]
     """:func:`id_predict` on an :data:`IdentifierBlock`; returns ŷ(k+1)."""
-    return id_predict(b.cfg, b.mem, b.hist_u, b.hist_y, b.W1, b.W2, b.z, b.o1, b.o2, u)
+    return id_predict(b.cfg, b.mem, b.hist_u, b.hist_y, (b.W1, b.W2, b.z, b.o1, b.o2), u)
 
 
 @njit(cache=True)
@@ -358,7 +368,7 @@ class NeuralIdentifier:
             s.hist_y[:] = y0
             out = np.empty(u.size)
             for k in range(u.size):
-                out[k] = id_predict(self._cfg, s.mem, s.hist_u, s.hist_y, s.W1, s.W2, s.z, s.o1, s.o2, u[k])
+                out[k] = id_predict(self._cfg, s.mem, s.hist_u, s.hist_y, (s.W1, s.W2, s.z, s.o1, s.o2), u[k])
                 s.hist_y[1:] = s.hist_y[:-1].copy()
                 s.hist_y[0] = out[k]
             return out

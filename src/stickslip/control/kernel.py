@@ -170,13 +170,17 @@ def plant_advance(plant, p, filt, enc, v_e, v_d):  # type: ignore[no-untyped-def
 
 
 @njit(cache=True)
-def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidance, ref, k0, k1, log):  # type: ignore[no-untyped-def]
+def closed_loop_kernel(plant, filt, enc, controllers, identifiers, alloc, guidance, ref, k0, k1, log):  # type: ignore[no-untyped-def]
     """Run controller samples ``k0`` … ``k1 − 1``, filling rows of ``log`` (n, :data:`N_LOG`).
 
-    The blocks carry the whole state, so consecutive calls continue one run. Returns (next sample, fault):
+    ``controllers`` = (translation, rotation) :data:`~stickslip.control.controller.PIDBlock`, ``identifiers``
+    the same pair of :data:`~stickslip.control.identifier.IdentifierBlock`. The blocks carry the whole state,
+    so consecutive calls continue one run. Returns (next sample, fault):
     fault 0 means samples up to ``k1`` finished; otherwise :data:`FAULTS` names the signal and block that became
     non-finite at the returned sample, and the rows before it are valid.
     """
+    ctl_t, ctl_r = controllers
+    id_t, id_r = identifiers
     s = plant.s
     ts = plant.n_sub * plant.dt
     for k in range(k0, k1):
