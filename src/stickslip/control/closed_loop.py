@@ -29,6 +29,7 @@ from stickslip.control.controller import FixedPID, NeuralPID
 from stickslip.control.guidance import Path, no_guidance
 from stickslip.control.identifier import NeuralIdentifier
 from stickslip.control.measurement import Encoder, MeasurementFilter
+from stickslip.control.sampling import TS
 from stickslip.control.siso import LoopDivergedError
 from stickslip.robot import plant
 from stickslip.robot.params import RobotParams
@@ -46,16 +47,21 @@ CHUNK_STEPS = 2_000_000
 class LoopSettings:
     """Sampled-data settings of the closed loop: the one controller period, the blocks' options.
 
+    The settings own the loop's timing: the controllers run at ``ts`` (a controller whose config leaves ``ts``
+    at None takes it; one built for another period is refused, :mod:`stickslip.control.sampling`) and the
+    plant steps at ``dt``.
+
     Attributes:
-        ts: controller period T_c [s], a whole multiple of ``dt``; every controller must be built for it.
-        dt: plant step [s].
+        ts: controller period T_c [s], a whole multiple of ``dt`` (default 10 ms,
+            :data:`~stickslip.control.sampling.TS`).
+        dt: plant step [s] (default :data:`~stickslip.robot.plant.PLANT_DT`).
         filter: the measurement filter.
         allocation: :class:`~stickslip.control.allocation.PhaseAllocator` (default), ``Mixer`` or ``Primitives``.
         encoder: how the motors' angles are known (phase allocation).
         v_limit: motor voltage saturation [V].
     """
 
-    ts: float = 1e-2
+    ts: float = TS
     dt: float = plant.PLANT_DT
     filter: MeasurementFilter = field(default_factory=MeasurementFilter)
     allocation: Allocation = field(default_factory=PhaseAllocator)
@@ -195,7 +201,8 @@ class ClosedLoop:
         path: Path | None = None,
         phases: tuple[float, float] = (0.0, 0.0),
     ) -> ClosedLoop:
-        """Blocks for a run of ``x_d.size`` samples from rest (motor angles ``phases`` [rad])."""
+        """Blocks for a run of ``x_d.size`` samples from rest (motor angles ``phases`` [rad]); the controllers'
+        blocks run at ``settings.ts`` (a controller built for another period is refused)."""
         n = x_d.size
         s = plant.initial_state((check_real("phases[0]", phases[0]), check_real("phases[1]", phases[1])))
         p0 = plant.pack_params(params)
@@ -205,8 +212,8 @@ class ClosedLoop:
                                      settings.steps_per_sample, np.zeros(plant.N_AUX)),
             "filter": settings.filter.block(settings.dt),
             "encoder": settings.encoder.block(s),
-            "ctl_t": controllers[0].block(),
-            "ctl_r": controllers[1].block(),
+            "ctl_t": _controller("controller_t", controllers[0], settings).block(settings.ts, "controller_t"),
+            "ctl_r": _controller("controller_r", controllers[1], settings).block(settings.ts, "controller_r"),
             "id_t": identifiers[0].block(),
             "id_r": identifiers[1].block(),
             "alloc": settings.allocation.block(params, settings.v_limit),
@@ -263,14 +270,13 @@ class ClosedLoop:
         )  # fmt: skip
 
 
-def _check_period(name: str, controller: NeuralPID | FixedPID, settings: LoopSettings) -> None:
+def _controller(name: str, controller: NeuralPID | FixedPID, settings: LoopSettings) -> NeuralPID | FixedPID:
+    """``controller``, checked to be a PID that can run at ``settings.ts`` (the one rule:
+    :func:`stickslip.control.sampling.controller_period`)."""
     if not isinstance(controller, NeuralPID | FixedPID):
         raise ParameterError(f"{name} must be a NeuralPID or FixedPID, got {type(controller).__name__}")
-    if not math.isclose(controller.ts, settings.ts, rel_tol=1e-12):
-        raise ParameterError(
-            f"{name} was built for ts = {controller.ts!r} s but the loop runs at LoopSettings.ts = "
-            f"{settings.ts!r} s; build the controller with ts = {settings.ts!r}"
-        )
+    controller.period_for(settings.ts, name)
+    return controller
 
 
 def run_closed_loop(
@@ -296,10 +302,11 @@ def run_closed_loop(
         params: robot parameters.
         x_d, phi_d: references [m], [rad], one value per controller sample (or constants, with ``t_end``);
             None (both) with a ``path``.
-        controller_t, controller_r: translation and rotation controllers (used from, and left in, their state),
-            built for ``settings.ts``.
+        controller_t, controller_r: translation and rotation controllers (used from, and left in, their state);
+            they run at ``settings.ts``, so their configs' ``ts`` must be that or None.
         identifier_t, identifier_r: their identifiers (likewise).
-        settings: controller period, filter, allocation (default: phase-aware), encoder.
+        settings: controller period (default 10 ms), plant step, filter, allocation (default: phase-aware),
+            encoder.
         t_end: horizon [s] for constant references or a path.
         params_after, t_change: switch the plant to ``params_after`` at ``t_change`` [s] (robustness runs).
         path: follow this path with the guidance loop (the references are then the guidance's).
@@ -319,8 +326,8 @@ def run_closed_loop(
                 f"LoopSettings.dt = {settings.dt!r} s is above the stability limit {p.max_stable_dt:.3g} s of "
                 f"{label} (k = {p.k:g} N/m, M = {p.M:g} kg); allowed: dt <= {p.max_stable_dt:.3g} s"
             )
-    _check_period("controller_t", controller_t, settings)
-    _check_period("controller_r", controller_r, settings)
+    _controller("controller_t", controller_t, settings)
+    _controller("controller_r", controller_r, settings)
     n = None if t_end is None else round(check_real("t_end", t_end, low=settings.ts) / settings.ts)
     if path is not None:
         if not isinstance(path, Path):

@@ -1,6 +1,7 @@
 """PID controllers: the paper's neural self-tuning PID (§2-2, eqs 1–16; spec control.md §1) and a fixed-gain PID.
 
-Both share one compiled control law (eq 5) with the same saturation and anti-windup:
+Both share one compiled control law (eq 5) with the same saturation and anti-windup, at the sample period T_c
+the closed loop owns (``LoopSettings.ts``; a PID's own ``ts`` acts alone: :mod:`stickslip.control.sampling`):
 
     e(k) = y_d(k) − y(k),   Σe(k) = Σe(k−1) + e(k) T_c,   Δe(k) = (e(k) − e(k−1)) / T_c
     u(k) = sat(Kp e + Ki Σe + Kd Δe, ±u_limit)
@@ -9,14 +10,13 @@ Anti-windup (the paper is silent): conditional integration, Σe is frozen while 
 the error has the sign that drives it further into saturation.
 
 The neural PID computes its gains each sample from an MLP (:mod:`stickslip.control.nn`) fed with the normalised
-inputs
-[e / e_scale, Σe / i_scale, Δe / d_scale]:  K = K_max ⊙ (1 + o2) / 2 ∈ (0, K_max).  It learns online by gradient
-descent on E = ½ (e(k+1) / y_scale)² (eq 10), back-propagated through the plant with the identifier's Jacobian
-J_m = ∂ŷ(k+1)/∂u(k) (eq 16), through ∂u/∂K = [e, Σe, Δe] and both sigmoids (the full chain rule; eqs 12–15 as
-printed drop ∂u/∂K and f′). Signals are normalised (ũ = u / u_scale, J̃ = J_m / jacobian_scale), so η is
-dimensionless:  ∂E/∂o2_j = −(e(k+1)/y_scale) · J̃ · (term_j / u_scale) · K_max,j / 2.
-While the output is saturated ∂u/∂K = 0 and the network does not learn; optionally it waits ``learn_after``
-samples for the identifier to learn first.
+inputs [e / e_scale, Σe / i_scale, Δe / d_scale]:  K = K_max ⊙ (1 + o2) / 2 ∈ (0, K_max).  It learns online by
+gradient descent on E = ½ (e(k+1) / y_scale)² (eq 10), back-propagated through the plant with the identifier's
+Jacobian J_m = ∂ŷ(k+1)/∂u(k) (eq 16), through ∂u/∂K = [e, Σe, Δe] and both sigmoids (the full chain rule; eqs 12–15
+as printed drop ∂u/∂K and f′). Signals are normalised (ũ = u / u_scale, J̃ = J_m / jacobian_scale), so η is
+dimensionless:  ∂E/∂o2_j = −(e(k+1)/y_scale) · J̃ · (term_j / u_scale) · K_max,j / 2. While the output is saturated
+∂u/∂K = 0 and the network does not learn; optionally it waits ``learn_after`` samples for the identifier to learn
+first.
 
 Safe adaptation (issue 9, item 4; each an option of :class:`NeuralPIDConfig`, all off by default, so the default
 and the paper's design are unchanged):
@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 
 from stickslip.common.validation import ParameterError, check_int, check_real
 from stickslip.control import nn
+from stickslip.control.sampling import controller_period
 
 __all__ = [
     "FixedPID",
@@ -262,26 +263,28 @@ class FixedPIDConfig:
 
     Attributes:
         kp: proportional gain [u/y]; ki: integral gain [u/(y s)]; kd: derivative gain [u s/y] (all ≥ 0).
-        ts: sample period T_c [s]; u_limit: output saturation |u| ≤ u_limit [u].
+        ts: sample period T_c [s]; None (default): the loop's, 10 ms alone (:mod:`stickslip.control.sampling`).
+        u_limit: output saturation |u| ≤ u_limit [u].
     """
 
     kp: float
     ki: float
     kd: float
-    ts: float = 1e-3
+    ts: float | None = None
     u_limit: float = 3.0
 
     def __post_init__(self) -> None:
         for name in ("kp", "ki", "kd"):
             check_real(f"FixedPIDConfig.{name}", getattr(self, name), low=0.0)
-        check_real("FixedPIDConfig.ts", self.ts, low=0.0, low_open=True)
+        if self.ts is not None:
+            check_real("FixedPIDConfig.ts", self.ts, low=0.0, low_open=True)
         check_real("FixedPIDConfig.u_limit", self.u_limit, low=0.0, low_open=True)
 
     def packed(self) -> NDArray[np.float64]:
-        """Configuration vector of the compiled law."""
+        """Configuration vector of the compiled law (at the PID's own period; a loop sets its own)."""
         cfg = np.ones(N_CFG)
         cfg[_KMIN:] = 0.0  # no gain bounds, no safe-adaptation options: a fixed PID does not learn
-        cfg[_TS], cfg[_ULIM], cfg[_ETA] = self.ts, self.u_limit, 0.0
+        cfg[_TS], cfg[_ULIM], cfg[_ETA] = controller_period("FixedPIDConfig", self.ts), self.u_limit, 0.0
         cfg[_KP], cfg[_KI], cfg[_KD] = self.kp, self.ki, self.kd
         return cfg
 
@@ -292,7 +295,7 @@ class NeuralPIDConfig:
 
     Attributes:
         kp_max, ki_max, kd_max: gain scales K_max; gains lie in (0, K_max) [u/y, u/(y s), u s/y].
-        ts: sample period T_c [s].
+        ts: sample period T_c [s]; None (default): the loop's, 10 ms alone (:mod:`stickslip.control.sampling`).
         u_limit: output saturation [u].
         hidden: hidden neurons H (paper: unstated).
         eta: learning rate η (paper: 0.01).
@@ -317,7 +320,7 @@ class NeuralPIDConfig:
     kp_max: float
     ki_max: float
     kd_max: float
-    ts: float = 1e-3
+    ts: float | None = None
     u_limit: float = 3.0
     hidden: int = 6
     eta: float = 0.01
@@ -340,11 +343,12 @@ class NeuralPIDConfig:
     gain_rate: float = 0.0
 
     def __post_init__(self) -> None:
-        if self.jacobian_scale is not None:
-            check_real("NeuralPIDConfig.jacobian_scale", self.jacobian_scale, low=0.0, low_open=True)
+        for name in ("ts", "jacobian_scale"):  # None: the loop's period, and y_scale / u_scale
+            if getattr(self, name) is not None:
+                check_real(f"NeuralPIDConfig.{name}", getattr(self, name), low=0.0, low_open=True)
         for name in ("kp_max", "ki_max", "kd_max", "eta"):
             check_real(f"NeuralPIDConfig.{name}", getattr(self, name), low=0.0)
-        for name in ("ts", "u_limit", "e_scale", "i_scale", "d_scale", "y_scale", "u_scale"):
+        for name in ("u_limit", "e_scale", "i_scale", "d_scale", "y_scale", "u_scale"):
             check_real(f"NeuralPIDConfig.{name}", getattr(self, name), low=0.0, low_open=True)
         check_real("NeuralPIDConfig.init_scale", self.init_scale, low=0.0, high=10.0)
         check_int("NeuralPIDConfig.hidden", self.hidden, low=1, high=256)
@@ -361,9 +365,9 @@ class NeuralPIDConfig:
         check_real("NeuralPIDConfig.gain_rate", self.gain_rate, low=0.0, high=1.0)
 
     def packed(self) -> NDArray[np.float64]:
-        """Configuration vector of the compiled law."""
+        """Configuration vector of the compiled law (at the PID's own period; a loop sets its own)."""
         cfg = np.empty(N_CFG)
-        cfg[_TS], cfg[_ULIM], cfg[_ETA] = self.ts, self.u_limit, self.eta
+        cfg[_TS], cfg[_ULIM], cfg[_ETA] = controller_period("NeuralPIDConfig", self.ts), self.u_limit, self.eta
         cfg[_ESC], cfg[_ISC], cfg[_DSC] = self.e_scale, self.i_scale, self.d_scale
         cfg[_KP], cfg[_KI], cfg[_KD] = self.kp_max, self.ki_max, self.kd_max
         cfg[_YSC], cfg[_USC] = self.y_scale, self.u_scale
@@ -411,16 +415,26 @@ class _PIDBase:
                 raise ParameterError(f"state.{name} has shape {a.shape}; this controller needs {b.shape}")
         self.state = state.copy()
 
-    def block(self) -> PIDBlock:
-        """This controller as a :data:`PIDBlock` for the compiled loops (its arrays are the live state)."""
-        s = self.state
-        return PIDBlock(self._cfg, s.mem, s.gains, s.W1, s.W2, s.x, s.o1, s.o2, self.adaptive, *self._scratch,
-                        *self._w0)
+    def block(self, ts: float | None = None, name: str = "controller") -> PIDBlock:
+        """This controller as a :data:`PIDBlock` for the compiled loops (its arrays are the live state), at its
+        own period, or for a loop at period ``ts`` [s] (:meth:`period_for`; ``name`` names it in errors)."""
+        s, cfg = self.state, self._cfg
+        period = cfg[_TS] if ts is None else self.period_for(ts, name)
+        if period != cfg[_TS]:
+            cfg = cfg.copy()  # the loop's period in this block only: on its own the PID keeps its own
+            cfg[_TS] = period
+        return PIDBlock(cfg, s.mem, s.gains, s.W1, s.W2, s.x, s.o1, s.o2, self.adaptive, *self._scratch, *self._w0)
 
     @property
     def ts(self) -> float:
-        """The sample period T_c [s] this controller was built for."""
-        return float(self.config.ts)
+        """The sample period T_c [s] this controller runs at on its own: its config's ``ts``, or 10 ms
+        (:data:`~stickslip.control.sampling.TS`) when that is None. In a loop it runs at the loop's."""
+        return float(self._cfg[_TS])
+
+    def period_for(self, loop_ts: float, name: str = "controller") -> float:
+        """The period [s] this controller runs at in a loop at ``loop_ts`` [s]: the loop's; refused (with a
+        :class:`~stickslip.ParameterError` naming ``name`` and both periods) when its config's ``ts`` differs."""
+        return controller_period(name, self.config.ts, loop_ts)
 
     @property
     def gains(self) -> tuple[float, float, float]:

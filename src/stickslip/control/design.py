@@ -14,6 +14,7 @@ from stickslip.control.controller import FixedPID, FixedPIDConfig, NeuralPID, Ne
 from stickslip.control.estimators import GainEstimatorConfig, estimator_code
 from stickslip.control.identifier import NeuralIdentifier, NeuralIdentifierConfig
 from stickslip.control.map_learning import MapLearning
+from stickslip.control.sampling import TS, controller_period  # TS re-exported: the default controller period
 
 __all__ = [
     "DESIGNS",
@@ -28,9 +29,6 @@ __all__ = [
     "safe_design",
     "with_estimator",
 ]
-
-TS = 1e-2
-"""Controller period T_c [s] of the scenarios (a choice; spec control.md §3 suggests 1–10 ms)."""
 
 HAND_T = (600.0, 300.0, 50.0)
 """Hand design of the translation PID: 3 V for a 5 mm error, integral time 2 s, derivative time 83 ms."""
@@ -61,8 +59,9 @@ class ControlDesign:
 
     @property
     def ts(self) -> float:
-        """The controller period T_c [s] every controller of the design is built for."""
-        return self.neural_t.ts
+        """The controller period T_c [s] the design's controllers are built for (their scales depend on it): the
+        neural configs' ``ts``, or the default :data:`~stickslip.control.sampling.TS` when left at None."""
+        return controller_period("design", self.neural_t.ts)
 
 
 def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:

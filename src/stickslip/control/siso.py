@@ -84,7 +84,8 @@ def run_siso(
     Args:
         plant: callable that keeps its own state: ``plant(u(k))`` applies u(k) and returns y(k+1).
         reference: y_d(k) for k = 0 … n−1.
-        controller: a :class:`NeuralPID` (needs ``identifier``) or :class:`FixedPID`; used from its current state.
+        controller: a :class:`NeuralPID` (needs ``identifier``) or :class:`FixedPID`; used from its current state,
+            at its own sample period (its config's ``ts``; 10 ms, :data:`~stickslip.control.sampling.TS`, if None).
         identifier: a :class:`NeuralIdentifier`, used from its current state (optional for a fixed PID).
         u_limits: extra (low, high) limits on u after the controller's own saturation.
         y0: the plant's output before the first input.
