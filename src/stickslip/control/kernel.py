@@ -125,7 +125,9 @@ COL = _Columns(*range(N_LOG))
 
 PlantBlock = namedtuple("PlantBlock", "s p_before p_after k_change dt n_sub aux")
 """The plant for the compiled loop: state ``s`` (updated in place), packed parameters before and after sample
-``k_change`` (robustness runs), step ``dt`` [s], steps per sample ``n_sub`` and an aux buffer."""
+``k_change`` (robustness runs), step ``dt`` [s], steps per sample ``n_sub`` and an aux buffer. ``dt`` and
+``n_sub`` are copies of ``LoopSettings.dt`` and ``steps_per_sample`` (the settings own the timing); the kernel's
+period n_sub · dt follows from them."""
 ReferenceBlock = namedtuple("ReferenceBlock", "x_d phi_d du_t du_r")
 """Per-sample reference series [m], [rad] (used without guidance) and additive perturbations of u_t, u_r [V]."""
 
