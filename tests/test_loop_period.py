@@ -75,12 +75,12 @@ def test_a_pid_on_its_own_keeps_its_own_period_after_a_loop():
 
 
 def test_the_rule_accepts_rounding_and_uses_the_loops_value():
-    assert sampling.controller_period("c", None) == sampling.TS
-    assert sampling.controller_period("c", 0.005) == 0.005
-    assert sampling.controller_period("c", None, 0.02) == 0.02
-    assert sampling.controller_period("c", 0.1 * 0.1, 0.01) == 0.01  # 0.010000000000000002: the same period
+    assert sampling.pid_period("c", None) == sampling.TS
+    assert sampling.pid_period("c", 0.005) == 0.005
+    assert sampling.pid_period("c", None, 0.02) == 0.02
+    assert sampling.pid_period("c", 0.1 * 0.1, 0.01) == 0.01  # 0.010000000000000002: the same period
     with pytest.raises(ParameterError, match=r"c was built for ts = 0.0101 s but the loop runs at "):
-        sampling.controller_period("c", 0.0101, 0.01)
+        sampling.pid_period("c", 0.0101, 0.01)
 
 
 def test_a_controller_config_refuses_a_bad_period():

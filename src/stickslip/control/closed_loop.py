@@ -272,7 +272,7 @@ class ClosedLoop:
 
 def _controller(name: str, controller: NeuralPID | FixedPID, settings: LoopSettings) -> NeuralPID | FixedPID:
     """``controller``, checked to be a PID that can run at ``settings.ts`` (the one rule:
-    :func:`stickslip.control.sampling.controller_period`)."""
+    :func:`stickslip.control.sampling.pid_period`)."""
     if not isinstance(controller, NeuralPID | FixedPID):
         raise ParameterError(f"{name} must be a NeuralPID or FixedPID, got {type(controller).__name__}")
     controller.period_for(settings.ts, name)

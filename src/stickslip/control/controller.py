@@ -49,7 +49,7 @@ from numpy.typing import NDArray
 
 from stickslip.common.validation import ParameterError, check_int, check_real
 from stickslip.control import nn
-from stickslip.control.sampling import controller_period
+from stickslip.control.sampling import pid_period
 
 __all__ = [
     "FixedPID",
@@ -284,7 +284,7 @@ class FixedPIDConfig:
         """Configuration vector of the compiled law (at the PID's own period; a loop sets its own)."""
         cfg = np.ones(N_CFG)
         cfg[_KMIN:] = 0.0  # no gain bounds, no safe-adaptation options: a fixed PID does not learn
-        cfg[_TS], cfg[_ULIM], cfg[_ETA] = controller_period("FixedPIDConfig", self.ts), self.u_limit, 0.0
+        cfg[_TS], cfg[_ULIM], cfg[_ETA] = pid_period("FixedPIDConfig", self.ts), self.u_limit, 0.0
         cfg[_KP], cfg[_KI], cfg[_KD] = self.kp, self.ki, self.kd
         return cfg
 
@@ -367,7 +367,7 @@ class NeuralPIDConfig:
     def packed(self) -> NDArray[np.float64]:
         """Configuration vector of the compiled law (at the PID's own period; a loop sets its own)."""
         cfg = np.empty(N_CFG)
-        cfg[_TS], cfg[_ULIM], cfg[_ETA] = controller_period("NeuralPIDConfig", self.ts), self.u_limit, self.eta
+        cfg[_TS], cfg[_ULIM], cfg[_ETA] = pid_period("NeuralPIDConfig", self.ts), self.u_limit, self.eta
         cfg[_ESC], cfg[_ISC], cfg[_DSC] = self.e_scale, self.i_scale, self.d_scale
         cfg[_KP], cfg[_KI], cfg[_KD] = self.kp_max, self.ki_max, self.kd_max
         cfg[_YSC], cfg[_USC] = self.y_scale, self.u_scale
@@ -434,7 +434,7 @@ class _PIDBase:
     def period_for(self, loop_ts: float, name: str = "controller") -> float:
         """The period [s] this controller runs at in a loop at ``loop_ts`` [s]: the loop's; refused (with a
         :class:`~stickslip.ParameterError` naming ``name`` and both periods) when its config's ``ts`` differs."""
-        return controller_period(name, self.config.ts, loop_ts)
+        return pid_period(name, self.config.ts, loop_ts)
 
     @property
     def gains(self) -> tuple[float, float, float]:

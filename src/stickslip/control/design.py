@@ -14,7 +14,7 @@ from stickslip.control.controller import FixedPID, FixedPIDConfig, NeuralPID, Ne
 from stickslip.control.estimators import GainEstimatorConfig, estimator_code
 from stickslip.control.identifier import NeuralIdentifier, NeuralIdentifierConfig
 from stickslip.control.map_learning import MapLearning
-from stickslip.control.sampling import TS, controller_period  # TS re-exported: the default controller period
+from stickslip.control.sampling import TS, pid_period  # TS re-exported: the default controller period
 
 __all__ = [
     "DESIGNS",
@@ -61,7 +61,7 @@ class ControlDesign:
     def ts(self) -> float:
         """The controller period T_c [s] the design's controllers are built for (their scales depend on it): the
         neural configs' ``ts``, or the default :data:`~stickslip.control.sampling.TS` when left at None."""
-        return controller_period("design", self.neural_t.ts)
+        return pid_period("design", self.neural_t.ts)
 
 
 def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:

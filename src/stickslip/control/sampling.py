@@ -4,7 +4,7 @@ The closed loop owns the period: :class:`~stickslip.control.closed_loop.LoopSett
 plant step ``dt``), and every controller block built for a loop gets its period from there. A PID's config may
 name a period of its own (``NeuralPIDConfig.ts``, ``FixedPIDConfig.ts``; default None): it is the period the
 PID runs at on its own (:func:`stickslip.run_siso`, ``pid.control``), and in a loop it must be the loop's, or
-the loop refuses the controller (:func:`controller_period`). So a loop cannot run controllers built for one
+the loop refuses the controller (:func:`pid_period`). So a loop cannot run controllers built for one
 period at another, and a PID left at ``ts=None`` simply takes the loop's.
 """
 
@@ -14,7 +14,7 @@ import math
 
 from stickslip.common.validation import ParameterError
 
-__all__ = ["TS", "controller_period"]
+__all__ = ["TS", "pid_period"]
 
 TS = 1e-2
 """The default controller period T_c [s]: 10 ms, of ``LoopSettings``, the control designs, the scenarios and
@@ -25,7 +25,7 @@ _REL_TOL = 1e-12
 """Relative difference below which a config's ``ts`` and the loop's are the same period (rounding only)."""
 
 
-def controller_period(name: str, config_ts: float | None, loop_ts: float | None = None) -> float:
+def pid_period(name: str, config_ts: float | None, loop_ts: float | None = None) -> float:
     """The sample period T_c [s] a PID whose config says ``config_ts`` runs at, in a loop at ``loop_ts``.
 
     On its own (``loop_ts`` None): ``config_ts``, or :data:`TS` when that is None. In a loop: ``loop_ts``,
