@@ -49,7 +49,20 @@ from stickslip.control.measurement import (
     filter_set_window,
 )
 from stickslip.robot.actuator import motor_speed_scalar
-from stickslip.robot.plant import body_x, lag_factor, motor_targets, motors_follow, step
+from stickslip.robot.plant import (
+    S_OMEGA_D,
+    S_OMEGA_E,
+    S_PHI,
+    S_THETA_D,
+    S_THETA_E,
+    S_X,
+    S_Y,
+    body_x,
+    lag_factor,
+    motor_targets,
+    motors_follow,
+    step,
+)
 
 __all__ = [
     "COL",
@@ -112,7 +125,9 @@ COL = _Columns(*range(N_LOG))
 
 PlantBlock = namedtuple("PlantBlock", "s p_before p_after k_change dt n_sub aux")
 """The plant for the compiled loop: state ``s`` (updated in place), packed parameters before and after sample
-``k_change`` (robustness runs), step ``dt`` [s], steps per sample ``n_sub`` and an aux buffer."""
+``k_change`` (robustness runs), step ``dt`` [s], steps per sample ``n_sub`` and an aux buffer. ``dt`` and
+``n_sub`` are copies of ``LoopSettings.dt`` and ``steps_per_sample`` (the settings own the timing); the kernel's
+period n_sub · dt follows from them."""
 ReferenceBlock = namedtuple("ReferenceBlock", "x_d phi_d du_t du_r")
 """Per-sample reference series [m], [rad] (used without guidance) and additive perturbations of u_t, u_r [V]."""
 
@@ -151,30 +166,34 @@ def plant_advance(plant, p, filt, enc, v_e, v_d):  # type: ignore[no-untyped-def
     for n in range(plant.n_sub):
         if n > 0 and lag < 1.0:
             motors_follow(s, t_e, t_d, lag)
-        step(s, p, s[16], s[17], plant.dt, plant.aux)
+        step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], plant.dt, plant.aux)
         filter_push(filt, s)
     encoder_update(enc, plant.s, w_e, w_d, plant.n_sub * plant.dt)
 
 
 @njit(cache=True)
-def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidance, ref, k0, k1, log):  # type: ignore[no-untyped-def]
+def closed_loop_kernel(plant, filt, enc, controllers, identifiers, alloc, guidance, ref, k0, k1, log):  # type: ignore[no-untyped-def]
     """Run controller samples ``k0`` … ``k1 − 1``, filling rows of ``log`` (n, :data:`N_LOG`).
 
-    The blocks carry the whole state, so consecutive calls continue one run. Returns (next sample, fault):
+    ``controllers`` = (translation, rotation) :data:`~stickslip.control.controller.PIDBlock`, ``identifiers``
+    the same pair of :data:`~stickslip.control.identifier.IdentifierBlock`. The blocks carry the whole state,
+    so consecutive calls continue one run. Returns (next sample, fault):
     fault 0 means samples up to ``k1`` finished; otherwise :data:`FAULTS` names the signal and block that became
     non-finite at the returned sample, and the rows before it are valid.
     """
+    ctl_t, ctl_r = controllers
+    id_t, id_r = identifiers
     s = plant.s
     ts = plant.n_sub * plant.dt
     for k in range(k0, k1):
         p = plant.p_before if k < plant.k_change else plant.p_after
         # Measurement.
         x_raw = body_x(s)
-        phi_raw = s[2]
+        phi_raw = s[S_PHI]
         x_m = _measured(filt, X_BODY, x_raw)
         phi_m = _measured(filt, PHI, phi_raw)
-        X_m = _measured(filt, X_WORLD, s[0])
-        Y_m = _measured(filt, Y_WORLD, s[1])
+        X_m = _measured(filt, X_WORLD, s[S_X])
+        Y_m = _measured(filt, Y_WORLD, s[S_Y])
         if not math.isfinite(x_m) or not math.isfinite(X_m):
             return k, 1
         if not math.isfinite(phi_m):
@@ -220,8 +239,8 @@ def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidan
         row[COL.x] = x_m
         row[COL.phi_d] = phi_d
         row[COL.phi] = phi_m
-        row[COL.X] = s[0]
-        row[COL.Y] = s[1]
+        row[COL.X] = s[S_X]
+        row[COL.Y] = s[S_Y]
         row[COL.X_m] = X_m
         row[COL.Y_m] = Y_m
         row[COL.x_raw] = x_raw
@@ -232,10 +251,10 @@ def closed_loop_kernel(plant, filt, enc, ctl_t, ctl_r, id_t, id_r, alloc, guidan
         row[COL.u_r] = u_r
         row[COL.V_e] = v_e
         row[COL.V_d] = v_d
-        row[COL.w_e] = s[16]
-        row[COL.w_d] = s[17]
-        row[COL.theta_e] = s[6]
-        row[COL.theta_d] = s[7]
+        row[COL.w_e] = s[S_OMEGA_E]
+        row[COL.w_d] = s[S_OMEGA_D]
+        row[COL.theta_e] = s[S_THETA_E]
+        row[COL.theta_d] = s[S_THETA_D]
         row[COL.Kp_t] = ctl_t.gains[0]
         row[COL.Ki_t] = ctl_t.gains[1]
         row[COL.Kd_t] = ctl_t.gains[2]

@@ -31,6 +31,14 @@ from stickslip.robot.params import RobotParams
 from stickslip.robot.plant import (
     N_AUX,
     N_STATE,
+    PLANT_DT,
+    S_COS_PHI,
+    S_OMEGA_D,
+    S_OMEGA_E,
+    S_PHIDOT,
+    S_SIN_PHI,
+    S_XDOT,
+    S_YDOT,
     initial_state,
     lag_factor,
     motor_targets,
@@ -61,7 +69,7 @@ def _rates_span(p, omegas, n_settle, n_measure, k0, k1, dt, states, acc):  # typ
 
     ``states`` (n, N_STATE) and ``acc`` (n, 4: Hann weight sum, forward, lateral, yaw accumulators) carry each
     case between calls; the arithmetic per case is the same sequence as one uninterrupted loop. The motors'
-    lag, mismatch and gain act as in :func:`stickslip.robot.plant.drive`.
+    lag, mismatch and gain act as in :func:`stickslip.robot.loops.drive`.
     """
     lag = lag_factor(p, dt)
     for i in prange(omegas.shape[0]):
@@ -72,20 +80,20 @@ def _rates_span(p, omegas, n_settle, n_measure, k0, k1, dt, states, acc):  # typ
         end = min(k1, n_settle + nm)
         for k in range(k0, end):
             motors_follow(s, t_e, t_d, lag)
-            step(s, p, s[16], s[17], dt, aux)
+            step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], dt, aux)
             if k >= n_settle:
                 n = k - n_settle
                 w = 1.0 - math.cos(2.0 * math.pi * (n + 0.5) / nm)
-                c = s[14]
-                sn = s[15]
-                acc[i, 1] += w * (s[3] * c + s[4] * sn)
-                acc[i, 2] += w * (-s[3] * sn + s[4] * c)
-                acc[i, 3] += w * s[5]
+                c = s[S_COS_PHI]
+                sn = s[S_SIN_PHI]
+                acc[i, 1] += w * (s[S_XDOT] * c + s[S_YDOT] * sn)
+                acc[i, 2] += w * (-s[S_XDOT] * sn + s[S_YDOT] * c)
+                acc[i, 3] += w * s[S_PHIDOT]
                 acc[i, 0] += w
 
 
 def batch_rates(params: RobotParams, omegas: NDArray[np.float64], phases: NDArray[np.float64], t_settle: float,
-                windows: NDArray[np.float64], dt: float = 1e-5,
+                windows: NDArray[np.float64], dt: float = PLANT_DT,
                 chunk_steps: int = CHUNK_STEPS) -> NDArray[np.float64]:  # fmt: skip
     """Steady body-frame rates (n, 3) [m/s, m/s, rad/s] for constant commanded motor speeds ``omegas`` (n, 2)
     [rad/s], each case from rest with motor angles ``phases`` (n, 2) [rad].
@@ -123,7 +131,7 @@ def map_steps(n: int, t_settle: float, t_measure: float, t_max: float, v_max: fl
     v = np.linspace(-v_max, v_max, n)
     ve, vd = np.meshgrid(v, v, indexing="ij")
     omegas = motor_speed(np.column_stack([ve.ravel(), vd.ravel()]))
-    return float(np.sum(t_settle + measuring_windows(omegas, t_measure, t_max)) / 1e-5)
+    return float(np.sum(t_settle + measuring_windows(omegas, t_measure, t_max)) / PLANT_DT)
 
 
 def measuring_windows(omegas: NDArray[np.float64], t_measure: float, t_max: float) -> NDArray[np.float64]:
@@ -149,7 +157,7 @@ def motion_map(
     t_measure: float = 1.0,
     t_max: float = 20.0,
     phases: tuple[float, float] = (0.0, 0.0),
-    dt: float = 1e-5,
+    dt: float = PLANT_DT,
 ) -> xr.Dataset:
     """Steady body-frame rates on an ``n`` × ``n`` grid of constant (V_e, V_d) in [−v_max, v_max]² [V].
 
@@ -204,7 +212,7 @@ def phase_map(
     spins: tuple[str, ...] = tuple(SPINS),
     t_settle: float = 0.3,
     t_measure: float = 0.5,
-    dt: float = 1e-5,
+    dt: float = PLANT_DT,
 ) -> xr.Dataset:
     """Steady rates against the motors' phase relation ψ, for each spin and voltage magnitude.
 
