@@ -1,4 +1,4 @@
-"""The stickslip command line: listing, running, and clear errors (exit 2, no traceback)."""
+"""The stickslip command line end to end: experiments run into folders, their files, ``summary`` of them."""
 
 import json
 import subprocess
@@ -9,21 +9,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
+import stickslip.experiments  # noqa: F401  (registers every experiment)
 from stickslip.cli.main import main
 from stickslip.runs import experiment as experiments
-
-
-def test_list_names_every_experiment(capsys):
-    assert main(["list"]) == 0
-    out = capsys.readouterr().out
-    for name in ("leg-stiffness", "friction", "motion-map"):
-        assert name in out
-
-
-def test_params_shows_table1(capsys):
-    assert main(["params"]) == 0
-    out = capsys.readouterr().out
-    assert "mu = 0.36" in out and "[N/m]" in out
 
 
 def test_run_friction_writes_netcdf_with_units_and_figures(tmp_path):
@@ -36,63 +24,6 @@ def test_run_friction_writes_netcdf_with_units_and_figures(tmp_path):
     pngs = sorted(p.name for p in tmp_path.glob("*.png"))
     assert pngs == ["friction_3V.png", "friction_455p6rad_s.png", "friction_speed.png"]
     assert all((tmp_path / p).stat().st_size > 10_000 for p in pngs)
-
-
-@pytest.mark.slow
-def test_run_all_nests_outputs(tmp_path):
-    assert main(["run", "all", "--out", str(tmp_path), "--quick"]) == 0
-    for name, exp in experiments.load_catalogues().items():
-        if exp.in_all:
-            assert list((tmp_path / name).glob("*.nc")), name
-        else:  # the fair benchmark runs on its own
-            assert not (tmp_path / name).exists(), name
-    assert {n for n, e in experiments.load_catalogues().items() if not e.in_all} == {"benchmark", "benchmark-case"}
-
-
-@pytest.mark.parametrize(
-    ("argv", "message"),
-    [
-        (["--set", "muu=0.2"], "--set muu: unknown RobotParams field; valid names: M, I, l, d1, h"),
-        (["--set", "mu=-0.2"], "RobotParams.mu = -0.2 is out of range; allowed: a finite number >= 0"),
-        (["--set", "mu=abc"], "--set mu=abc: 'abc' is not a number"),
-        (["--set", "mu"], "expected NAME=VALUE"),
-        (["--opt", "gird=3"], "unknown option(s) gird for experiment friction; valid options: duration"),
-        (["--opt", "duration=0.1"], "option duration = 0.1 is out of range; allowed: a finite number >= 0.4"),
-        (["--phase-mismatch", "nan"], "--phase-mismatch = nan is out of range"),
-    ],
-)
-def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
-    assert main(["run", "friction", "--out", str(tmp_path), *argv]) == 2
-    err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err
-    assert not list(tmp_path.iterdir())  # rejected before any work
-
-
-def test_unknown_experiment_lists_valid_names(tmp_path, capsys):
-    assert main(["run", "frictoin", "--out", str(tmp_path)]) == 2
-    names = "leg-stiffness, friction, mass, actuator-location, base-length, eccentric-mass, eccentric-radius"
-    assert f"valid names: {names}, motion-map" in capsys.readouterr().err
-
-
-def test_one_failing_experiment_does_not_lose_the_others(tmp_path, monkeypatch, capsys):
-    def boom(ctx):
-        raise RuntimeError("diverged")
-
-    def fine(ctx):
-        path = ctx.out / "ok.txt"
-        path.write_text("ok")
-        return [path]
-
-    fake = {
-        "a": experiments.Experiment("a", "fails", "", boom, {}),
-        "b": experiments.Experiment("b", "works", "", fine, {}),
-    }
-    experiments.load_catalogues()  # the real catalogue loaded first: it must not register into the fake
-    monkeypatch.setattr(experiments, "REGISTRY", fake)
-    assert main(["run", "all", "--out", str(tmp_path)]) == 1
-    assert (tmp_path / "b" / "ok.txt").read_text() == "ok"
-    assert "diverged" in (tmp_path / "a" / "error.txt").read_text()
-    assert "failed: a" in capsys.readouterr().err
 
 
 def test_console_script_is_installed():
@@ -149,31 +80,6 @@ def test_path_scenario_writes_the_plane_figure_and_path_metrics(tmp_path):
     assert info["path"][-1] == [0.005, 0.0] and info["options"]["x"] == 0.005
 
 
-@pytest.mark.parametrize(
-    ("argv", "message"),
-    [
-        (["rotate", "--opt", "allocation=magic"], "option allocation = 'magic'; allowed: phase, mixer, primitive"),
-        (["circle", "--opt", "radius=0"], "option radius = 0.0 is out of range; allowed: a finite number >= 1e-0"),
-        (["translate", "--set", "tau_m=-1"], "RobotParams.tau_m = -1.0 is out of range; allowed: a finite"),
-        (["translate", "--set", "mismatch=0.5"], "RobotParams.mismatch = 0.5 is out of range"),
-        (["goto", "--opt", "x=0", "--opt", "y=0"], "the goal is the start"),
-        (["translate", "--opt", "deadzone=1.5"], "option deadzone = 1.5 acts only with the mixer"),
-        (["rotate", "--opt", "encoder=commanded", "--opt", "allocation=mixer"], "acts only with the phase"),
-        (["translate", "--opt", "t_end=0.005"], "option t_end = 0.005 s is too short; allowed: 0"),
-        (["goto", "--opt", "tune_evals=3"], "unknown option(s) tune_evals for experiment goto"),
-        (["phase-map", "--set", "tau_m=0.03"], "phase-map computes the map of a relation that stays put"),
-        (["phase-map", "--set", "mu=0.2"], "phase-map sweeps mu"),
-        (["translate", "--set", "mu=5"], "gives no forward motion"),
-        (["translate", "--set", "mu=0.2", "--set", "mu=0.3"], "--set mu given twice (0.2 and 0.3)"),
-        (["translate", "translate"], "experiment translate named twice"),
-    ],
-)
-def test_closed_loop_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
-    assert main(["run", *argv, "--out", str(tmp_path / "o")]) == 2
-    err = capsys.readouterr().err
-    assert message in err and "Traceback" not in err and err.count("\n") == 1
-
-
 def test_summary_tabulates_closed_loop_results(tmp_path, capsys):
     assert main(["run", "translate", "track-ramp", "--out", str(tmp_path), "--quick"]) == 0
     capsys.readouterr()
@@ -225,32 +131,6 @@ def test_explicit_options_win_over_quick_and_are_recorded(tmp_path):
     assert main(["run", "motion-map", "--quick", "--opt", "grid=9", "--out", str(tmp_path / "m")]) == 0
     mm = xr.open_dataset(tmp_path / "m" / "motion-map.nc", engine="scipy")
     assert mm.V_e.size == 9 and mm.attrs["t_measure"] == 0.2  # the options not given keep their quick values
-
-
-@pytest.mark.parametrize(
-    ("argv", "message"),
-    [
-        (
-            ["friction", "--set", "k=1e9"],
-            "friction: k = 1e9 makes the plant step dt = 1e-5 s unstable (limit 1.52e-6 s); allowed: k <= 2.3e7",
-        ),
-        (["all", "--set", "k=1e9"], "experiment leg-stiffness sweeps k"),
-        (["motion-map", "--set", "k=1e9"], "motion-map: k = 1e9 makes the plant step dt = 1e-5 s unstable"),
-        (["leg-stiffness", "--set", "k=5000"], "--set k=5000: experiment leg-stiffness sweeps k"),
-        (["friction", "--set", "mu=0.05"], "--set mu=0.05: experiment friction sweeps mu"),
-        (["rotate-low-friction", "--set", "mu=0.5"], "rotate-low-friction runs on a mu = 0.1 surface"),
-        (["translate", "--phase-mismatch", "3.14159"], "--phase-mismatch 3.14159: experiment translate does not"),
-        (["translate", "--opt", "deadzone=-0.5"], "option deadzone = -0.5 is out of range"),
-        (["translate", "--opt", "t_end=100000"], "GiB of memory (limit 4 GiB, settable with STICKSLIP_MEMORY"),
-        (["friction", "--opt", "duration=100000"], "allowed: --opt record_interval >= "),
-        (["friction", "--force", "--resume"], "--force and --resume: give one"),
-    ],
-)  # fmt: skip
-def test_inputs_that_cannot_be_honoured_are_refused_before_any_work(tmp_path, capsys, argv, message):
-    assert main(["run", *argv, "--out", str(tmp_path / "d")]) == 2
-    err = capsys.readouterr().err
-    assert message in err and err.count("\n") == 1 and "Traceback" not in err
-    assert not (tmp_path / "d").exists()
 
 
 def test_phase_mismatch_acts_where_accepted(tmp_path):
