@@ -11,7 +11,6 @@ import xarray as xr
 
 import stickslip.experiments  # noqa: F401  (registers every experiment)
 from stickslip.cli.main import main
-from stickslip.runs import experiment as experiments
 
 
 def test_run_friction_writes_netcdf_with_units_and_figures(tmp_path):
