@@ -12,6 +12,7 @@ import doctest
 import importlib
 import importlib.util
 import io
+import os
 import pkgutil
 import re
 import shutil
@@ -149,6 +150,8 @@ def test_the_cli_reference_is_generated_from_the_parser():
 @pytest.mark.slow
 def test_the_site_builds_without_a_warning(tmp_path: Path):
     if shutil.which("sphinx-build") is None and importlib.util.find_spec("sphinx") is None:
+        if os.environ.get("STICKSLIP_REQUIRE_DOCS"):
+            pytest.fail("STICKSLIP_REQUIRE_DOCS is set but sphinx is not installed (pip install '.[docs]')")
         pytest.skip("sphinx is not installed (pip install '.[docs]')")
     out = tmp_path / "html"
     cmd = [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-b", "html", "-q", str(DOCS), str(out)]
