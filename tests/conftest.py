@@ -86,21 +86,37 @@ def translate_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
+class _Calls(list):
+    """The calls ``no_work`` recorded, and the keyword arguments each ``run`` handed the runner."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.runner_kwargs: list[dict] = []
+
+
 @pytest.fixture
 def no_work(monkeypatch):
-    """Every check of ``run`` / ``sweep`` runs, but no experiment or case: record what would have run."""
-    calls: list[tuple] = []
+    """Every check of ``run`` / ``sweep`` runs, but no experiment or case: record what would have run (each
+    experiment's run, and the keyword arguments ``run`` handed the runner in ``runner_kwargs``)."""
+    calls = _Calls()
 
-    def fake_run_one(exp, target, ctx, est, config, args):
-        calls.append(("run", exp.name, target, ctx, config, args))
+    def fake_run_one(exp, target, ctx, est, config, command, extra=None):
+        calls.append(("run", exp.name, target, ctx, config, extra))
         return "done"
 
     def fake_run_plan(plan, **kwargs):
         calls.append(("sweep", plan, kwargs))
         return SimpleNamespace(failed=[], computed=len(plan.cases))
 
-    cli = importlib.import_module("stickslip.cli.main")  # the module (stickslip.cli.main is also the function)
-    monkeypatch.setattr(cli, "_run_one", fake_run_one)
+    cli = importlib.import_module("stickslip.cli.main")
+    real_run_experiments = cli.run_experiments
+
+    def recording_run_experiments(names, out, **kwargs):
+        calls.runner_kwargs.append(kwargs)
+        return real_run_experiments(names, out, **kwargs)
+
+    monkeypatch.setattr(importlib.import_module("stickslip.runs.runner"), "run_one", fake_run_one)
+    monkeypatch.setattr(cli, "run_experiments", recording_run_experiments)
     monkeypatch.setattr(importlib.import_module("stickslip.runs.sweep"), "run_plan", fake_run_plan)
     return calls
 

@@ -14,6 +14,7 @@ from stickslip.control.controller import FixedPID, FixedPIDConfig, NeuralPID, Ne
 from stickslip.control.estimators import GainEstimatorConfig, estimator_code
 from stickslip.control.identifier import NeuralIdentifier, NeuralIdentifierConfig
 from stickslip.control.map_learning import MapLearning
+from stickslip.control.sampling import TS, pid_period  # TS re-exported: the default controller period
 
 __all__ = [
     "DESIGNS",
@@ -29,9 +30,6 @@ __all__ = [
     "with_estimator",
 ]
 
-TS = 1e-2
-"""Controller period T_c [s] of the scenarios (a choice; spec control.md §3 suggests 1–10 ms)."""
-
 HAND_T = (600.0, 300.0, 50.0)
 """Hand design of the translation PID: 3 V for a 5 mm error, integral time 2 s, derivative time 83 ms."""
 HAND_R = (60.0, 30.0, 5.0)
@@ -46,9 +44,9 @@ class ControlDesign:
         neural_t, neural_r: neural self-tuning PIDs of the translation and rotation loops.
         ident_t, ident_r: their identifiers.
         fixed_t, fixed_r: (Kp, Ki, Kd) of the fixed PIDs [V/m, V/(m s), V s/m] and [V/rad, V/(rad s), V s/rad].
-        map_learning: online learning of the phase allocator's map (:mod:`stickslip.control.map_learning`) in the
-        runs
-            of this design's neural controllers; None = the map as given. Applied by :func:`design_settings`.
+        map_learning: online learning of the phase allocator's map (:mod:`stickslip.control.map_learning`) in
+            the runs of this design's neural controllers; None = the map as given. Applied by
+            :func:`design_settings`.
     """
 
     neural_t: NeuralPIDConfig
@@ -61,8 +59,9 @@ class ControlDesign:
 
     @property
     def ts(self) -> float:
-        """The controller period T_c [s] every controller of the design is built for."""
-        return self.neural_t.ts
+        """The controller period T_c [s] the design's controllers are built for (their scales depend on it): the
+        neural configs' ``ts``, or the default :data:`~stickslip.control.sampling.TS` when left at None."""
+        return pid_period("design", self.neural_t.ts)
 
 
 def default_design(seed: int = 0, ts: float = TS) -> ControlDesign:

@@ -42,7 +42,7 @@ t_steady = 0.2
 def test_a_study_file_becomes_the_command_line_it_stands_for(tmp_path, no_work, capsys):
     path = _write(tmp_path, BASE.format(out=tmp_path / "o"))
     assert main(["run", "--config", str(path)]) == 0
-    (_, name, target, ctx, config, args) = no_work[0]
+    (_, name, target, ctx, config, extra) = no_work[0]
     assert name == "drive" and target == tmp_path / "o"
     assert ctx.params.mu == 0.3 and ctx.params.k == 2e4 and set(ctx.overridden) == {"mu", "k"}
     assert ctx.options["ve"] == 2.5 and ctx.options["t_steady"] == 0.2
@@ -52,7 +52,7 @@ def test_a_study_file_becomes_the_command_line_it_stands_for(tmp_path, no_work, 
     expected = (f"stickslip run drive --out {tmp_path / 'o'} --set mu=0.3 --set k=20000.0 --opt ve=2.5 "
                 "--opt t_steady=0.2 --quick")  # fmt: skip
     assert f"[study] {path}: {expected}" in out
-    assert args.study.command == expected.split()
+    assert extra["study"]["command"] == expected.split()
 
 
 def test_the_command_line_overrides_the_file_name_by_name(tmp_path, no_work):
@@ -82,11 +82,12 @@ def test_phase_mismatch_resume_and_several_experiments(tmp_path, no_work):
     assert main(["run", "--config", str(path), "--quick"]) == 0
     assert [c[1] for c in no_work] == ["leg-stiffness", "friction"]
     assert all(c[3].phase_mismatch == 0.05 and c[2].name == c[1] for c in no_work)
-    assert no_work[0][5].resume is True
+    assert no_work.runner_kwargs[0]["resume"] is True
     no_work.clear()
     assert main(["run", "--config", str(path), "--quick", "--phase-mismatch", "0", "--force"]) == 0
     assert no_work[0][3].phase_mismatch == 0.0  # the command line's value
-    assert no_work[0][5].force is True and no_work[0][5].resume is False  # --force replaces resume = true
+    kwargs = no_work.runner_kwargs[-1]
+    assert kwargs["force"] is True and kwargs["resume"] is False  # --force replaces resume = true
 
 
 SWEEP = """\
