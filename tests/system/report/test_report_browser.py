@@ -1,4 +1,5 @@
-"""The report of ``stickslip reproduce --quick``, opened in a real headless browser, as a user would.
+"""The report of ``stickslip reproduce --quick`` (of two experiments), opened in a real headless browser, as a
+user would.
 
 Chromium and chromedriver from the distribution's packages (``/usr/bin/chromium``, ``/usr/bin/chromedriver``;
 ``.ci/run`` installs them when missing), driven by Selenium (the ``test`` extra). Skipped with the reason when
@@ -10,7 +11,6 @@ import base64
 import json
 import os
 import shutil
-import subprocess
 import sys
 import time
 from pathlib import Path
@@ -70,19 +70,22 @@ def browser(tmp_path_factory):
         driver.quit()
 
 
+TWO = ("translate", "robust-friction")
+"""The experiments of the report the browser opens: two closed-loop scenarios (the whole quick report, with
+its benchmark and every experiment, is checked in tests/system/report/test_reproduce_e2e.py)."""
+
+
 @pytest.fixture(scope="session")
 def quick_report(tmp_path_factory):
-    """``stickslip reproduce --quick`` run once, as a user runs it (the console script); its folder."""
+    """``stickslip reproduce --quick`` of the two experiments :data:`TWO`, run once; its folder."""
     _require_browser()
+    from stickslip.report.reproduce import reproduce
+
     out = tmp_path_factory.mktemp("reproduce") / "r"
-    exe = Path(sys.executable).with_name("stickslip")
-    cmd = [str(exe)] if exe.is_file() else [sys.executable, "-m", "stickslip.cli"]
     t0 = time.perf_counter()
-    res = subprocess.run([*cmd, "reproduce", "--quick", "--out", str(out)], capture_output=True, text=True,
-                         check=False, timeout=1200)  # fmt: skip
-    wall = time.perf_counter() - t0
-    print(f"reproduce --quick: {wall:.1f} s, load {os.getloadavg()}", file=sys.stderr)
-    assert res.returncode == 0, res.stdout[-3000:] + res.stderr[-3000:]
+    code = reproduce(out, quick=True, workers=1, names=list(TWO), command=["stickslip", "reproduce", "--quick"])
+    print(f"reproduce --quick of {TWO}: {time.perf_counter() - t0:.1f} s, load {os.getloadavg()}", file=sys.stderr)
+    assert code == 0
     return out
 
 
@@ -122,16 +125,13 @@ def test_quick_report_in_a_browser(browser, quick_report):
     browser.save_screenshot(str(ARTIFACTS / "report_quick.png"))
     shutil.copy(quick_report / "reproduce.json", ARTIFACTS / "reproduce_quick.json")
     assert seen["errors"] == []
-    assert seen["broken"] == [] and len(seen["images"]) > 50
     figures = sum(1 for d in quick_report.iterdir() if d.is_dir() for _ in d.glob("*.png"))
+    assert seen["broken"] == [] and figures >= 4
     assert len(seen["images"]) == figures  # every figure of every experiment is in the page
-    assert seen["tables"] > 30
+    assert seen["tables"] == page.read_text().count("<table>")  # every table of the file is in the page
     js = browser.execute_script
     closed = js("return document.getElementById('closed-loop').nextElementSibling.nextElementSibling.innerText;")
     assert "translate" in closed and "robust-friction" in closed
-    bench = js("return Array.from(document.querySelectorAll('table caption')).map(c => c.innerText)"
-               ".filter(t => t.startsWith('Benchmark'));")  # fmt: skip
-    assert any("every controller variant" in t for t in bench)
     rows = js("return document.querySelectorAll('#deviation-table tbody tr').length;")
     assert rows == len(DEVIATIONS)
     assert js("return document.getElementById('quick-banner') !== null;")

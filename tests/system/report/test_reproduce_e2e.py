@@ -36,3 +36,32 @@ def test_ctrl_c_of_a_real_quick_run_on_worker_processes_then_resume(tmp_path):
     rec = json.loads((out / RECORD).read_text())
     assert rec["status"] == "complete" and all(rec["steps"][n]["status"] == "kept" for n in done)
     assert "Nothing: every experiment completed" in (out / "report.html").read_text()
+    assert_whole_quick_report(out)
+
+
+def assert_whole_quick_report(out) -> None:  # type: ignore[no-untyped-def]
+    """The whole quick report (tests/system/report/test_report_browser.py opens one of two experiments in a
+    browser): every figure of every experiment embedded as a whole PNG, the tables, the closed-loop and
+    benchmark results, every deviation, the quick banner."""
+    import base64
+    import re
+
+    from stickslip.report.deviations import DEVIATIONS
+
+    page = (out / "report.html").read_text()
+    images = re.findall(r'<img src="data:image/png;base64,([^"]+)"', page)
+    figures = sum(1 for d in out.iterdir() if d.is_dir() for _ in d.glob("*.png"))
+    assert len(images) > 50 and len(images) == figures  # every figure of every experiment is in the page
+    for data in images:
+        png = base64.b64decode(data, validate=True)
+        assert png.startswith(b"\x89PNG\r\n\x1a\n") and png.endswith(b"IEND\xaeB`\x82")
+    assert page.count("<table>") > 30
+    closed = page.split('id="closed-loop"')[1].split('id="benchmark"')[0]
+    assert "<td>translate</td>" in closed and "<td>robust-friction</td>" in closed
+    captions = re.findall(r"<caption>([^<]*)</caption>", page)
+    assert any(c.startswith("Benchmark") and "every controller variant" in c for c in captions)
+    deviations = page.split('id="deviation-table"')[1].split("</table>")[0].split("<tbody>")[1]
+    assert deviations.count("<tr>") == len(DEVIATIONS)
+    assert 'id="quick-banner"' in page
+    record = json.loads((out / RECORD).read_text())
+    assert record["status"] == "complete" and record["settings"]["quick"] is True
