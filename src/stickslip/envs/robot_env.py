@@ -29,6 +29,7 @@ from stickslip.control.measurement import (
     MeasurementFilter,
     filter_output,
 )
+from stickslip.control.sampling import TS
 from stickslip.robot.actuator import motor_speed_scalar
 from stickslip.robot.params import RobotParams
 from stickslip.robot.plant import N_AUX, PLANT_DT, initial_state, pack_params
@@ -163,7 +164,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self,
         params: RobotParams | None = None,
         *,
-        ts: float = 1e-2,
+        ts: float = TS,
         dt: float = PLANT_DT,
         horizon: float = 30.0,
         v_limit: float = 3.0,

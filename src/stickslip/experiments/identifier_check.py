@@ -98,7 +98,7 @@ def jacobian_check(
 
 def _check_estimate(params: RobotParams, options: dict, quick: bool) -> Estimate:
     t_end = _SC[CHECK_SCENARIOS[int(options["scenario_index"])]].t_end
-    return Estimate((3 * int(options["checks"]) + 1) * t_end / PLANT_DT / 10, 4 * 8 * 40 * t_end / 1e-2)
+    return Estimate((3 * int(options["checks"]) + 1) * t_end / PLANT_DT / 10, 4 * 8 * 40 * t_end / TS)
 
 
 def _check_fixes(options: dict) -> dict[str, str]:

@@ -305,13 +305,13 @@ for _scenario in SCENARIOS.values():
 
 def _design_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
     t_end = 3.0 if quick else 20.0
-    return Estimate(30 * int(options["seeds"]) * t_end / PLANT_DT, 4 * _LOG_BYTES * t_end / 1e-2, ticks=True)
+    return Estimate(30 * int(options["seeds"]) * t_end / PLANT_DT, 4 * _LOG_BYTES * t_end / TS, ticks=True)
 
 
 def _seed_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimate:
     scale = 0.1 if quick else 1.0
     t_total = sum(s.t_end for s in SCENARIOS.values()) * scale
-    return Estimate(int(options["seeds"]) * t_total / PLANT_DT + 2 * _PRIMITIVE_STEPS, 4 * _LOG_BYTES * 120 / 1e-2,
+    return Estimate(int(options["seeds"]) * t_total / PLANT_DT + 2 * _PRIMITIVE_STEPS, 4 * _LOG_BYTES * 120 / TS,
                     ticks=True)  # fmt: skip
 
 

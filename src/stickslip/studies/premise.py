@@ -84,7 +84,7 @@ def _one_sample_gain(params: RobotParams, v: float, ts: float, settle: float, ph
 
 @functools.lru_cache(maxsize=4096)
 def _steady_speed(params: RobotParams, v: float, steady: float) -> float:
-    ts = 1e-2
+    ts = TS
     n = round(3 * steady / ts)
     run = _loop(params, ts, n, 0.0)
     run.blocks["ref"].du_t[:] = v
@@ -101,7 +101,7 @@ def sign_premise(
     *,
     sampling: str = "cycle",
     cycles: int = 1,
-    ts: float = 1e-2,
+    ts: float = TS,
     phases: int = 12,
     delta: float = 0.01,
     delta_steady: float = 0.05,
