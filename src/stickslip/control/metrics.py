@@ -21,7 +21,8 @@ output_free_fraction   fraction of samples with every network output |o2| < 0.95
                        gain bound (NaN for a fixed PID)                               [1]
 limit_iae              the IAE of the robot's limit response to the same reference from the same start
                        (:mod:`stickslip.robot.limits`: moving at its top speeds towards the reference as
-                       it is now); only when the robot's limits are given             [y s]
+                       it is now); only when the robot's limits are given (not for a path's loops,
+                       whose references the guidance makes from the robot's own pose)  [y s]
 limit_ratio            iae / limit_iae: how far the loop is from what the robot can do (≥ 1 but for the
                        one-sample discretisation; NaN when limit_iae is 0, a reference the robot starts on) [1]
 =====================  ==============================================================================

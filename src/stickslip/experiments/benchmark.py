@@ -6,7 +6,7 @@ processes; then three sweeps (:func:`stickslip.sweep`, same pool) of the one-run
 over the test conditions: the neural designs × seeds, the two fixed baselines, and the oracle (re-tuned per
 condition). Writes ``summary.json`` ``{variant: {iae_ratio_mean, iae_ratio_worst, divergences, nominal_ratio}}``,
 ``benchmark.nc`` (every run's IAE and the table), ``benchmark.json`` (training, robots, change runs, targets,
-timing), ``benchmark_iae_mu.png`` and the sweeps' folders ``sweeps/{neural,fixed,oracle}`` (resumable).
+timing), ``benchmark_limit_ratio.png`` and the sweeps' folders ``sweeps/{neural,fixed,oracle}`` (resumable).
 """
 
 from __future__ import annotations

@@ -360,7 +360,8 @@ def run_scenario(
             results[name] = err.partial  # type: ignore[assignment]
             errors[name] = str(err)
     t_change = t_end / 2 if scenario.change is not None else None
-    limits = scenario_limits(scenario, plant_params)
+    # a path's loops follow references the guidance makes from the robot's own pose: no limit response applies
+    limits = scenario_limits(scenario, plant_params) if scenario.path is None else None
     metrics = {name: _metrics(res, t_change, path, limits) for name, res in results.items()}
     # The hand design on the same plant the controllers met (change included), so the rows compare alike.
     try:

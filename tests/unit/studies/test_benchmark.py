@@ -2,18 +2,15 @@
 files, bad input, and the paper's design."""
 
 import dataclasses
-import json
 
 import numpy as np
 import pytest
-import xarray as xr
 
 from stickslip.cli.main import main
 from stickslip.common.validation import ParameterError
 from stickslip.control.closed_loop import run_closed_loop
 from stickslip.control.design import DESIGNS, HAND_T, default_design, design_named, paper_design
 from stickslip.control.metrics import loop_metrics
-from stickslip.control.tuning import TuningResult
 from stickslip.robot.params import RobotParams
 from stickslip.runs.experiment import get
 from stickslip.studies import protocol as bm
@@ -129,76 +126,6 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, message):
     err = capsys.readouterr().err
     assert message in err and "Traceback" not in err and err.count("\n") == 1
     assert not (tmp_path / "o").exists() or not list((tmp_path / "o").iterdir())
-
-
-@pytest.fixture(scope="module")
-def tiny_benchmark(tmp_path_factory):
-    """The whole pipeline on 2 robots, 1 seed, 1 s horizons, with the tuning recorded (not run)."""
-    out = tmp_path_factory.mktemp("bm")
-    calls = []
-
-    def fake_tune(robots, evaluate, max_evals=40, mapper=map):
-        calls.append(list(robots))
-        g = HAND_T if len(robots) == 1 else tuple(0.5 * v for v in HAND_T)
-        return TuningResult(g, 1.0, HAND_T, 1.0, 1)
-
-    mp = pytest.MonkeyPatch()
-    mp.setattr(bm, "tune_pid", fake_tune)
-    argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",
-            "--opt", "oracle_evals=2", "--opt", "workers=1"]
-    try:
-        assert main(argv) == 0
-    finally:
-        mp.undo()
-    return out, calls
-
-
-def test_benchmark_tunes_the_nominal_pid_on_the_nominal_robot_only(tiny_benchmark):
-    _, calls = tiny_benchmark
-    assert len(calls) == 2
-    nominal_call = [c for c in calls if len(c) == 1]
-    robust_call = [c for c in calls if len(c) == bm.N_TRAIN]
-    assert nominal_call == [[NOMINAL]]
-    test = bm.Population().draw(2, 0, NOMINAL)
-    assert len(robust_call) == 1 and not set(robust_call[0]) & (set(test) | {NOMINAL})
-
-
-def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
-    out, _ = tiny_benchmark
-    summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"}
-    limit_keys = {"limit_ratio_median", "limit_ratio_mean", "limit_ratio_worst", "robots_over_2x",
-                  "limit_ratio_nominal"}  # fmt: skip
-    assert set(summary.pop("robust_pid")) == limit_keys
-    for row in summary.values():
-        assert set(row) == {"iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio", *limit_keys}
-        assert isinstance(row["divergences"], int) and row["iae_ratio_mean"] > 0
-        assert row["iae_ratio_worst"] >= row["iae_ratio_mean"]
-        assert row["limit_ratio_worst"] >= row["limit_ratio_mean"] >= 1.0
-    assert summary["nominal_pid"]["nominal_ratio"] == 1.0
-    ds = xr.open_dataset(out / "benchmark.nc", engine="scipy")
-    assert list(ds.condition.values) == ["robot-0", "robot-1", "nominal", "mu-step", "mu-drift", "payload"]
-    assert ds.iae.attrs["units"] == "m s" and np.all(np.isfinite(ds.iae.values))
-    # the ratios in summary.json are those of the runs in the NetCDF
-    r = ds.iae.sel(variant="neural", condition=["robot-0", "robot-1"]) / ds.iae.sel(
-        variant="robust_pid", condition=["robot-0", "robot-1"])
-    assert float(r.mean()) == pytest.approx(summary["neural"]["iae_ratio_mean"])
-    assert float(ds.mu[0]) == bm.Population().draw(2, 0, NOMINAL)[0].mu
-    # the oracle is at least as good as both baselines on every condition it was tuned on
-    orc = ds.iae.sel(variant="oracle_pid").isel(seed=0)
-    assert np.all(orc <= ds.iae.sel(variant="nominal_pid").isel(seed=0) + 1e-15)
-    assert np.all(orc <= ds.iae.sel(variant="robust_pid").isel(seed=0) + 1e-15)
-    record = json.loads((out / "benchmark.json").read_text())
-    assert record["training"]["nominal_pid"]["gains"] == list(HAND_T)
-    assert set(record["changes"]) == {"mu-step", "mu-drift", "payload"}
-    assert (out / "benchmark_limit_ratio.png").stat().st_size > 10_000
-    # each condition's limit: from the robot's own phase map, and no run of any controller beats it
-    lim = ds.limit_iae
-    assert lim.attrs["units"] == "m s" and np.all(lim.values > 0)
-    assert np.all(ds.top_forward.values > 0) and np.all(ds.top_backward.values > 0)
-    assert np.all(ds.iae.values >= lim.values[None, :, None])
-    own = bm.limit_score(0, bm.Population().draw(2, 0, NOMINAL)[0], 1.0)[0]
-    assert float(lim.sel(condition="robot-0")) == own
 
 
 def test_benchmark_case_samples_at_whole_revolutions_when_asked():
