@@ -33,7 +33,7 @@ from stickslip.runs import executors
 from stickslip.runs.experiment import Context, Option, register
 from stickslip.studies import protocol as bm
 from stickslip.studies.premise import controller_period
-from stickslip.studies.scores import FIXED, LIMIT, VARIANTS, benchmark_tables, collect
+from stickslip.studies.scores import FIXED, LIMIT, LIMIT_FIELDS, VARIANTS, benchmark_tables, collect
 
 __all__ = ["VARIANTS", "benchmark_tables", "measure_case"]  # the tables live in stickslip.studies.scores
 
@@ -91,8 +91,7 @@ def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
     robot_fields = {f: float(getattr(robot, f)) for f in fields}
     if variant == LIMIT:  # no controller: the robot's own limit on this condition
         bound, lim = bm.limit_score(code, robot, t_end, settings.ts)
-        rates = {name: float(getattr(lim, name)) for name in
-                 ("forward", "backward", "yaw_ccw", "yaw_cw", "forward_straight", "backward_straight")}
+        rates = {name: float(getattr(lim, name)) for name in LIMIT_FIELDS}
         return {"iae": bound, **rates, **robot_fields}
     extra: dict[str, float] = {}
     if variant in DESIGNS:

@@ -186,15 +186,11 @@ def turn_drive_turn_time(limits: RobotLimits, dx: float, dy: float, phi0: float,
     backward, whichever is faster overall), drive straight at the top speed of that direction, turn to ``phi1``
     [rad]. A plan, not a bound (driving while turning can be faster)."""
     d = math.hypot(dx, dy)
-
-    def turn(a: float) -> float:
-        return turn_time(limits, a)
-
     if d == 0.0:
-        return turn(phi1 - phi0)
+        return turn_time(limits, phi1 - phi0)
     bearing = math.atan2(dy, dx)
     plans = []
     for heading, speed in ((bearing, limits.forward), (bearing + math.pi, limits.backward)):
         if speed > 0.0:
-            plans.append(turn(heading - phi0) + d / speed + turn(phi1 - heading))
+            plans.append(turn_time(limits, heading - phi0) + d / speed + turn_time(limits, phi1 - heading))
     return min(plans)

@@ -17,7 +17,7 @@ import xarray as xr
 from stickslip.control.design import DESIGNS
 from stickslip.studies import protocol as bm
 
-__all__ = ["FIXED", "LIMIT", "VARIANTS", "benchmark_tables", "collect", "limit_stats"]
+__all__ = ["FIXED", "LIMIT", "LIMIT_FIELDS", "VARIANTS", "benchmark_tables", "collect", "limit_stats"]
 
 VARIANTS = (*DESIGNS, "nominal_pid", "robust_pid", "oracle_pid")
 """Every controller of the benchmark: the named neural designs (:data:`~stickslip.control.design.DESIGNS`) and
@@ -27,7 +27,8 @@ FIXED = ("nominal_pid", "robust_pid")
 LIMIT = "limit"
 """The sweep part that scores no controller: each condition's limit IAE and the robot's top rates."""
 
-_LIMIT_FIELDS = ("forward", "backward", "yaw_ccw", "yaw_cw", "forward_straight", "backward_straight")
+LIMIT_FIELDS = ("forward", "backward", "yaw_ccw", "yaw_cw", "forward_straight", "backward_straight")
+"""The :class:`~stickslip.robot.limits.RobotLimits` fields a limit case records (``top_<field>`` in the data)."""
 
 
 def _stats(ratios: np.ndarray) -> tuple[float, float]:
@@ -137,7 +138,7 @@ def collect(parts: dict[str, xr.Dataset], n_seeds: int, conditions: list[int]) -
         by = {str(x): x for x in lim.condition.values}
         units = {"forward": "m/s", "backward": "m/s", "yaw_ccw": "rad/s", "yaw_cw": "rad/s",
                  "forward_straight": "m/s", "backward_straight": "m/s"}  # fmt: skip
-        cols = {"iae": "limit_iae", **{f: f"top_{f}" for f in _LIMIT_FIELDS}}
+        cols = {"iae": "limit_iae", **{f: f"top_{f}" for f in LIMIT_FIELDS}}
         for src, dst in cols.items():
             vals = [float(np.ravel(lim[src].sel(condition=by[str(c)]).values)[0]) if str(c) in by and src in lim
                     else np.nan
