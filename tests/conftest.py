@@ -15,17 +15,19 @@ Helpers shared by tests live in ``tests/helpers.py``.
 On worker processes (pytest-xdist, ``-n 2`` by default) a large run first shares out the work that many tests
 need and that would otherwise be done twice or in one worker while the other waits: compiling the Numba
 kernels into their cache (the closed loop on one worker, the plant's drivers, the re-play and the environment on
-the other) and the phase maps of the robots the tests and the validators ask for (each computed once, then
-handed to every worker with :func:`stickslip.robot.maps.preload_phase_map`). Each worker then waits for the
-others and runs its tests on a warm cache. This changes where and when the code compiles and the maps are
-computed, not what any test runs or checks; a serial run (``-n 0``) does none of it.
+the other) and the phase maps of the robots the tests and the validators ask for (each computed once, into the
+maps' disk cache, :mod:`stickslip.robot.map_cache`). Each worker then waits for the others and runs its tests
+on a warm cache. This changes where and when the code compiles and the maps are computed, not what any test
+runs or checks; a serial run (``-n 0``) does none of it.
+
+The maps' disk cache of a test run is ``.cache/maps`` in the repository (unless ``STICKSLIP_CACHE_DIR`` says
+otherwise), not the user's: a fresh clone starts cold, and the layers of one CI run share it.
 """
 
 from __future__ import annotations
 
 import importlib
 import os
-import pickle
 import time
 from pathlib import Path
 from types import SimpleNamespace
@@ -35,6 +37,8 @@ import pytest
 TESTS = Path(__file__).resolve().parent
 LAYER_MARKERS = {"integration": "integration", "system": "slow"}
 """The marker of each layer's folder; tests elsewhere are unit tests (no marker)."""
+
+os.environ.setdefault("STICKSLIP_CACHE_DIR", str(TESTS.parent / ".cache" / "maps"))
 
 if os.environ.get("PYTEST_XDIST_WORKER"):
     # Two workers already keep both cores busy: a map batch's threads (Numba prange) would only wait for a
@@ -140,12 +144,10 @@ def _map_robots() -> dict[str, object]:
 
 
 def _warm_map(name: str, shared: Path) -> None:
+    """The map of robot ``name``, into the disk cache (where the other worker's tests find it)."""
     from stickslip.robot.maps import cached_phase_map
 
-    ds = cached_phase_map(_map_robots()[name])
-    tmp = shared / f".map-{name}.{os.getpid()}"
-    tmp.write_bytes(pickle.dumps(ds))
-    tmp.replace(shared / f"map-{name}.pickle")
+    cached_phase_map(_map_robots()[name])
 
 
 def _warm_closed_loop(shared: Path) -> None:
@@ -196,8 +198,8 @@ batch (the other worker's maps then load it from the cache)."""
 
 @pytest.fixture(scope="session", autouse=True)
 def _shared_warm_up(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory) -> None:
-    """On xdist workers of a large run: do this worker's share of :data:`WARM_UP_TASKS`, wait for the others',
-    then preload every shared phase map. A task that fails is left to the tests that need it."""
+    """On xdist workers of a large run: do this worker's share of :data:`WARM_UP_TASKS`, then wait for the
+    others'. A task that fails is left to the tests that need it."""
     workerinput = getattr(request.config, "workerinput", None)
     if workerinput is None or len(request.session.items) < WARM_UP_MIN_TESTS:
         return
@@ -216,9 +218,3 @@ def _shared_warm_up(request: pytest.FixtureRequest, tmp_path_factory: pytest.Tem
     deadline = time.monotonic() + WARM_UP_TIMEOUT
     while time.monotonic() < deadline and not all((shared / f"done-gw{i}").exists() for i in range(count)):
         time.sleep(0.05)
-    from stickslip.robot.maps import preload_phase_map
-
-    for name, robot in _map_robots().items():
-        path = shared / f"map-{name}.pickle"
-        if path.exists():
-            preload_phase_map(pickle.loads(path.read_bytes()), robot)

@@ -63,11 +63,12 @@ def fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
-def write_bytes(path: str | Path, data: bytes | bytearray | memoryview) -> Path:
+def write_bytes(path: str | Path, data: bytes | bytearray | memoryview, record: bool = True) -> Path:
     """Write ``data`` to ``path`` whole or not at all; returns the path.
 
     On any error (``OSError`` such as ENOSPC, or an interrupt) the temporary file is removed, the final name is
-    untouched, and the error propagates.
+    untouched, and the error propagates. ``record=False``: not a result of the run (a cache file), so
+    :func:`recording` does not list it.
     """
     path = Path(path)
     tmp = path.with_name(f".{path.name}{TEMP_MARK}{os.getpid()}-{secrets.token_hex(4)}")
@@ -86,7 +87,7 @@ def write_bytes(path: str | Path, data: bytes | bytearray | memoryview) -> Path:
             os.unlink(tmp)
         raise
     fsync_folder(path.parent)
-    for rec in _recorders:
+    for rec in _recorders if record else ():
         rec.append(path)
     return path
 

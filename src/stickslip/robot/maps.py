@@ -284,6 +284,7 @@ def cached_phase_map(params: RobotParams, voltages: tuple[float, ...] = PHASE_MA
                      n_relation: int = 48) -> xr.Dataset:  # fmt: skip
     """:func:`phase_map` with the default timing, cached per (robot, grid): the allocator asks for it often.
 
+    Kept in memory (this process) and on disk (every process and run: :mod:`stickslip.robot.map_cache`).
     Robots that differ only in ``tau_m`` or ``mismatch`` share one entry (the map sets both to 0)."""
     return _cached_phase_map(dataclasses.replace(params, tau_m=0.0, mismatch=0.0), voltages, n_relation)
 
@@ -300,7 +301,14 @@ def preload_phase_map(ds: xr.Dataset, params: RobotParams, voltages: tuple[float
 
 @functools.lru_cache(maxsize=32)
 def _cached_phase_map(params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> xr.Dataset:
+    from stickslip.robot import map_cache
+
     given = _PRELOADED.get((params, tuple(voltages), int(n_relation)))
     if given is not None:
         return given
-    return phase_map(params, voltages=voltages, n_relation=n_relation)
+    kept = map_cache.load(params, tuple(voltages), int(n_relation))
+    if kept is not None:
+        return kept
+    ds = phase_map(params, voltages=voltages, n_relation=n_relation)
+    map_cache.save(ds, params, tuple(voltages), int(n_relation))
+    return ds

@@ -1,0 +1,120 @@
+"""Phase maps kept on disk, so that a robot's map is computed once, not once per process and run.
+
+A phase map (:func:`stickslip.robot.maps.phase_map`) costs seconds of plant simulation per robot, and the same
+robots' maps are asked for again and again: by every closed loop that allocates from the nominal map, by every
+sweep worker, by the benchmark's limit part (the 21 robots of the μ drift) in every run of it. They are a pure
+function of the robot, the grid and the code that computes them, so :func:`stickslip.robot.maps.cached_phase_map`
+keeps each one as a small NetCDF file, named by a key over all three:
+
+- the robot's parameters (every field of :class:`~stickslip.robot.params.RobotParams`, exactly);
+- the grid: voltage magnitudes [V] and the number of relations;
+- a fingerprint of the code: the package version and the source text of the modules that compute a map
+  (parameters, actuator, plant, maps). Any change to them gives new keys; old files are simply not read again.
+
+The folder is ``$STICKSLIP_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/stickslip/maps``, else
+``~/.cache/stickslip/maps``; ``STICKSLIP_CACHE_DIR=off`` (or empty) turns the disk cache off. A file that cannot
+be read (truncated, another format, a key that does not match its name) is ignored and computed again; a write
+that fails (a read-only or full disk) leaves the cache as it was and the result unchanged. Writes are whole or
+absent (:mod:`stickslip.common.atomic`), so processes that compute one map at once do not corrupt it. To clear
+the cache, delete the folder.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import functools
+import hashlib
+import io
+import json
+import os
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from stickslip.robot.params import RobotParams
+
+if TYPE_CHECKING:  # pragma: no cover
+    import xarray as xr
+
+__all__ = ["CACHE_ENV", "cache_dir", "code_fingerprint", "load", "map_key", "save"]
+
+CACHE_ENV = "STICKSLIP_CACHE_DIR"
+"""Environment variable naming the cache folder (``off`` or empty: no disk cache)."""
+_OFF = {"", "0", "off", "none", "no", "false"}
+_FORMAT = "stickslip-phase-map/1"
+_SOURCES = ("params.py", "actuator.py", "plant.py", "maps.py")
+"""The modules (of :mod:`stickslip.robot`) whose code computes a phase map: part of every key."""
+
+
+def cache_dir() -> Path | None:
+    """The folder of the disk cache, or None when it is turned off (see the module docstring)."""
+    value = os.environ.get(CACHE_ENV)
+    if value is not None:
+        return None if value.strip().lower() in _OFF else Path(value).expanduser()
+    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+    return Path(base) / "stickslip" / "maps"
+
+
+@functools.lru_cache(maxsize=1)
+def code_fingerprint() -> str:
+    """SHA-256 (hex) of the package version and the source of the modules that compute a map."""
+    from stickslip.common.version import __version__
+
+    h = hashlib.sha256(__version__.encode())
+    here = Path(__file__).resolve().parent
+    for name in _SOURCES:
+        h.update(name.encode())
+        h.update((here / name).read_bytes())
+    return h.hexdigest()
+
+
+def map_key(params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> str:
+    """The cache key of a map: SHA-256 (hex, 32 digits) over the robot's parameters (exact ``repr`` of every
+    float), the grid and :func:`code_fingerprint`."""
+    text = json.dumps(
+        {"format": _FORMAT, "code": code_fingerprint(), "n_relation": int(n_relation),
+         "voltages": [repr(float(v)) for v in voltages],
+         "params": {k: repr(v) for k, v in dataclasses.asdict(params).items()}},
+        sort_keys=True,
+    )  # fmt: skip
+    return hashlib.sha256(text.encode()).hexdigest()[:32]
+
+
+def _path(key: str) -> Path | None:
+    folder = cache_dir()
+    return None if folder is None else folder / f"phase-map-{key}.nc"
+
+
+def load(params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> xr.Dataset | None:
+    """The cached map of this robot and grid, or None (not cached, cache off, or a file that cannot be read)."""
+    import xarray as xr
+
+    key = map_key(params, voltages, n_relation)
+    path = _path(key)
+    if path is None or not path.is_file():
+        return None
+    try:
+        with xr.open_dataset(io.BytesIO(path.read_bytes()), engine="scipy") as ds:
+            ds = ds.load()
+    except Exception:  # any unreadable file is a miss, computed again
+        return None
+    if ds.attrs.get("cache_key") != key or ds.attrs.get("cache_format") != _FORMAT:
+        return None
+    ds.attrs = {k: v for k, v in ds.attrs.items() if not k.startswith("cache_")}
+    return ds
+
+
+def save(ds: xr.Dataset, params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> Path | None:
+    """Keep map ``ds`` of this robot and grid; returns the file, or None (cache off, or the write failed)."""
+    from stickslip.common.atomic import write_bytes
+
+    key = map_key(params, voltages, n_relation)
+    path = _path(key)
+    if path is None:
+        return None
+    out = ds.copy(deep=False)
+    out.attrs = {**ds.attrs, "cache_key": key, "cache_format": _FORMAT}
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        return write_bytes(path, bytes(out.to_netcdf(None, engine="scipy")), record=False)
+    except OSError:
+        return None
