@@ -6,7 +6,11 @@ processes; then three sweeps (:func:`stickslip.sweep`, same pool) of the one-run
 over the test conditions: the neural designs × seeds, the two fixed baselines, and the oracle (re-tuned per
 condition). Writes ``summary.json`` ``{variant: {iae_ratio_mean, iae_ratio_worst, divergences, nominal_ratio}}``,
 ``benchmark.nc`` (every run's IAE and the table), ``benchmark.json`` (training, robots, change runs, targets,
-timing), ``benchmark_limit_ratio.png`` and the sweeps' folders ``sweeps/{neural,fixed,oracle}`` (resumable).
+timing), ``benchmark_limit_ratio.png`` and the sweeps' folders ``sweeps/{neural,fixed,oracle,limit}``
+(resumable).
+
+``--quick``: the same protocol on 4 test robots × 1 seed, 6 tuning and 6 oracle evaluations, 10 s training runs
+(the options' quick values; ``stickslip reproduce --quick`` runs this too).
 """
 
 from __future__ import annotations
@@ -187,20 +191,22 @@ def _validate(params: RobotParams, o: dict[str, Any]) -> None:
     in_all=False,
     quick_in_options=True,
     validate=_validate,
-    seeds=Option(3, "seeds of the neural designs' initial weights", low=1, high=100),
+    seeds=Option(3, "seeds of the neural designs' initial weights", low=1, high=100, quick=1),
     train_seed=Option(1, "seed of the robust PID's training robots (must differ from population_seed)", low=0),
-    tune_evals=Option(40, "cost evaluations of the nominal and robust PIDs' tuning", low=1, high=10_000),
-    oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000),
+    tune_evals=Option(40, "cost evaluations of the nominal and robust PIDs' tuning", low=1, high=10_000, quick=6),
+    oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000,
+                        quick=6),
     oracle_robots=Option(-1, "test robots the oracle is re-tuned on (the first N; -1: all)", low=0,
                          special=(-1.0,)),
     t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
-    train_t_end=Option(0.0, "horizon of the training scenarios [s] (0: their own 20 s)", low=0.0, high=1e4),
+    train_t_end=Option(0.0, "horizon of the training scenarios [s] (0: their own 20 s)", low=0.0, high=1e4,
+                       quick=10.0),
     workers=Option(0, "local worker processes (0: every core)", low=0, high=256),
     phase_map=Option("nominal", "map the test runs allocate from: the nominal robot's (fair), or each robot's own "
                      "(a diagnostic; tuning stays nominal)", choices=("nominal", "own")),
     resume=Option(0, "1: keep the finished cases of an interrupted benchmark in --out", low=0, high=1),
     cycles=_CYCLES,
-    **_population_options(quick_robots=16),
+    **_population_options(quick_robots=4),
 )
 def run_benchmark(ctx: Context) -> list[Path]:
     """Tune the baselines on the nominal robot (and the training robots), sweep the test conditions, score."""

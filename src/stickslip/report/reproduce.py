@@ -7,8 +7,9 @@ workers of its own sweeps. Then it writes ``DIR/report.html`` (:mod:`stickslip.r
 :mod:`stickslip.report.html` renders), ``DIR/reproduce.json`` (what ran, how long, the machine) and each
 experiment's printed output as ``DIR/logs/NAME.txt``.
 
-``--quick`` runs every experiment in its ``--quick`` form and the benchmark on 4 robots × 1 seed with short
-tuning (:data:`QUICK_BENCHMARK`): the same code paths, fewer and shorter cases; the report says so at the top.
+``--quick`` runs every experiment in its ``--quick`` form, the benchmark's too (``stickslip run benchmark
+--quick``: 4 robots × 1 seed with short tuning): the same code paths, fewer and shorter cases; the report says
+so at the top.
 
 Exit codes: 0 all experiments complete; 1 some failed (the report lists them, with the error); 2 bad input
 (before any work); 130 Ctrl-C (finished experiments kept; ``--resume`` runs only the others).
@@ -34,18 +35,12 @@ from stickslip.common import atomic
 from stickslip.common.validation import ParameterError
 from stickslip.runs.store import FolderLock, check_folder, config_difference, folder_state, now_iso
 
-__all__ = ["QUICK_BENCHMARK", "RECORD", "Step", "StepResult", "plan", "reproduce"]
+__all__ = ["RECORD", "Step", "StepResult", "plan", "reproduce"]
 
 RECORD = "reproduce.json"
 """The reproduce run's own record in DIR: its settings, every step's outcome, the machine."""
 REPORT = "report.html"
 LOGS = "logs"
-
-QUICK_BENCHMARK: dict[str, str] = {
-    "robots": "4", "seeds": "1", "tune_evals": "6", "oracle_evals": "6", "train_t_end": "10",
-}  # fmt: skip
-"""The quick benchmark: the full protocol (design on the nominal robot, held-out 20 s task, μ step, drift and
-payload) on 4 test robots × 1 seed, with 6 tuning evaluations and 10 s training runs."""
 
 _FIRST = ("benchmark", "seed-study", "neural-design", "translate")
 """Started first: the longest runs (the rest follow in registry order)."""
@@ -97,7 +92,7 @@ def plan(quick: bool, workers: int, names: list[str] | None = None) -> list[Step
         opts: dict[str, str] = {}
         if name == "benchmark":
             # quick: its few runs in its own worker (a pool of its own would compute the phase map twice more)
-            opts = {**(QUICK_BENCHMARK if quick else {}), "workers": "1" if quick else str(workers), "resume": "1"}
+            opts = {"workers": "1" if quick else str(workers), "resume": "1"}
         steps.append(Step(name, opts))
     return steps
 

@@ -16,6 +16,11 @@ from stickslip.studies import protocol as bm
 NOMINAL = RobotParams()
 
 
+# On one worker, before reproduce's quick benchmark (tests/system/report/test_reproduce_e2e.py): the 21 robots of
+# the mu drift, whose phase maps both need, are computed once, into the maps' disk cache (``--dist loadgroup``).
+pytestmark = pytest.mark.xdist_group("phase-maps")
+
+
 @pytest.fixture(scope="module")
 def tiny_benchmark(tmp_path_factory):
     """The whole pipeline on 2 robots, 1 seed, 1 s horizons, with the tuning recorded (not run)."""

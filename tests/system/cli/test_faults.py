@@ -98,18 +98,22 @@ def assert_complete(out: Path, files: set[str] = FRICTION_FILES) -> None:
 
 @pytest.fixture(scope="module")
 def full_run_seconds(tmp_path_factory) -> tuple[float, float]:
-    """Seconds from start to the manifest, and from the manifest to the end, of one ``run friction --quick``
-    (the first run also warms the compiled-code cache)."""
-    out = tmp_path_factory.mktemp("warm")
-    t0 = time.perf_counter()
-    proc = start(out, *QUICK_FRICTION)
-    while not (out / store.MANIFEST).exists() and proc.poll() is None:
-        time.sleep(0.005)
-    t1 = time.perf_counter()
-    _, err = proc.communicate(timeout=300)
-    assert proc.returncode == 0, err
-    assert_complete(out)
-    return t1 - t0, time.perf_counter() - t1
+    """Seconds from start to the manifest, and from the manifest to the end, of one ``run friction --quick`` on
+    a warm compiled-code cache (a first run warms it: timed, its compiling would make the later, faster runs
+    end before most kills land)."""
+    phases = (0.0, 0.0)
+    for name in ("cold", "warm"):
+        out = tmp_path_factory.mktemp(name)
+        t0 = time.perf_counter()
+        proc = start(out, *QUICK_FRICTION)
+        while not (out / store.MANIFEST).exists() and proc.poll() is None:
+            time.sleep(0.005)
+        t1 = time.perf_counter()
+        _, err = proc.communicate(timeout=300)
+        assert proc.returncode == 0, err
+        assert_complete(out)
+        phases = (t1 - t0, time.perf_counter() - t1)
+    return phases
 
 
 def wait_for_manifest(out: Path, proc: subprocess.Popen) -> None:
@@ -127,7 +131,7 @@ def kill_and_resume(tmp_path: Path, n_kills: int, phases: tuple[float, float], s
     """
     rng = random.Random(seed)
     startup, running = phases
-    counts = {"kills": 0, "incomplete": 0, "complete": 0, "empty": 0, "truncated": 0}
+    counts = {"kills": 0, "running": 0, "incomplete": 0, "complete": 0, "empty": 0, "truncated": 0}
     for i in range(n_kills):
         out = tmp_path / f"k{i}"
         sig = signal.SIGINT if i % 2 == 0 else signal.SIGKILL
@@ -136,6 +140,7 @@ def kill_and_resume(tmp_path: Path, n_kills: int, phases: tuple[float, float], s
             time.sleep(rng.uniform(0.0, startup))
         else:
             wait_for_manifest(out, proc)
+            counts["running"] += 1
             time.sleep(rng.uniform(0.0, running))
         proc.send_signal(sig)
         t0 = time.monotonic()
@@ -156,16 +161,12 @@ def kill_and_resume(tmp_path: Path, n_kills: int, phases: tuple[float, float], s
 
 
 def test_random_sigint_and_sigkill_leave_whole_files_and_resume_completes(tmp_path, full_run_seconds):
-    counts = kill_and_resume(tmp_path, 6, full_run_seconds, seed=7)
-    assert counts["kills"] == 6 and counts["truncated"] == 0 and counts["incomplete"] >= 1
-
-
-@pytest.mark.slow
-def test_fifty_two_random_kills(tmp_path, full_run_seconds):
-    counts = kill_and_resume(tmp_path, 52, full_run_seconds, seed=2026)
+    """Sixteen kills of a real run at random points (SIGINT and SIGKILL in turn, two during start-up)."""
+    counts = kill_and_resume(tmp_path, 16, full_run_seconds, seed=2026)
     print(f"\n{counts}")
-    assert counts["kills"] == 52 and counts["truncated"] == 0
-    assert counts["incomplete"] > 26  # most kills did land inside runs
+    assert counts["kills"] == 16 and counts["running"] == 14 and counts["truncated"] == 0
+    # most kills sent while the run computes did land inside it (else the test would prove little)
+    assert counts["incomplete"] >= counts["running"] // 2, counts
 
 
 def test_resume_keeps_finished_experiments_and_redoes_the_rest(tmp_path, full_run_seconds):

@@ -9,6 +9,7 @@ from stickslip.report.reproduce import RECORD
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("phase-maps")  # after the benchmark pipeline's test, on its worker: the maps it computed
 def test_ctrl_c_of_a_real_quick_run_on_worker_processes_then_resume(tmp_path):
     """Ctrl-C (SIGINT to the process group, as a terminal sends it) stops a real ``reproduce --quick`` on 2
     workers with 130, the finished experiments kept; ``--resume`` then runs only the others, exit 0."""
@@ -37,6 +38,24 @@ def test_ctrl_c_of_a_real_quick_run_on_worker_processes_then_resume(tmp_path):
     assert rec["status"] == "complete" and all(rec["steps"][n]["status"] == "kept" for n in done)
     assert "Nothing: every experiment completed" in (out / "report.html").read_text()
     assert_whole_quick_report(out)
+    assert_quick_benchmark(out / "benchmark")
+
+
+def assert_quick_benchmark(out) -> None:  # type: ignore[no-untyped-def]
+    """The quick benchmark (``run benchmark --quick``, as reproduce runs it): a row for every variant, the
+    robust PID's too (its limit ratios), 4 robots and the 4 changes, 1 seed, no controller below its bound."""
+    import numpy as np
+    import xarray as xr
+
+    from stickslip.control.design import DESIGNS
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"}
+    assert all(np.isfinite(row["limit_ratio_median"]) and row["limit_ratio_median"] >= 1.0
+               for row in summary.values())  # fmt: skip
+    with xr.open_dataset(out / "benchmark.nc", engine="scipy") as ds:
+        assert ds.condition.size == 4 + 4 and ds.seed.size == 1
+        assert np.all(ds.iae.values >= ds.limit_iae.values[None, :, None])
 
 
 def assert_whole_quick_report(out) -> None:  # type: ignore[no-untyped-def]

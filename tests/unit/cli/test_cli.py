@@ -133,3 +133,14 @@ def test_every_experiment_passes_its_checks_in_its_quick_form_and_refuses_an_unk
     err = capsys.readouterr().err
     assert f"unknown option(s) no_such_option for experiment {name}" in err and err.count("\n") == 1
     assert not (tmp_path / "p").exists()
+
+
+def test_run_all_nests_every_experiment_of_the_catalogue_but_the_benchmark(tmp_path, no_work):
+    """``run all --quick`` runs each experiment with ``in_all`` into its own folder under ``--out`` (the work
+    itself stubbed; ``reproduce --quick``, tests/system/report/test_reproduce_e2e.py, runs every one of them)."""
+    out = tmp_path / "all"
+    assert main(["run", "all", "--out", str(out), "--quick"]) == 0
+    ran = {name: target for kind, name, target, *_ in no_work}
+    assert ran == {n: out / n for n, e in experiments.REGISTRY.items() if e.in_all}
+    assert all(config["quick"] is True for *_, config, _ in no_work)
+    assert {n for n, e in experiments.REGISTRY.items() if not e.in_all} == {"benchmark", "benchmark-case"}
