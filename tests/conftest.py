@@ -189,11 +189,13 @@ def _warm_plant(shared: Path) -> None:
 
 
 WARM_UP_TASKS = (
-    (lambda shared: _warm_map("nominal", shared), _warm_closed_loop, lambda shared: _warm_map("mu-0.1", shared)),
-    (_warm_plant, lambda shared: _warm_map("mu-5", shared), lambda shared: _warm_map("mu-0.25-k-2e4", shared)),
+    (lambda shared: _warm_map("nominal", shared), _warm_closed_loop),
+    (_warm_plant, lambda shared: _warm_map("mu-5", shared), lambda shared: _warm_map("mu-0.25-k-2e4", shared),
+     lambda shared: _warm_map("mu-0.1", shared)),
 )
 """Each worker's share, in order: the closed loop's worker starts with the nominal map, which compiles the map
-batch (the other worker's maps then load it from the cache)."""
+batch (the other worker's maps then load it from the cache). Measured alone from a cold cache on one core: the
+nominal map 15 s, the closed loop 36 s; the plant's drivers 28 s, each other map 6 s."""
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -236,6 +236,7 @@ def run_experiments(
     if given and len(experiments) > 1:
         raise ParameterError("--opt applies to one experiment at a time; run that experiment on its own")
     nested = len(experiments) > 1 or every
+    check_folder(out, create=False)  # the cheap checks first: a bad folder before the experiments' own checks
     plans = []
     for exp in experiments:  # every input applied or refused, before any work
         opts = exp.parse_options(given, quick=quick)

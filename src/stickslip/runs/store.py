@@ -146,8 +146,9 @@ def clear_run(folder: str | Path) -> None:
     remove_temporaries(folder)
 
 
-def check_folder(path: Path) -> None:
-    """Raise :class:`ParameterError` (one line) unless ``path`` is, or can be created as, a writable folder."""
+def check_folder(path: Path, create: bool = True) -> None:
+    """Raise :class:`ParameterError` (one line) unless ``path`` is, or can be created as, a writable folder;
+    then create it (``create=False``: only the checks that need no new folder)."""
     if path.exists() and not path.is_dir():
         raise ParameterError(f"--out {path}: exists and is not a folder; allowed: a folder (new or existing)")
     probe = path
@@ -160,6 +161,8 @@ def check_folder(path: Path) -> None:
         raise ParameterError(f"--out {path}: {resolved} is a kernel pseudo-filesystem; allowed: a writable folder")
     if not os.access(probe, os.W_OK | os.X_OK):
         raise ParameterError(f"--out {path}: {probe} is not writable; allowed: a writable folder")
+    if not create:
+        return
     try:
         path.mkdir(parents=True, exist_ok=True)
     except OSError as err:

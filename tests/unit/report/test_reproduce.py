@@ -6,6 +6,7 @@ The orchestration tests run small fake experiments in this process (``workers=1`
 
 import json
 import re
+from pathlib import Path
 
 import pytest
 
@@ -66,8 +67,9 @@ def test_plan_has_every_experiment_and_the_benchmark_first():
     names = [s.name for s in plan(False, 2)]
     expected = [n for n, e in experiments.load_catalogues().items() if e.in_all] + ["benchmark"]
     assert sorted(names) == sorted(expected) and names[0] == "benchmark"
-    quick = {s.name: s for s in plan(True, 2)}["benchmark"].options
-    assert quick["robots"] == "4" and quick["seeds"] == "1" and quick["resume"] == "1"
+    quick = {s.name: s for s in plan(True, 2)}["benchmark"]
+    assert quick.options == {"workers": "1", "resume": "1"}  # its sizes: the benchmark's own --quick
+    assert "--quick" in quick.argv(Path("o"), True, False, False)
 
 
 @pytest.fixture

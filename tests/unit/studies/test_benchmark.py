@@ -44,7 +44,9 @@ def test_training_and_test_robots_are_disjoint():
     # the benchmark's defaults use these two seeds
     opts = get("benchmark").parse_options({})
     assert (opts["population_seed"], opts["train_seed"]) == (0, 1) and opts["robots"] == 64 and opts["seeds"] == 3
-    assert get("benchmark").parse_options({}, quick=True)["robots"] == 16
+    quick = get("benchmark").parse_options({}, quick=True)
+    assert (quick["robots"], quick["seeds"], quick["tune_evals"], quick["oracle_evals"], quick["train_t_end"]) == (
+        4, 1, 6, 6, 10.0)  # --quick: the small protocol reproduce --quick runs
 
 
 def test_tuning_on_the_nominal_robot_runs_only_nominal_cases():
