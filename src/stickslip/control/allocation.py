@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from stickslip.common.validation import ParameterError, check_int, check_real
 from stickslip.control.map_learning import MapLearning, learn_map
 from stickslip.robot.actuator import OMEGA_MAX, voltage_for_speed_scalar
-from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, cached_phase_map, motion_map
+from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, cached_motion_map, cached_phase_map
 from stickslip.robot.params import RobotParams
 
 __all__ = [
@@ -288,7 +288,7 @@ def primitives(
     The mixer cannot rotate the robot at μ = 0.36 (V_e = V_d stays below the yaw slip threshold at the
     relation 0, plant.md T8); unequal voltage pairs do, slowly (≈ 0.01 rad/s), averaged over their beats.
     """
-    ds = motion_map(params, n=n, v_max=v_max, t_measure=t_measure, t_max=t_max)
+    ds = cached_motion_map(params, n=n, v_max=v_max, t_measure=t_measure, t_max=t_max)
     v = ds.V_e.values
     fwd = ds.forward_speed.values
     yaw = ds.yaw_rate.values

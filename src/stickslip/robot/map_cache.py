@@ -1,13 +1,15 @@
-"""Phase maps kept on disk, so that a robot's map is computed once, not once per process and run.
+"""Maps kept on disk, so that a robot's map is computed once, not once per process and run.
 
 A phase map (:func:`stickslip.robot.maps.phase_map`) costs seconds of plant simulation per robot, and the same
 robots' maps are asked for again and again: by every closed loop that allocates from the nominal map, by every
-sweep worker, by the benchmark's limit part (the 21 robots of the μ drift) in every run of it. They are a pure
+sweep worker, by the benchmark's limit part (the 21 robots of the μ drift) in every run of it; the motion map
+behind the motion primitives (:func:`stickslip.control.allocation.primitives`) likewise. They are a pure
 function of the robot, the grid and the code that computes them, so :func:`stickslip.robot.maps.cached_phase_map`
-keeps each one as a small NetCDF file, named by a key over all three:
+and :func:`stickslip.robot.maps.cached_motion_map` keep each one as a small NetCDF file, named by a key over all
+three:
 
 - the robot's parameters (every field of :class:`~stickslip.robot.params.RobotParams`, exactly);
-- the grid: voltage magnitudes [V] and the number of relations;
+- the kind of map and its grid (for a phase map: voltage magnitudes [V] and the number of relations);
 - a fingerprint of the code: the package version and the source text of the modules that compute a map
   (parameters, actuator, plant, maps). Any change to them gives new keys; old files are simply not read again.
 
@@ -27,20 +29,21 @@ import hashlib
 import io
 import json
 import os
+from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from stickslip.robot.params import RobotParams
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
 
-__all__ = ["CACHE_ENV", "cache_dir", "code_fingerprint", "load", "map_key", "save"]
+__all__ = ["CACHE_ENV", "cache_dir", "cached", "code_fingerprint", "load", "map_key", "save"]
 
 CACHE_ENV = "STICKSLIP_CACHE_DIR"
 """Environment variable naming the cache folder (``off`` or empty: no disk cache)."""
 _OFF = {"", "0", "off", "none", "no", "false"}
-_FORMAT = "stickslip-phase-map/1"
+_FORMAT = "stickslip-map/1"
 _SOURCES = ("params.py", "actuator.py", "plant.py", "maps.py")
 """The modules (of :mod:`stickslip.robot`) whose code computes a phase map: part of every key."""
 
@@ -67,29 +70,30 @@ def code_fingerprint() -> str:
     return h.hexdigest()
 
 
-def map_key(params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> str:
-    """The cache key of a map: SHA-256 (hex, 32 digits) over the robot's parameters (exact ``repr`` of every
-    float), the grid and :func:`code_fingerprint`."""
+def map_key(kind: str, params: RobotParams, grid: dict[str, Any]) -> str:
+    """The cache key of a map: SHA-256 (hex, 32 digits) over its ``kind``, the robot's parameters (exact
+    ``repr`` of every float), its ``grid`` (keyword arguments) and :func:`code_fingerprint`."""
     text = json.dumps(
-        {"format": _FORMAT, "code": code_fingerprint(), "n_relation": int(n_relation),
-         "voltages": [repr(float(v)) for v in voltages],
+        {"format": _FORMAT, "code": code_fingerprint(), "kind": kind,
+         "grid": {k: repr(v) for k, v in grid.items()},
          "params": {k: repr(v) for k, v in dataclasses.asdict(params).items()}},
         sort_keys=True,
     )  # fmt: skip
     return hashlib.sha256(text.encode()).hexdigest()[:32]
 
 
-def _path(key: str) -> Path | None:
+def _path(kind: str, key: str) -> Path | None:
     folder = cache_dir()
-    return None if folder is None else folder / f"phase-map-{key}.nc"
+    return None if folder is None else folder / f"{kind}-{key}.nc"
 
 
-def load(params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> xr.Dataset | None:
-    """The cached map of this robot and grid, or None (not cached, cache off, or a file that cannot be read)."""
+def load(kind: str, params: RobotParams, grid: dict[str, Any]) -> xr.Dataset | None:
+    """The cached map of this kind, robot and grid, or None (not cached, cache off, or a file that cannot be
+    read)."""
     import xarray as xr
 
-    key = map_key(params, voltages, n_relation)
-    path = _path(key)
+    key = map_key(kind, params, grid)
+    path = _path(kind, key)
     if path is None or not path.is_file():
         return None
     try:
@@ -103,12 +107,13 @@ def load(params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> x
     return ds
 
 
-def save(ds: xr.Dataset, params: RobotParams, voltages: tuple[float, ...], n_relation: int) -> Path | None:
-    """Keep map ``ds`` of this robot and grid; returns the file, or None (cache off, or the write failed)."""
+def save(ds: xr.Dataset, kind: str, params: RobotParams, grid: dict[str, Any]) -> Path | None:
+    """Keep map ``ds`` of this kind, robot and grid; returns the file, or None (cache off, or the write
+    failed)."""
     from stickslip.common.atomic import write_bytes
 
-    key = map_key(params, voltages, n_relation)
-    path = _path(key)
+    key = map_key(kind, params, grid)
+    path = _path(kind, key)
     if path is None:
         return None
     out = ds.copy(deep=False)
@@ -118,3 +123,13 @@ def save(ds: xr.Dataset, params: RobotParams, voltages: tuple[float, ...], n_rel
         return write_bytes(path, bytes(out.to_netcdf(None, engine="scipy")), record=False)
     except OSError:
         return None
+
+
+def cached(kind: str, compute: Callable[..., xr.Dataset], params: RobotParams, **grid: Any) -> xr.Dataset:
+    """``compute(params, **grid)``, read from the disk cache when it holds it, else computed and kept."""
+    kept = load(kind, params, grid)
+    if kept is not None:
+        return kept
+    ds = compute(params, **grid)
+    save(ds, kind, params, grid)
+    return ds

@@ -20,6 +20,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import math
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -47,7 +48,10 @@ from stickslip.robot.plant import (
     step,
 )
 
-__all__ = ["SPINS", "batch_rates", "map_steps", "measuring_windows", "motion_map", "phase_map", "relation"]
+__all__ = [
+    "SPINS", "batch_rates", "cached_motion_map", "cached_phase_map", "map_steps", "measuring_windows",
+    "motion_map", "phase_map", "preload_phase_map", "relation",
+]  # fmt: skip
 
 SPINS: dict[str, tuple[int, int]] = {"++": (1, 1), "--": (-1, -1), "+-": (1, -1), "-+": (-1, 1)}
 """Spin directions (sign of ω_e, sign of ω_d) by name: equal spin ``++``/``--``, opposite spin ``+-``/``-+``
@@ -306,9 +310,22 @@ def _cached_phase_map(params: RobotParams, voltages: tuple[float, ...], n_relati
     given = _PRELOADED.get((params, tuple(voltages), int(n_relation)))
     if given is not None:
         return given
-    kept = map_cache.load(params, tuple(voltages), int(n_relation))
-    if kept is not None:
-        return kept
-    ds = phase_map(params, voltages=voltages, n_relation=n_relation)
-    map_cache.save(ds, params, tuple(voltages), int(n_relation))
-    return ds
+    return map_cache.cached("phase-map", _phase_map, params, voltages=tuple(voltages), n_relation=int(n_relation))
+
+
+def _phase_map(params: RobotParams, **grid: Any) -> xr.Dataset:
+    return phase_map(params, **grid)  # looked up when called, so that a test can stand in for phase_map
+
+
+@functools.lru_cache(maxsize=8)
+def cached_motion_map(params: RobotParams, n: int = 13, v_max: float = 3.0, t_measure: float = 1.0,
+                      t_max: float = 8.0) -> xr.Dataset:  # fmt: skip
+    """:func:`motion_map` cached per (robot, grid), in memory and on disk (:mod:`stickslip.robot.map_cache`)."""
+    from stickslip.robot import map_cache
+
+    grid = {"n": int(n), "v_max": float(v_max), "t_measure": float(t_measure), "t_max": float(t_max)}
+    return map_cache.cached("motion-map", _motion_map, params, **grid)
+
+
+def _motion_map(params: RobotParams, **grid: Any) -> xr.Dataset:
+    return motion_map(params, **grid)

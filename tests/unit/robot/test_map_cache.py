@@ -11,6 +11,7 @@ from stickslip.robot import map_cache, maps
 from stickslip.robot.params import RobotParams
 
 GRID = (2.5, 3.0)
+G = {"voltages": GRID, "n_relation": 4}
 
 
 def fake_map(params: RobotParams, voltages=GRID, n_relation: int = 4) -> xr.Dataset:
@@ -36,23 +37,24 @@ def cache(tmp_path, monkeypatch):
 def test_a_saved_map_loads_identical(cache):
     p = RobotParams(mu=0.3)
     ds = fake_map(p)
-    path = map_cache.save(ds, p, GRID, 4)
+    path = map_cache.save(ds, "phase-map", p, G)
     assert path is not None and path.parent == cache
-    back = map_cache.load(p, GRID, 4)
+    back = map_cache.load("phase-map", p, G)
     xr.testing.assert_identical(back, ds)
     assert np.array_equal(back.forward_speed.values, ds.forward_speed.values)  # bit for bit
 
 
 def test_the_key_covers_every_parameter_the_grid_and_the_code(cache, monkeypatch):
     p = RobotParams()
-    map_cache.save(fake_map(p), p, GRID, 4)
-    assert map_cache.load(p, GRID, 4) is not None
+    map_cache.save(fake_map(p), "phase-map", p, G)
+    assert map_cache.load("phase-map", p, G) is not None
     for field, value in (("mu", p.mu * (1 + 1e-15)), ("k", p.k + 1.0), ("M", p.M * 2), ("motor_gain", 1.1)):
-        assert map_cache.load(p.replace(**{field: value}), GRID, 4) is None, field
-    assert map_cache.load(p, (2.5, 2.9), 4) is None
-    assert map_cache.load(p, GRID, 5) is None
+        assert map_cache.load("phase-map", p.replace(**{field: value}), G) is None, field
+    assert map_cache.load("phase-map", p, {"voltages": (2.5, 2.9), "n_relation": 4}) is None
+    assert map_cache.load("phase-map", p, {"voltages": GRID, "n_relation": 5}) is None
+    assert map_cache.load("motion-map", p, G) is None  # another kind of map
     monkeypatch.setattr(map_cache, "code_fingerprint", lambda: "another version of the plant")
-    assert map_cache.load(p, GRID, 4) is None
+    assert map_cache.load("phase-map", p, G) is None
 
 
 def test_the_code_fingerprint_reads_the_modules_that_compute_a_map():
@@ -63,7 +65,7 @@ def test_the_code_fingerprint_reads_the_modules_that_compute_a_map():
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "empty", "renamed"])
 def test_an_unreadable_or_foreign_file_is_a_miss(cache, damage):
     p, q = RobotParams(mu=0.2), RobotParams(mu=0.4)
-    path = map_cache.save(fake_map(p), p, GRID, 4)
+    path = map_cache.save(fake_map(p), "phase-map", p, G)
     if damage == "truncated":
         path.write_bytes(path.read_bytes()[:200])
     elif damage == "garbage":
@@ -71,9 +73,9 @@ def test_an_unreadable_or_foreign_file_is_a_miss(cache, damage):
     elif damage == "empty":
         path.write_bytes(b"")
     else:  # another robot's map under this one's name
-        other = map_cache.save(fake_map(q), q, GRID, 4)
+        other = map_cache.save(fake_map(q), "phase-map", q, G)
         os.replace(other, path)
-    assert map_cache.load(p, GRID, 4) is None
+    assert map_cache.load("phase-map", p, G) is None
 
 
 @pytest.mark.parametrize("value", ["off", "", "0", "none"])
@@ -82,7 +84,7 @@ def test_off_writes_and_reads_nothing(tmp_path, monkeypatch, value):
     monkeypatch.chdir(tmp_path)
     assert map_cache.cache_dir() is None
     p = RobotParams()
-    assert map_cache.save(fake_map(p), p, GRID, 4) is None and map_cache.load(p, GRID, 4) is None
+    assert map_cache.save(fake_map(p), "phase-map", p, G) is None and map_cache.load("phase-map", p, G) is None
     assert list(tmp_path.iterdir()) == []
 
 
@@ -101,14 +103,14 @@ def test_a_write_that_fails_leaves_no_file_and_raises_nothing(cache, monkeypatch
 
     monkeypatch.setattr(atomic, "_write_chunk", full_disk)
     p = RobotParams()
-    assert map_cache.save(fake_map(p), p, GRID, 4) is None
+    assert map_cache.save(fake_map(p), "phase-map", p, G) is None
     assert list(cache.iterdir()) == []  # not even a temporary
     cache.chmod(0o500)
     try:
         monkeypatch.undo()
         monkeypatch.setenv(map_cache.CACHE_ENV, str(cache))
         if not os.access(cache, os.W_OK):  # (root writes anyway)
-            assert map_cache.save(fake_map(p), p, GRID, 4) is None
+            assert map_cache.save(fake_map(p), "phase-map", p, G) is None
     finally:
         cache.chmod(0o700)
 
@@ -116,7 +118,7 @@ def test_a_write_that_fails_leaves_no_file_and_raises_nothing(cache, monkeypatch
 def test_a_cache_file_is_not_a_result_of_the_run(cache):
     p = RobotParams()
     with atomic.recording() as written:
-        map_cache.save(fake_map(p), p, GRID, 4)
+        map_cache.save(fake_map(p), "phase-map", p, G)
         atomic.write_text(cache / "result.txt", "a result")
     assert written == [cache / "result.txt"]
 
@@ -145,6 +147,27 @@ def test_cached_phase_map_computes_a_robot_once_across_processes(cache, monkeypa
         third = maps.cached_phase_map(robot, GRID, 4)
         assert len(calls) == 2
         xr.testing.assert_identical(third, first)
-        assert map_cache.load(robot.replace(tau_m=0.0), GRID, 4) is not None  # replaced by a whole file
+        assert map_cache.load("phase-map", robot.replace(tau_m=0.0), G) is not None  # replaced by a whole file
     finally:
         maps._cached_phase_map.cache_clear()
+
+
+def test_the_motion_map_of_the_primitives_is_kept_too(cache, monkeypatch):
+    calls = []
+
+    def counting_motion_map(params, n, v_max, t_measure, t_max):
+        calls.append((params, n, v_max, t_measure, t_max))
+        return fake_map(params, (v_max,), n)
+
+    monkeypatch.setattr(maps, "motion_map", counting_motion_map)
+    robot = RobotParams(mu=0.321)
+    maps.cached_motion_map.cache_clear()
+    try:
+        first = maps.cached_motion_map(robot, n=5)
+        maps.cached_motion_map.cache_clear()
+        xr.testing.assert_identical(maps.cached_motion_map(robot, n=5), first)
+        assert calls == [(robot, 5, 3.0, 1.0, 8.0)]
+        maps.cached_motion_map(robot, n=7)  # another grid
+        assert len(calls) == 2 and len(list(cache.glob("motion-map-*.nc"))) == 2
+    finally:
+        maps.cached_motion_map.cache_clear()
