@@ -150,6 +150,14 @@ def _warm_map(name: str, shared: Path) -> None:
     cached_phase_map(_map_robots()[name])
 
 
+def _warm_primitives(shared: Path) -> None:
+    """The motion primitives of the nominal robot (their motion map, into the disk cache)."""
+    from stickslip.control.allocation import primitives
+    from stickslip.robot.params import RobotParams
+
+    primitives(RobotParams())
+
+
 def _warm_closed_loop(shared: Path) -> None:
     """The compiled closed loop with every block (phase allocation, guidance off, neural and fixed PIDs)."""
     import numpy as np
@@ -191,11 +199,11 @@ def _warm_plant(shared: Path) -> None:
 WARM_UP_TASKS = (
     (lambda shared: _warm_map("nominal", shared), _warm_closed_loop),
     (_warm_plant, lambda shared: _warm_map("mu-5", shared), lambda shared: _warm_map("mu-0.25-k-2e4", shared),
-     lambda shared: _warm_map("mu-0.1", shared)),
+     lambda shared: _warm_map("mu-0.1", shared), _warm_primitives),
 )
 """Each worker's share, in order: the closed loop's worker starts with the nominal map, which compiles the map
 batch (the other worker's maps then load it from the cache). Measured alone from a cold cache on one core: the
-nominal map 15 s, the closed loop 36 s; the plant's drivers 28 s, each other map 6 s."""
+nominal map 15 s, the closed loop 36 s; the plant's drivers 28 s, each other map 6 s, the primitives 4 s."""
 
 
 @pytest.fixture(scope="session", autouse=True)
