@@ -40,6 +40,27 @@ LAYER_MARKERS = {"integration": "integration", "system": "slow"}
 
 os.environ.setdefault("STICKSLIP_CACHE_DIR", str(TESTS.parent / ".cache" / "maps"))
 
+
+def _seed_map_cache() -> None:
+    """Copy the maps computed ahead (tests/helpers.py SEEDED_MAPS) into the run's cache, each whole."""
+    import shutil
+
+    from stickslip.robot.map_cache import cache_dir
+    from tests.helpers import SEEDED_MAPS
+
+    cache = cache_dir()
+    if cache is None:  # the disk cache turned off
+        return
+    for seed in SEEDED_MAPS.glob("*.nc"):
+        if not (cache / seed.name).exists():
+            cache.mkdir(parents=True, exist_ok=True)
+            tmp = cache / f".{seed.name}.{os.getpid()}"
+            shutil.copyfile(seed, tmp)
+            os.replace(tmp, cache / seed.name)
+
+
+_seed_map_cache()
+
 if os.environ.get("PYTEST_XDIST_WORKER"):
     # Two workers already keep both cores busy: a map batch's threads (Numba prange) would only wait for a
     # core. The cases of a batch are independent, so their results do not depend on the thread count.
@@ -132,22 +153,12 @@ WARM_UP_TIMEOUT = 600.0
 """Seconds a worker waits for the others' warm-up before it goes on regardless."""
 
 
-def _map_robots() -> dict[str, object]:
-    """The robots whose phase maps (the allocator's default grid) the default run needs, by file name: the
-    nominal robot of every closed loop, and the off-nominal robots the validators check the maps of (``translate
-    --set mu=5`` gives no forward motion; ``rotate-low-friction`` runs at mu = 0.1; the sweep-translate example's
-    first case)."""
-    from stickslip.robot.params import RobotParams
-
-    return {"nominal": RobotParams(), "mu-0.1": RobotParams(mu=0.1), "mu-5": RobotParams(mu=5.0),
-            "mu-0.25-k-2e4": RobotParams(mu=0.25, k=2e4)}  # fmt: skip
-
-
 def _warm_map(name: str, shared: Path) -> None:
     """The map of robot ``name``, into the disk cache (where the other worker's tests find it)."""
     from stickslip.robot.maps import cached_phase_map
+    from tests.helpers import seeded_map_robots
 
-    cached_phase_map(_map_robots()[name])
+    cached_phase_map(seeded_map_robots()[name])
 
 
 def _warm_primitives(shared: Path) -> None:
@@ -196,14 +207,27 @@ def _warm_plant(shared: Path) -> None:
     env.step(np.array([1.0, -1.0], dtype=np.float32))
 
 
-WARM_UP_TASKS = (
-    (lambda shared: _warm_map("nominal", shared), _warm_closed_loop),
-    (_warm_plant, lambda shared: _warm_map("mu-5", shared), lambda shared: _warm_map("mu-0.25-k-2e4", shared),
-     lambda shared: _warm_map("mu-0.1", shared), _warm_primitives),
-)
-"""Each worker's share, in order: the closed loop's worker starts with the nominal map, which compiles the map
-batch (the other worker's maps then load it from the cache). Measured alone from a cold cache on one core: the
-nominal map 15 s, the closed loop 36 s; the plant's drivers 28 s, each other map 6 s, the primitives 4 s."""
+def _warm_map_batch(shared: Path) -> None:
+    """The compiled map batch (every phase and motion map runs it), on a tiny map."""
+    from stickslip.robot.maps import phase_map
+    from stickslip.robot.params import RobotParams
+
+    phase_map(RobotParams(), voltages=(3.0,), n_relation=4, spins=("+-",), t_settle=0.001, t_measure=0.001)
+
+
+def _warm_maps(shared: Path) -> None:
+    """The maps of the seeded robots and the nominal primitives: read from the seeds (tests/helpers.py
+    SEEDED_MAPS) into memory, or computed into the disk cache where the seeds are stale."""
+    from tests.helpers import seeded_map_robots
+
+    for name in seeded_map_robots():
+        _warm_map(name, shared)
+    _warm_primitives(shared)
+
+
+WARM_UP_TASKS = ((_warm_closed_loop, _warm_maps), (_warm_plant, _warm_map_batch))
+"""Each worker's share, in order. Measured alone from a cold cache on one core: the closed loop 36 s; the
+plant's drivers 28 s, the map batch 8 s (each map, computed, about 6 s more; read from the seeds, none)."""
 
 
 @pytest.fixture(scope="session", autouse=True)

@@ -13,6 +13,25 @@ EXAMPLES = ROOT / "examples"
 DATA = Path(__file__).resolve().parent / "data"
 """Small files the tests read (tests/data)."""
 
+SEEDED_MAPS = DATA / "maps"
+"""The maps many tests need (:func:`seeded_map_robots`, the nominal robot's motion primitives), computed ahead by
+``python -m tests.data.make_maps`` in the maps' disk-cache format: a test run copies them into its cache
+(tests/conftest.py), so that a fresh clone does not compute them in every run. Keyed by the code that computes
+a map (:func:`stickslip.robot.map_cache.code_fingerprint`): after a change to it they are not read, the tests
+compute the maps themselves, and a unit test asks for them to be made again."""
+
+
+def seeded_map_robots():  # type: ignore[no-untyped-def]
+    """The robots whose phase maps (the allocator's default grid) the default run needs, by name: the nominal
+    robot of every closed loop, and the off-nominal robots the validators check the maps of (``translate --set
+    mu=5`` gives no forward motion; ``rotate-low-friction`` runs at mu = 0.1; the sweep-translate example's
+    first case)."""
+    from stickslip.robot.params import RobotParams
+
+    return {"nominal": RobotParams(), "mu-0.1": RobotParams(mu=0.1), "mu-5": RobotParams(mu=5.0),
+            "mu-0.25-k-2e4": RobotParams(mu=0.25, k=2e4)}  # fmt: skip
+
+
 T = np.arange(1000) * 0.01
 """10 s at 100 Hz: the time axis of :func:`closed_loop_log`."""
 

@@ -10,8 +10,9 @@ three:
 
 - the robot's parameters (every field of :class:`~stickslip.robot.params.RobotParams`, exactly);
 - the kind of map and its grid (for a phase map: voltage magnitudes [V] and the number of relations);
-- a fingerprint of the code: the package version and the source text of the modules that compute a map
-  (parameters, actuator, plant, maps). Any change to them gives new keys; old files are simply not read again.
+- a fingerprint of the code: the syntax of the modules that compute a map (parameters, actuator, plant, maps),
+  docstrings and comments left out. Any change to their code gives new keys; old files are simply not read
+  again.
 
 The folder is ``$STICKSLIP_CACHE_DIR`` if set, else ``$XDG_CACHE_HOME/stickslip/maps``, else
 ``~/.cache/stickslip/maps``; ``STICKSLIP_CACHE_DIR=off`` (or empty) turns the disk cache off. A file that cannot
@@ -23,6 +24,7 @@ the cache, delete the folder.
 
 from __future__ import annotations
 
+import ast
 import dataclasses
 import functools
 import hashlib
@@ -38,7 +40,7 @@ from stickslip.robot.params import RobotParams
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
 
-__all__ = ["CACHE_ENV", "cache_dir", "cached", "code_fingerprint", "load", "map_key", "save"]
+__all__ = ["CACHE_ENV", "cache_dir", "cached", "code_fingerprint", "load", "map_key", "save", "source_fingerprint"]
 
 CACHE_ENV = "STICKSLIP_CACHE_DIR"
 """Environment variable naming the cache folder (``off`` or empty: no disk cache)."""
@@ -59,14 +61,25 @@ def cache_dir() -> Path | None:
 
 @functools.lru_cache(maxsize=1)
 def code_fingerprint() -> str:
-    """SHA-256 (hex) of the package version and the source of the modules that compute a map."""
-    from stickslip.common.version import __version__
-
-    h = hashlib.sha256(__version__.encode())
+    """:func:`source_fingerprint` of the modules that compute a map (:data:`_SOURCES`, as installed)."""
     here = Path(__file__).resolve().parent
-    for name in _SOURCES:
+    return source_fingerprint({name: (here / name).read_text(encoding="utf-8") for name in _SOURCES})
+
+
+def source_fingerprint(sources: dict[str, str]) -> str:
+    """SHA-256 (hex) of Python ``sources`` (name: text): their syntax trees without docstrings, so that a comment
+    or a docstring changes nothing, and any change to the code does."""
+    h = hashlib.sha256(_FORMAT.encode())
+    for name, text in sorted(sources.items()):
+        tree = ast.parse(text)
+        for node in ast.walk(tree):
+            body = getattr(node, "body", None)
+            if (isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef) and body
+                    and isinstance(body[0], ast.Expr) and isinstance(body[0].value, ast.Constant)
+                    and isinstance(body[0].value.value, str)):  # fmt: skip
+                node.body = body[1:] or [ast.Pass()]
         h.update(name.encode())
-        h.update((here / name).read_bytes())
+        h.update(ast.dump(tree).encode())
     return h.hexdigest()
 
 

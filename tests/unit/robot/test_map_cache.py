@@ -62,6 +62,17 @@ def test_the_code_fingerprint_reads_the_modules_that_compute_a_map():
     assert set(map_cache._SOURCES) <= {p.name for p in (map_cache.Path(maps.__file__).parent).glob("*.py")}
 
 
+def test_the_fingerprint_follows_the_code_not_its_docstrings_or_comments():
+    base = {"plant.py": '"""The plant."""\n\ndef step(s):\n    """One step."""\n    return s + 1  # advance\n'}
+    f = map_cache.source_fingerprint
+    same = {"plant.py": '"""The plant, now documented better."""\n\ndef step(s):\n    """One step [s]."""\n'
+                        "    # a comment\n    return s + 1\n"}  # fmt: skip
+    assert f(base) == f(same)
+    assert f(base) != f({"plant.py": base["plant.py"].replace("s + 1", "s + 2")})
+    assert f(base) != f({"maps.py": base["plant.py"]})  # the module's name counts
+    assert f(base) != f({**base, "maps.py": "x = 1\n"})
+
+
 @pytest.mark.parametrize("damage", ["truncated", "garbage", "empty", "renamed"])
 def test_an_unreadable_or_foreign_file_is_a_miss(cache, damage):
     p, q = RobotParams(mu=0.2), RobotParams(mu=0.4)
@@ -171,3 +182,17 @@ def test_the_motion_map_of_the_primitives_is_kept_too(cache, monkeypatch):
         assert len(calls) == 2 and len(list(cache.glob("motion-map-*.nc"))) == 2
     finally:
         maps.cached_motion_map.cache_clear()
+
+
+def test_the_tests_seeded_maps_are_those_of_this_code(monkeypatch):
+    """The maps tests/data/maps holds are keyed by this code: else ``python -m tests.data.make_maps``."""
+    from stickslip.control.allocation import primitives
+    from tests.helpers import SEEDED_MAPS, seeded_map_robots
+
+    monkeypatch.setenv(map_cache.CACHE_ENV, str(SEEDED_MAPS))
+    default = {"voltages": maps.PHASE_MAP_VOLTAGES, "n_relation": 48}
+    stale = [n for n, robot in seeded_map_robots().items() if map_cache.load("phase-map", robot, default) is None]
+    grid = dict(zip(("n", "v_max", "t_measure", "t_max"), primitives.__kwdefaults__.values(), strict=True))
+    if map_cache.load("motion-map", RobotParams(), {k: type(v)(v) for k, v in grid.items()}) is None:
+        stale.append("motion primitives")
+    assert not stale, f"stale seeded maps ({', '.join(stale)}): run python -m tests.data.make_maps"
