@@ -127,6 +127,7 @@ def test_a_ctrl_c_that_a_library_swallows_still_stops_the_run(tmp_path, monkeypa
         "b": experiments.Experiment("b", "", "", lambda ctx: ran.append(1) or [], {}),
     }
     monkeypatch.setattr(experiments, "REGISTRY", fake)
+    before = signal.getsignal(signal.SIGINT)  # Python's default, or SIG_IGN in a shell's background job
     assert main(["run", "all", "--out", str(tmp_path)]) == 130
     assert ran == [] and store.read_manifest(tmp_path / "a")["error"].startswith("interrupted")
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # restored
+    assert signal.getsignal(signal.SIGINT) is before  # restored
