@@ -17,6 +17,11 @@ arrival_time           first time |e| is inside the band and stays there to the 
 gains_tv               total variation Σ |ΔK| of Kp, Ki and Kd, each divided by its largest value
                        (0 for fixed gains; 3 would be one full swing of every gain)   [1]
 gain_jump_max          largest change of one gain in one sample, as a fraction of its K_max (0: fixed) [1]
+gain_jump_after_arrival  after the first sample inside the loop's band: the largest change of one gain
+                       between two samples, as a fraction of that gain's mean |K| over those samples
+                       (0 for fixed gains; NaN: never inside the band)               [1]
+gains_tv_after_arrival   the same samples' total variation Σ |ΔK| / mean |K|, summed over Kp, Ki, Kd
+                       (0 for fixed gains; NaN: never inside the band)               [1]
 output_free_fraction   fraction of samples with every network output |o2| < 0.95, i.e. not pinned at a
                        gain bound (NaN for a fixed PID)                               [1]
 limit_iae              the IAE of the robot's limit response to the same reference from the same start
@@ -126,6 +131,26 @@ def _arrival(t: NDArray[np.float64], e: NDArray[np.float64], band: float) -> tup
     return iae_after, stays
 
 
+def _gain_change_after(e: NDArray[np.float64], band: float, gains: list[NDArray[np.float64]]
+                       ) -> tuple[float, float]:  # fmt: skip
+    """(largest one-sample |ΔK| / mean |K|, Σ |ΔK| / mean |K| over the three gains) from the first sample with
+    |e| inside ``band``; NaN when never inside. A gain that is 0 throughout (Kd = 0) changes nothing."""
+    inside = np.abs(e) <= band
+    if not inside.any():
+        return math.nan, math.nan
+    first = int(np.argmax(inside))
+    jump = tv = 0.0
+    for k in gains:
+        seg = k[first:]
+        scale = float(np.mean(np.abs(seg))) if seg.size else 0.0
+        if seg.size < 2 or scale == 0.0:
+            continue
+        d = np.abs(np.diff(seg)) / scale
+        jump = max(jump, float(d.max()))
+        tv += float(d.sum())
+    return jump, tv
+
+
 def _total_variation(k: NDArray[np.float64]) -> float:
     top = float(np.max(np.abs(k))) if k.size else 0.0
     return float(np.sum(np.abs(np.diff(k))) / top) if top > 0 else 0.0
@@ -185,6 +210,8 @@ def loop_metrics(
         m = tracking_metrics(result.t, result[r], result[y], result[u], result[s], t_from)
         m["iae_after_arrival"], m["arrival_time"] = _arrival(result.t[sel], result[e][sel], BANDS[loop])
         m["gains_tv"] = float(sum(_total_variation(result[g][sel]) for g in _GAINS[loop]))
+        m["gain_jump_after_arrival"], m["gains_tv_after_arrival"] = _gain_change_after(
+            result[e][sel], BANDS[loop], [result[g][sel] for g in _GAINS[loop]])
         jump, peak = (result[name][sel] for name in _SAFETY[loop])
         m["gain_jump_max"] = float(np.max(jump)) if jump.size else math.nan
         m["output_free_fraction"] = (

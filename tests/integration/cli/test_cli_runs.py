@@ -43,7 +43,8 @@ def test_closed_loop_scenario_writes_metrics_json_of_the_required_shape(tmp_path
     for loops in metrics.values():
         assert set(loops) == {"translation", "rotation", "run"}
         for loop in ("translation", "rotation"):
-            assert set(METRICS) | {"iae_after_arrival", "arrival_time", "gains_tv"} <= set(loops[loop])
+            assert set(METRICS) | {"iae_after_arrival", "arrival_time", "gains_tv", "gain_jump_after_arrival",
+                                   "gains_tv_after_arrival"} <= set(loops[loop])  # fmt: skip
         assert set(RUN_METRICS) == set(loops["run"])
     info = json.loads((tmp_path / "scenario.json").read_text())
     assert info["tuning"]["evaluations"] >= 1 and len(info["tuning"]["tuned_gains"]) == 3

@@ -75,3 +75,22 @@ def test_arrival_and_gain_variation():
     assert m["arrival_time"] == pytest.approx(-math.log(2e-4), abs=0.011)
     assert m["iae_after_arrival"] == pytest.approx(math.exp(-8.52) - math.exp(-T[-1]), rel=0.05)
     assert m["gains_tv"] == pytest.approx(0.5)  # one step of half the largest Kp
+    assert m["gain_jump_after_arrival"] == 0.0 and m["gains_tv_after_arrival"] == 0.0  # the step came before
+
+
+def test_gain_changes_after_arrival_are_relative_to_the_gains_mean_after_it():
+    from stickslip.control.metrics import loop_metrics
+
+    e = np.where(T < 2.0, 1e-3, 0.0)  # arrives at t = 2 s (sample 200) and stays
+    kp = np.where(T < 1.0, 10.0, 100.0)  # a change before arrival does not count
+    kp = np.where(T >= 6.0, 110.0, kp)  # +10 at 6 s
+    ki = np.where((T >= 4.0) & (T < 4.01), 60.0, 50.0)  # one spike: up 10 and back
+    m = loop_metrics(closed_loop_log(e_t=e, x_d=e, Kp_t=kp, Ki_t=ki))["translation"]
+    kp_mean = np.mean(kp[200:])
+    ki_mean = np.mean(ki[200:])
+    assert m["gain_jump_after_arrival"] == pytest.approx(max(10.0 / kp_mean, 10.0 / ki_mean))
+    assert m["gains_tv_after_arrival"] == pytest.approx(10.0 / kp_mean + 20.0 / ki_mean)
+    never = loop_metrics(closed_loop_log(e_t=np.full_like(T, 1e-3), Kp_t=kp))["translation"]
+    assert math.isnan(never["gain_jump_after_arrival"]) and math.isnan(never["gains_tv_after_arrival"])
+    fixed = loop_metrics(closed_loop_log(e_t=e, Kp_t=np.full_like(T, 100.0)))["rotation"]  # Kd 0 throughout
+    assert fixed["gain_jump_after_arrival"] == 0.0
