@@ -59,12 +59,13 @@ def _seed_map_cache() -> None:
             os.replace(tmp, cache / seed.name)
 
 
-_seed_map_cache()
-
 if os.environ.get("PYTEST_XDIST_WORKER"):
     # Two workers already keep both cores busy: a map batch's threads (Numba prange) would only wait for a
     # core. The cases of a batch are independent, so their results do not depend on the thread count.
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
+
+# after NUMBA_NUM_THREADS: this imports stickslip, and Numba reads its settings once, at its import
+_seed_map_cache()
 
 
 def layer_of(path: Path) -> str:
