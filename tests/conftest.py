@@ -14,14 +14,16 @@ Helpers shared by tests live in ``tests/helpers.py``.
 
 On worker processes (pytest-xdist, ``-n 2`` by default) a large run first shares out the work that many tests
 need and that would otherwise be done twice or in one worker while the other waits: compiling the Numba
-kernels into their cache (the closed loop on one worker, the plant's drivers, the re-play and the environment on
-the other) and the phase maps of the robots the tests and the validators ask for (each computed once, into the
-maps' disk cache, :mod:`stickslip.robot.map_cache`). Each worker then waits for the others and runs its tests
-on a warm cache. This changes where and when the code compiles and the maps are computed, not what any test
-runs or checks; a serial run (``-n 0``) does none of it.
+kernels into their cache (the closed loop on one worker, the plant's drivers, the re-play, the environment and
+the map batch on the other), and reading the maps many tests ask for (the nominal robot's, the off-nominal
+robots' the validators check, the motion primitives'), which the run's maps cache gets from the seeds computed
+ahead (tests/helpers.py ``SEEDED_MAPS``; a stale seed is computed once, into the cache,
+:mod:`stickslip.robot.map_cache`). Each worker then waits for the others and runs its tests on a warm cache.
+This changes where and when the code compiles and the maps are computed, not what any test runs or checks; a
+serial run (``-n 0``) does none of it.
 
 The maps' disk cache of a test run is ``.cache/maps`` in the repository (unless ``STICKSLIP_CACHE_DIR`` says
-otherwise), not the user's: a fresh clone starts cold, and the layers of one CI run share it.
+otherwise), not the user's: a fresh clone starts with the seeds only, and the layers of one CI run share it.
 """
 
 from __future__ import annotations
@@ -154,22 +156,6 @@ WARM_UP_TIMEOUT = 600.0
 """Seconds a worker waits for the others' warm-up before it goes on regardless."""
 
 
-def _warm_map(name: str, shared: Path) -> None:
-    """The map of robot ``name``, into the disk cache (where the other worker's tests find it)."""
-    from stickslip.robot.maps import cached_phase_map
-    from tests.helpers import seeded_map_robots
-
-    cached_phase_map(seeded_map_robots()[name])
-
-
-def _warm_primitives(shared: Path) -> None:
-    """The motion primitives of the nominal robot (their motion map, into the disk cache)."""
-    from stickslip.control.allocation import primitives
-    from stickslip.robot.params import RobotParams
-
-    primitives(RobotParams())
-
-
 def _warm_closed_loop(shared: Path) -> None:
     """The compiled closed loop with every block (phase allocation, guidance off, neural and fixed PIDs)."""
     import numpy as np
@@ -218,12 +204,16 @@ def _warm_map_batch(shared: Path) -> None:
 
 def _warm_maps(shared: Path) -> None:
     """The maps of the seeded robots and the nominal primitives: read from the seeds (tests/helpers.py
-    SEEDED_MAPS) into memory, or computed into the disk cache where the seeds are stale."""
+    SEEDED_MAPS) into memory, or computed into the disk cache where the seeds are stale (the other worker's
+    tests then read them there)."""
+    from stickslip.control.allocation import primitives
+    from stickslip.robot.maps import cached_phase_map
+    from stickslip.robot.params import RobotParams
     from tests.helpers import seeded_map_robots
 
-    for name in seeded_map_robots():
-        _warm_map(name, shared)
-    _warm_primitives(shared)
+    for robot in seeded_map_robots().values():
+        cached_phase_map(robot)
+    primitives(RobotParams())
 
 
 WARM_UP_TASKS = ((_warm_closed_loop, _warm_maps), (_warm_plant, _warm_map_batch))
