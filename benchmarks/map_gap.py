@@ -5,18 +5,25 @@ nominal robot's map and from its own, against its limit.
     python benchmarks/map_gap.py --mu 0.3 --k 5e4 --M 7e-3
 
 Prints the robot's top speeds (its own map and the nominal one), its limit IAE on the staircase, and per map and
-design: the IAE [mm s], IAE / limit, x [mm] at a few instants, the largest |φ| [rad] and the mean |u_t| [V].
+design (maps: the nominal robot's; the robot's own; its own with the demand scaled as the nominal robot's, a full
+output asking for the nominal top speed and yaw rate, ``own@F,R``; its own with the nominal yaw reach only,
+``own@R``): the IAE [mm s], IAE / limit, x [mm] at a few instants, the largest |φ| [rad] and the mean |u_t| [V].
 Designs: the hand PID (the fixed baseline at the tuning's start gains), ``neural`` (the default) and the
-map-learning designs, which start from the nominal map and learn this robot's.
+map-learning designs, which start from the nominal map and learn this robot's; ``+model`` rows are
+safe-map-learning with the map model instead (``MapLearning(model="fourier", settle=0.3)``: a Kalman filter on a
+smooth correction of the nominal map, fed by holds of 0.3 s and longer), ``+follow`` with the forward demand
+scaled by the identified top speed too.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 
 import numpy as np
 
 from stickslip.control.design import HAND_T, default_design
+from stickslip.control.map_learning import MapLearning
 from stickslip.robot.limits import robot_limits
 from stickslip.robot.maps import cached_phase_map
 from stickslip.robot.params import RobotParams
@@ -24,14 +31,17 @@ from stickslip.studies import protocol as bm
 
 TS = 0.01
 T_END = bm.TEST_T_END
-DESIGNS = ("neural", "map-learning", "rls-map-learning", "safe-map-learning")
+DESIGNS = ("neural", "map-learning", "rls-map-learning", "safe-map-learning", "+model", "+model+follow")
+MODELS = {"+model": MapLearning(model="fourier", settle=0.3),
+          "+model+follow": MapLearning(model="fourier", settle=0.3, follow_speed=True)}  # fmt: skip
 
 
-def _run(robot: RobotParams, phase_map, design_name: str) -> dict[str, float | np.ndarray]:  # type: ignore[no-untyped-def]
-    nominal = RobotParams()
-    settings = bm.settings_for(phase_map, nominal, TS)
+def _run(robot: RobotParams, settings, design_name: str) -> dict[str, float | np.ndarray]:  # type: ignore[no-untyped-def]
     if design_name == "hand PID":
         design, pair = default_design(), bm.fixed_pair(HAND_T, TS)
+    elif design_name in MODELS:
+        design, pair = bm.neural_pair("safe-map-learning", 0, TS)
+        design = dataclasses.replace(design, map_learning=MODELS[design_name])
     else:
         design, pair = bm.neural_pair(design_name, 0, TS)
     x_d = bm._reference(T_END, TS)
@@ -57,11 +67,21 @@ def main() -> None:
     instants = (1.0, 2.0, 5.0, 10.0, 15.0, T_END - TS)
     print(f"{'map':8s} {'design':18s} {'IAE mm s':>9s} {'/ limit':>8s}   x [mm] at "
           + ", ".join(f"{t:g}" for t in instants) + " s   max|phi| [rad]   mean|u_t| [V]")
-    for map_name, m in (("nominal", nom), ("own", own)):
+    base = bm.settings_for(nom, nominal, TS)
+    own_alloc = dataclasses.replace(base.allocation, phase_map=own)
+    f_nom, r_nom = max(lim_nom.forward, lim_nom.backward), max(lim_nom.yaw_ccw, lim_nom.yaw_cw)
+    maps = {"nominal": base, "own": dataclasses.replace(base, allocation=own_alloc),
+            # the robot's own map, its demand scaled as the nominal robot's (a full output asks for the nominal
+            # top speed and yaw rate), and with the nominal yaw reach only
+            "own@F,R": dataclasses.replace(base, allocation=dataclasses.replace(
+                own_alloc, max_forward=f_nom, max_yaw=r_nom)),
+            "own@R": dataclasses.replace(base, allocation=dataclasses.replace(
+                own_alloc, max_yaw=r_nom))}  # fmt: skip
+    for map_name, settings in maps.items():
         for name in ("hand PID", *DESIGNS):
-            if map_name == "own" and "map-learning" in name:
+            if map_name != "nominal" and ("map-learning" in name or name in MODELS):
                 continue  # they learn the map: from the nominal one is their point
-            r = _run(robot, m, name)
+            r = _run(robot, settings, name)
             x = r["x"]
             xs = ", ".join(f"{x[min(round(t / TS), x.size - 1)] * 1e3:.2f}" for t in instants)
             print(f"{map_name:8s} {name:18s} {r['iae'] * 1e3:9.1f} {r['iae'] / bound:8.1f}   {xs}   "

@@ -36,7 +36,7 @@ from numba import njit
 from numpy.typing import NDArray
 
 from stickslip.common.validation import ParameterError, check_int, check_real
-from stickslip.control.map_learning import MapLearning, learn_map
+from stickslip.control.map_learning import N_PACKED, MapLearning, learn_map, model_arrays, speed_scale
 from stickslip.robot.actuator import OMEGA_MAX, voltage_for_speed_scalar
 from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, cached_motion_map, cached_phase_map
 from stickslip.robot.params import RobotParams
@@ -59,21 +59,26 @@ __all__ = [
 MIXER, PRIMITIVES, PHASE = 0, 1, 2
 _TWO_PI = 2.0 * math.pi
 
-AllocationBlock = namedtuple("AllocationBlock", "kind v_limit v_min prims dwell table cfg mem table0 stats fam")
-"""One record for every allocation (the compiled loop takes one type): ``kind`` (0 mixer, 1 primitives,
-2 phase), ``v_limit`` [V], ``v_min`` dead-zone inverse [V], ``prims`` (n, 4) primitive table, ``dwell``,
-``table`` (m, 8) phase entries [s_e, s_d, Ω*, |V|, ψ, forward/F, yaw/R, lateral/F], ``cfg`` (9) phase settings
-[max speed difference, τ̂, stop, floor, move weight, switch weight, lateral weight, top speed, spin dwell, dwell
-weight] and
-``mem`` [chosen entry or primitive, samples held, spin e, spin d, target ψ, commanded ψ̇, time in this spin,
-samples the entry in use had been held before this one, then map learning's segment: on, its entry, its periods,
-pose X, Y, φ at its start]; map learning (:mod:`stickslip.control.map_learning`): ``table0`` the map's own rates
-(the table as built), ``stats`` (m, 3) per entry [samples learned, forward, yaw] and ``fam`` (4, 4) per spin
-family the forgotten sums [Σ f f₀, Σ f₀², Σ r r₀, Σ r₀²]."""
+AllocationBlock = namedtuple(
+    "AllocationBlock", "kind v_limit v_min prims dwell table cfg mem table0 stats fam basis coef cov work"
+)
+"""One record for every allocation (the compiled loop takes one type): ``kind`` (0 mixer, 1 primitives, 2 phase),
+``v_limit`` [V], ``v_min`` dead-zone inverse [V], ``prims`` (n, 4) primitive table, ``dwell``, ``table`` (m, 8)
+phase entries [s_e, s_d, Ω*, |V|, ψ, forward/F, yaw/R, lateral/F], ``cfg`` (:data:`N_CFG`) phase settings [max
+speed difference, τ̂, stop, floor, move weight, switch weight, lateral weight, top speed, spin dwell, dwell
+weight, hold margin, lateral demand weight, F over the largest lateral speed, then map learning's 12
+(:meth:`~stickslip.control.map_learning.MapLearning.packed`), F, R] and ``mem`` [chosen entry or primitive,
+samples held, spin e, spin d, target ψ, commanded ψ̇, time in this spin, samples the entry in use had been held
+before this one, then map learning's segment: on, its entry, its periods, pose X, Y, φ at its start, and its speed
+scale ρ]; map learning (:mod:`stickslip.control.map_learning`): ``table0`` the map's own rates (the table as
+built), ``stats`` (m, 3) per entry [samples learned, forward, yaw] and ``fam`` (4, 4) per spin family the
+forgotten sums [Σ f f₀, Σ f₀², Σ r r₀, Σ r₀²]; the map model's ``basis`` (m, N_BASIS − 1) regressors per entry,
+``coef`` (4, 2, N_BASIS) and ``cov`` (4, 2, N_BASIS, N_BASIS) its coefficients and their covariance per spin
+family and rate (forward, yaw), ``work`` (2, N_BASIS) scratch."""
 _ENTRY, _HELD, _SE, _SD, _PSI_T, _RATE, _SPIN_T, _RUN = range(8)
-N_MEM = 14
-N_CFG = 23
-"""Length of the phase cfg: 13 choice/steering settings, 8 of map learning, the reach F [m/s] and R [rad/s]."""
+N_MEM = 15
+N_CFG = 13 + N_PACKED + 2
+"""Length of the phase cfg: 13 choice/steering settings, those of map learning, the reach F [m/s] and R [rad/s]."""
 
 
 @njit(cache=True)
@@ -210,6 +215,7 @@ def allocate(a, u_t, u_r, lim_t, lim_r, enc, ts, want_l=math.nan):  # type: igno
         a.mem[_HELD] -= 1.0
         k = int(a.mem[_ENTRY])
         return a.prims[k, 0], a.prims[k, 1]
+    want_f *= speed_scale(a)
     th_e = enc.mem[0]
     th_d = enc.mem[1]
     a.mem[_SPIN_T] += ts
@@ -231,15 +237,16 @@ def allocation_entry(a):  # type: ignore[no-untyped-def]
 
 
 def _block(kind: int, v_limit: float, *, v_min: float = 0.0, prims: NDArray[np.float64] | None = None,
-           dwell: int = 1, table: NDArray[np.float64] | None = None,
-           cfg: NDArray[np.float64] | None = None) -> AllocationBlock:  # fmt: skip
+           dwell: int = 1, table: NDArray[np.float64] | None = None, cfg: NDArray[np.float64] | None = None,
+           prior_sd: NDArray[np.float64] | None = None) -> AllocationBlock:  # fmt: skip
     mem = np.zeros(N_MEM)
     mem[_ENTRY] = -1.0
+    mem[N_MEM - 1] = 1.0  # map learning's speed scale ρ (stickslip.control.map_learning)
     table = np.zeros((1, 8)) if table is None else table
     return AllocationBlock(
         kind, float(v_limit), float(v_min), np.zeros((1, 4)) if prims is None else prims, int(dwell),
         table, np.zeros(N_CFG) if cfg is None else cfg, mem, table.copy(), np.zeros((table.shape[0], 3)),
-        np.zeros((4, 4)),
+        np.zeros((4, 4)), *model_arrays(table, prior_sd),
     )  # fmt: skip
 
 
@@ -464,8 +471,10 @@ class PhaseAllocator:
             spins[S, 0], spins[S, 1], ds.omega.values[V], volts[V], ds.relation.values[R] % (2 * math.pi),
             fwd[S, V, R] / f_top, yaw[S, V, R] / r_top, lat[S, V, R] / f_top,
         ])  # fmt: skip
-        # Entries that barely move the robot are never chosen (the floor): leave them out of the table.
-        table = table[(np.abs(table[:, 5]) >= self.floor) | (np.abs(table[:, 6]) >= self.floor)]
+        # Entries that barely move the robot are never chosen (the floor): leave them out of the table, unless the
+        # map model learns them (on another robot they may move it).
+        if self.learning is None or self.learning.model != "fourier":
+            table = table[(np.abs(table[:, 5]) >= self.floor) | (np.abs(table[:, 6]) >= self.floor)]
         tau = params.tau_m if self.tau_model is None else self.tau_model
         cfg = np.array([
             self.max_speed_difference, tau, self.stop_fraction, self.floor, self.move_weight,
@@ -473,7 +482,8 @@ class PhaseAllocator:
             self.hold_margin, self.lateral_demand_weight, f_top / l_top,
             *(MapLearning.packed_off() if self.learning is None else self.learning.packed()), f_top, r_top,
         ], dtype=np.float64)  # fmt: skip
-        return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg)
+        prior = None if self.learning is None else self.learning.prior_sd()
+        return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg, prior_sd=prior)
 
 
 ALLOCATIONS = {"mixer": Mixer, "primitives": Primitives, "phase": PhaseAllocator}

@@ -17,7 +17,15 @@ the steady forward speed f₀ᵢ and yaw rate r₀ᵢ of the map it was built fr
    ±``max_scale``;
 4. the rates the choice uses are then, per entry of that family, c f̂ᵢ + (1 − c) σ_f f₀ᵢ with the confidence
    c = n / (n + ``confidence``) (likewise for yaw): the entry's own measurement once it has enough samples, the
-   family's scaled map before.
+   family's scaled map before;
+5. with ``follow_speed`` on, the robot's identified top forward speed, ρ = max |fᵢ| over the choice's rates of
+   every entry (a fraction of the nominal reach F: 1 for the nominal map; clipped to [``1/max_speed_scale``,
+   ``max_speed_scale``]), scales the forward demand: a full translation output asks for ρ F, the robot's own top
+   speed as identified, not the nominal robot's. The translation loop then sees the plant it was designed on
+   (a full output gives the top speed) on a robot 0.05–5× as fast; without it, a robot 3.5× as fast as the
+   nominal one is held to the nominal top speed (the perfect map of such a robot with the nominal reach: 7.6×
+   its limit IAE on the benchmark's task, 2.8× with its own forward reach; ``benchmarks/map_gap.py``). The yaw
+   demand keeps the nominal reach R (scaling it too gave no gain there: 3.4×).
 
 Per-sample rates carry the motor-cycle ripple (a 10 ms period is about a quarter cycle at 3 V); the running
 mean over tens of samples, at ever-changing motor phases, averages it out. The lateral column is not learned.
@@ -28,15 +36,24 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
 from numba import njit
 
-from stickslip.common.validation import check_real
+from stickslip.common.validation import ParameterError, check_real
 
-__all__ = ["MapLearning", "block_reach", "learn_map", "visited_entries"]
+__all__ = ["MapLearning", "block_reach", "learn_map", "model_arrays", "speed_scale", "visited_entries"]
 
 # Allocation-block cfg and mem positions used here (allocation.py builds them in this order).
-_C_ON, _C_RATE, _C_SETTLE, _C_CONF, _C_FAM, _C_SMAX, _C_PRIOR, _C_SEGMENT, _C_FTOP, _C_RTOP = range(13, 23)
-_M_ENTRY, _M_RUN, _M_SEG, _M_SEG_I, _M_COUNT, _M_XS, _M_YS, _M_PHIS = 0, 7, 8, 9, 10, 11, 12, 13
+(_C_ON, _C_RATE, _C_SETTLE, _C_CONF, _C_FAM, _C_SMAX, _C_PRIOR, _C_SEGMENT, _C_FOLLOW, _C_MODEL, _C_NOISE,
+ _C_DRIFT, _C_FTOP, _C_RTOP) = range(13, 27)  # fmt: skip
+N_PACKED = 12
+"""Map learning's entries in the allocator cfg (13 to 24)."""
+N_HARMONICS = 3
+"""Harmonics in ψ of the map model's correction (``model = "fourier"``)."""
+N_BASIS = 2 * (2 * N_HARMONICS + 1) + 1
+"""Regressors of one rate of the map model: the nominal rate (a scale), then (1, cos nψ, sin nψ) × (1, v)."""
+MODELS = ("entries", "fourier")
+_M_ENTRY, _M_RUN, _M_SEG, _M_SEG_I, _M_COUNT, _M_XS, _M_YS, _M_PHIS, _M_SPEED = 0, 7, 8, 9, 10, 11, 12, 13, 14
 
 
 @dataclass(frozen=True)
@@ -52,6 +69,16 @@ class MapLearning:
         segment: longest stretch of one hold learned from at once [s] (> 0); a longer hold gives several.
         family_prior: the family fit is shrunk to a scale of 1 with this weight, in the units of the forgotten
             mean of f₀² (≥ 0; 0: the plain fit; ~1e9: no family scale, unvisited entries keep the map's rates).
+        follow_speed: scale the forward demand by the identified top speed ρ (item 5 of the module docstring).
+        max_speed_scale: bound on ρ and 1/ρ (≥ 1).
+        model: ``"entries"`` (steps 2–4: per-entry means and a family scale) or ``"fourier"`` (a Kalman filter
+            on a smooth correction of the nominal map, below).
+        noise: the standard deviation of one period's measured rate in the model's Kalman filter, as a fraction
+            of the reach (> 0; a segment of w periods weighs w times one period).
+        scale_sd, shape_sd: the prior standard deviations of the model's scale and of each coefficient of its
+            correction (fractions of the reach, ≥ 0).
+        drift: the random walk of every coefficient per second of learning, as a standard deviation (≥ 0): how
+            fast the model may follow a robot that changes.
     """
 
     rate: float = 0.05
@@ -61,6 +88,13 @@ class MapLearning:
     max_scale: float = 3.0
     family_prior: float = 0.05
     segment: float = 0.5
+    follow_speed: bool = False
+    max_speed_scale: float = 20.0
+    model: str = "entries"
+    noise: float = 1.0
+    scale_sd: float = 1.0
+    shape_sd: float = 1.0
+    drift: float = 0.01
 
     def __post_init__(self) -> None:
         check_real("MapLearning.rate", self.rate, low=0.0, high=1.0, low_open=True)
@@ -70,16 +104,29 @@ class MapLearning:
         check_real("MapLearning.max_scale", self.max_scale, low=0.0, low_open=True)
         check_real("MapLearning.family_prior", self.family_prior, low=0.0)
         check_real("MapLearning.segment", self.segment, low=0.0, low_open=True)
+        if not isinstance(self.follow_speed, bool):
+            raise ParameterError(f"MapLearning.follow_speed = {self.follow_speed!r}; allowed: True or False")
+        check_real("MapLearning.max_speed_scale", self.max_speed_scale, low=1.0, high=1e3)
+        if self.model not in MODELS:
+            raise ParameterError(f"MapLearning.model = {self.model!r}; allowed: {', '.join(map(repr, MODELS))}")
+        check_real("MapLearning.noise", self.noise, low=0.0, high=1e3, low_open=True)
+        for name in ("scale_sd", "shape_sd", "drift"):
+            check_real(f"MapLearning.{name}", getattr(self, name), low=0.0, high=1e3)
 
     def packed(self) -> list[float]:
-        """The allocator cfg entries 13–20 (learning on)."""
+        """The allocator cfg entries 13–24 (learning on); entry 21 is the bound on ρ, 0 when it is not followed."""
         return [1.0, self.rate, self.settle, self.confidence, self.family_rate, self.max_scale, self.family_prior,
-                self.segment]  # fmt: skip
+                self.segment, self.max_speed_scale if self.follow_speed else 0.0, float(MODELS.index(self.model)),
+                self.noise, self.drift]  # fmt: skip
+
+    def prior_sd(self) -> np.ndarray:
+        """Prior standard deviations of the model's :data:`N_BASIS` coefficients of one rate."""
+        return np.array([self.scale_sd] + [self.shape_sd] * (N_BASIS - 1))
 
     @staticmethod
     def packed_off() -> list[float]:
-        """The allocator cfg entries 13–20 with learning off."""
-        return [0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0]
+        """The allocator cfg entries 13–24 with learning off."""
+        return [0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0]
 
 
 @njit(cache=True)
@@ -106,6 +153,23 @@ def _refresh(a, fam):  # type: ignore[no-untyped-def]
         c = n / (n + cfg[_C_CONF])
         a.table[j, 5] = c * a.stats[j, 1] + (1.0 - c) * sf * t0[5]
         a.table[j, 6] = c * a.stats[j, 2] + (1.0 - c) * sr * t0[6]
+    _refresh_speed(a)
+
+
+@njit(cache=True)
+def _refresh_speed(a):  # type: ignore[no-untyped-def]
+    bound = a.cfg[_C_FOLLOW]
+    if bound > 0.0:
+        top = 0.0
+        for j in range(a.table.shape[0]):
+            top = max(top, abs(a.table[j, 5]))
+        a.mem[_M_SPEED] = min(max(top, 1.0 / bound), bound)
+
+
+@njit(cache=True)
+def speed_scale(a):  # type: ignore[no-untyped-def]
+    """ρ: the forward demand's scale of allocation block ``a`` (1 unless the identified speed is followed)."""
+    return a.mem[_M_SPEED] if a.cfg[_C_ON] > 0.0 and a.cfg[_C_FOLLOW] > 0.0 else 1.0
 
 
 @njit(cache=True)
@@ -126,6 +190,92 @@ def _update(a, i, f, r, w):  # type: ignore[no-untyped-def]
     F[2] = (1.0 - b) * F[2] + b * r * t0[6]
     F[3] = (1.0 - b) * F[3] + b * t0[6] * t0[6]
     _refresh(a, fam)
+
+
+@njit(cache=True)
+def basis(psi, v):  # type: ignore[no-untyped-def]
+    """The model's regressors after the scale at relation ``psi`` [rad] and scaled voltage ``v`` [-], into a
+    fresh array (used when the block is built)."""
+    out = np.empty(N_BASIS - 1)
+    k = 0
+    for n in range(2 * N_HARMONICS + 1):
+        if n == 0:
+            c = 1.0
+        elif n % 2 == 1:
+            c = math.cos((n + 1) // 2 * psi)
+        else:
+            c = math.sin(n // 2 * psi)
+        out[k] = c
+        out[k + 1] = c * v
+        k += 2
+    return out
+
+
+def model_arrays(table: np.ndarray, prior_sd: np.ndarray | None) -> tuple[np.ndarray, ...]:
+    """The map model's arrays of an allocation block with phase entries ``table``: the regressors per entry
+    (|V| 2.2–3 V onto v ∈ [−1, 1]), the coefficients (0: the nominal map), their prior covariance (standard
+    deviations ``prior_sd``, default 1) and scratch."""
+    bases = np.array([basis(row[4], (row[3] - 2.6) / 0.4) for row in table]).reshape(table.shape[0], -1)
+    sd = np.ones(N_BASIS) if prior_sd is None else prior_sd
+    cov = np.zeros((4, 2, N_BASIS, N_BASIS))
+    cov[:, :] = np.diag(sd * sd)
+    return np.ascontiguousarray(bases), np.zeros((4, 2, N_BASIS)), cov, np.zeros((2, N_BASIS))
+
+
+@njit(cache=True)
+def _model_rate(a, j, q):  # type: ignore[no-untyped-def]
+    """Rate ``q`` (0 forward, 1 yaw) of entry ``j`` by the model: nominal × (1 + scale) + correction."""
+    fam = _family(a.table0[j, 0], a.table0[j, 1])
+    c = a.coef[fam, q]
+    nominal = a.table0[j, 5 + q]
+    out = nominal * (1.0 + c[0])
+    for b in range(N_BASIS - 1):
+        out += a.basis[j, b] * c[b + 1]
+    return out
+
+
+@njit(cache=True)
+def _update_model(a, i, f, r, w, ts):  # type: ignore[no-untyped-def]
+    """One Kalman update of the map model from entry ``i`` measured at rates ``f``, ``r`` over ``w`` periods,
+    then the choice's rates of every entry of its family."""
+    cfg = a.cfg
+    a.stats[i, 0] += w
+    fam = _family(a.table0[i, 0], a.table0[i, 1])
+    h = a.work[0]
+    ph = a.work[1]
+    noise = cfg[_C_NOISE] * cfg[_C_NOISE] / w
+    drift = cfg[_C_DRIFT] * cfg[_C_DRIFT] * w * ts
+    for q in range(2):
+        y = f if q == 0 else r
+        h[0] = a.table0[i, 5 + q]
+        for b in range(N_BASIS - 1):
+            h[b + 1] = a.basis[i, b]
+        P = a.cov[fam, q]
+        c = a.coef[fam, q]
+        for b in range(N_BASIS):
+            P[b, b] += drift
+        pred = 0.0
+        for b in range(N_BASIS):
+            pred += h[b] * c[b]
+            acc = 0.0
+            for d in range(N_BASIS):
+                acc += P[b, d] * h[d]
+            ph[b] = acc
+        s = noise
+        for b in range(N_BASIS):
+            s += h[b] * ph[b]
+        innov = y - (a.table0[i, 5 + q] + pred)
+        for b in range(N_BASIS):
+            c[b] += ph[b] * innov / s
+        for b in range(N_BASIS):
+            for d in range(N_BASIS):
+                P[b, d] -= ph[b] * ph[d] / s
+    for j in range(a.table.shape[0]):
+        t0 = a.table0[j]
+        if _family(t0[0], t0[1]) == fam:
+            a.table[j, 5] = _model_rate(a, j, 0)
+            a.table[j, 6] = _model_rate(a, j, 1)
+    _refresh_speed(a)
 
 
 @njit(cache=True)
@@ -164,7 +314,10 @@ def learn_map(a, enc, ts, i_new):  # type: ignore[no-untyped-def]
             f = (dx * math.cos(ph) + dy * math.sin(ph)) / (w * ts * cfg[_C_FTOP])
             r = (phi - mem[_M_PHIS]) / (w * ts * cfg[_C_RTOP])
             if math.isfinite(f) and math.isfinite(r):
-                _update(a, i, f, r, w)
+                if cfg[_C_MODEL] > 0.0:
+                    _update_model(a, i, f, r, w, ts)
+                else:
+                    _update(a, i, f, r, w)
         if i_new == i:  # held on: the next segment starts here
             mem[_M_COUNT] = 0.0
             mem[_M_XS] = X
