@@ -39,11 +39,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+from stickslip.cli.arguments import out_path
 from stickslip.cli.study_command import resolve_run, resolve_sweep, sweep_namespace
 from stickslip.cli.studyfile import Study
 from stickslip.common.interrupts import from_interrupt, noticing_ctrl_c
-from stickslip.common.validation import ParameterError, check_real
+from stickslip.common.validation import ParameterError
 from stickslip.robot.params import RobotParams
+from stickslip.robot.simulation import check_phase
 from stickslip.runs.runner import run_experiments
 
 __all__ = ["build_parser", "main"]
@@ -100,7 +102,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw = sub.add_parser("sweep", help="run one experiment over a grid of parameters/options and seeds")
     sw.add_argument("name", nargs="?", metavar="NAME", help="experiment to sweep (stickslip list: those with a "
                     "measure)")  # fmt: skip
-    sw.add_argument("--out", type=Path, metavar="DIR", help="output folder (created)")
+    sw.add_argument("--out", type=out_path, metavar="DIR", help="output folder (created)")
     sw.add_argument("--config", type=Path, metavar="FILE", help=_CONFIG_HELP)
     sw.add_argument("--grid", action="append", default=[], metavar="P=SPEC",
                     help="axis: start:stop:count, start:stop:count:log, a,b,c or one value")
@@ -119,7 +121,7 @@ def build_parser() -> argparse.ArgumentParser:
     sw.add_argument("--force", action="store_true", help="replace what DIR holds")
     run = sub.add_parser("run", help="run experiments and write their figures and data")
     run.add_argument("names", nargs="*", metavar="NAME", help="experiment names, or 'all'")
-    run.add_argument("--out", type=Path, metavar="DIR", help="output folder (created)")
+    run.add_argument("--out", type=out_path, metavar="DIR", help="output folder (created)")
     run.add_argument("--config", type=Path, metavar="FILE", help=_CONFIG_HELP)
     run.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE", help="override a parameter")
     run.add_argument("--opt", action="append", default=[], metavar="NAME=VALUE", help="experiment option")
@@ -169,7 +171,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if args.force and args.resume:
         raise ParameterError("--force and --resume: give one (replace the results, or keep the complete ones)")
     params, overridden = parse_overrides(args.set)
-    phase = check_real("--phase-mismatch", args.phase_mismatch)
+    phase = check_phase("--phase-mismatch", args.phase_mismatch)
     outcome = run_experiments(
         args.names, args.out, params=params, overridden=overridden, options=_pairs(args.opt, "--opt"),
         quick=bool(args.quick), phase_mismatch=phase, resume=args.resume, force=args.force,

@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
+from stickslip.cli.arguments import out_path
 from stickslip.report.reproduce import reproduce
 
 __all__ = ["add_parser", "command"]
@@ -14,7 +14,7 @@ __all__ = ["add_parser", "command"]
 def add_parser(sub: Any) -> None:
     """Add the ``reproduce`` subcommand to the command line's subparsers."""
     p = sub.add_parser("reproduce", help="run every experiment and write DIR/report.html")
-    p.add_argument("--out", required=True, type=Path, metavar="DIR", help="output folder (created)")
+    p.add_argument("--out", required=True, type=out_path, metavar="DIR", help="output folder (created)")
     p.add_argument("--quick", action="store_true", help="the short version (about a minute; CI runs it)")
     p.add_argument(
         "--workers",

@@ -21,7 +21,8 @@ from stickslip.cli.studyfile import (
     _sweep_table,
     load,
 )
-from stickslip.common.validation import ParameterError, check_real
+from stickslip.common.validation import ParameterError
+from stickslip.robot.simulation import check_phase
 
 __all__ = ["resolve_run", "resolve_sweep", "sweep_namespace"]
 
@@ -90,7 +91,7 @@ def resolve_run(args: argparse.Namespace) -> Study | None:
     args.set = _merge(robot, args.set, set())
     args.opt = _merge(options, args.opt, set())
     try:
-        phase = check_real("--phase-mismatch", study.data.get("phase_mismatch", 0.0))
+        phase = check_phase("--phase-mismatch", study.data.get("phase_mismatch", 0.0))
     except ParameterError as err:
         raise study.refuse("phase_mismatch", str(err)) from None
     if args.phase_mismatch is None:

@@ -32,6 +32,7 @@ from stickslip.control.sampling import TS
 from stickslip.control.siso import LoopDivergedError
 from stickslip.robot import plant
 from stickslip.robot.params import RobotParams
+from stickslip.robot.simulation import check_phase
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
@@ -165,6 +166,24 @@ def _as_reference(name: str, value: ArrayLike, n: int | None) -> NDArray[np.floa
     return a
 
 
+BYTES_PER_SAMPLE = 8 * (2 * loop.N_LOG + 4)
+"""Memory per controller sample of a run [bytes]: the log, its copy in the result and the reference series."""
+
+
+def check_loop_memory(n: int, ts: float, max_memory: float | None = None) -> None:
+    """Refuse a run of ``n`` controller samples (period ``ts`` [s]) whose log would not fit in the memory limit
+    (:func:`~stickslip.common.budget.memory_limit`), naming ``t_end`` and the longest that fits; nothing is
+    allocated to find out."""
+    limit = memory_limit(max_memory)
+    need = float(n) * BYTES_PER_SAMPLE
+    if need > limit:
+        raise ParameterError(
+            f"t_end = {n * ts:.6g} s ({n:.3g} samples of {ts:g} s) would log about {format_bytes(need)} (limit "
+            f"{format_bytes(limit)}, STICKSLIP_MEMORY_LIMIT); allowed: "
+            f"t_end <= {limit / BYTES_PER_SAMPLE * ts:.4g} s"
+        )
+
+
 def _copy_block(b: Any) -> Any:
     return type(b)(*(f.copy() if isinstance(f, np.ndarray) else f for f in b))
 
@@ -203,7 +222,8 @@ class ClosedLoop:
         """Blocks for a run of ``x_d.size`` samples from rest (motor angles ``phases`` [rad]); the controllers'
         blocks run at ``settings.ts`` (a controller built for another period is refused)."""
         n = x_d.size
-        s = plant.initial_state((check_real("phases[0]", phases[0]), check_real("phases[1]", phases[1])))
+        check_loop_memory(n, settings.ts)
+        s = plant.initial_state((check_phase("phases[0]", phases[0]), check_phase("phases[1]", phases[1])))
         p0 = plant.pack_params(params)
         p1 = p0 if params_after is None else plant.pack_params(params_after)
         blocks = {
@@ -328,6 +348,8 @@ def run_closed_loop(
     _controller("controller_t", controller_t, settings)
     _controller("controller_r", controller_r, settings)
     n = None if t_end is None else round(check_real("t_end", t_end, low=settings.ts) / settings.ts)
+    if n is not None:
+        check_loop_memory(n, settings.ts)  # before the references are built
     if path is not None:
         if not isinstance(path, Path):
             raise ParameterError(f"path must be a stickslip.control.guidance.Path, got {type(path).__name__}")

@@ -9,6 +9,7 @@ here.
 from __future__ import annotations
 
 import math
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -85,6 +86,25 @@ def _range(name: str, value: object, low: float | None = None, high: float | Non
     if lo > hi:
         raise ParameterError(f"StickSlipEnv {name} = ({lo!r}, {hi!r}); allowed: low <= high")
     return lo, hi
+
+
+def _action(action: Any) -> NDArray[np.float64]:
+    """An action as 2 finite numbers clipped to [−1, 1]; anything else (another shape, text, booleans, NaN) is
+    refused with :class:`ParameterError`."""
+    allowed = "allowed: 2 finite numbers (shape (2,)), clipped to [-1, 1]"
+    text = " ".join(repr(action).split())  # one line, whatever the action's repr
+    text = text if len(text) <= 80 else text[:77] + "..."
+    try:
+        raw = np.asarray(action)
+    except (TypeError, ValueError):
+        raise ParameterError(f"StickSlipEnv action = {text}; {allowed}") from None
+    if raw.dtype.kind not in "fiu" or raw.shape != (2,):
+        what = f"dtype {raw.dtype}" if raw.dtype.kind not in "fiu" else f"shape {raw.shape}"
+        raise ParameterError(f"StickSlipEnv action = {text} ({what}); {allowed}")
+    a = raw.astype(np.float64)
+    if not np.all(np.isfinite(a)):
+        raise ParameterError(f"StickSlipEnv action = {text}; {allowed}")
+    return np.clip(a, -1.0, 1.0)
 
 
 class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
@@ -323,6 +343,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._meas = np.array([0.0, s[2], s[0], s[1]])  # at rest at the origin: the filter has no sample yet
         self._prev = self._meas.copy()
         self._last_action = np.zeros(2)
+        self._ended = False
         obs, clipped = self._observation()
         info = self._info(clipped)
         info["params"] = dict(changes)
@@ -333,10 +354,10 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         """Hold the voltages ``v_limit · clip(action, −1, 1)`` for one controller period."""
         if self._plant is None:
             raise RuntimeError("StickSlipEnv.step before reset(); call reset() first")
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.size != 2 or not np.all(np.isfinite(a)):
-            raise ParameterError(f"StickSlipEnv action = {action!r}; allowed: 2 finite numbers in [-1, 1]")
-        a = np.clip(a, -1.0, 1.0)
+        a = _action(action)
+        if self._ended:
+            warnings.warn("StickSlipEnv.step after the episode ended (terminated or truncated); call reset() to "
+                          "start a new one", UserWarning, stacklevel=2)  # fmt: skip
         self._last_action = a
         self._prev = self._meas.copy()
         _advance(self._plant, self._p, self._filt, self._enc, float(a[0] * self.v_limit),
@@ -349,6 +370,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         terminated = bool(abs(e_x) <= self.x_tol and abs(e_phi) <= self.phi_tol and abs(rate_x) <= self.speed_tol
                           and abs(rate_phi) <= self.yaw_rate_tol)  # fmt: skip
         truncated = bool(self._k >= self.max_steps and not terminated)
+        self._ended = self._ended or terminated or truncated
         obs, clipped = self._observation()
         info = self._info(clipped)
         info["is_success"] = terminated

@@ -123,6 +123,7 @@ def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
 
 def _case_validate(params: RobotParams, o: dict[str, Any]) -> None:
     pop = bm.Population.from_options(o)
+    pop.check_stable(params)
     bm.condition_robot(int(o["condition"]), params, pop, int(o["robots"]), int(o["population_seed"]))
 
 
@@ -173,7 +174,7 @@ def _train_eval(nominal: RobotParams, t_end: float | None, ts: float, gains: tup
 
 
 def _validate(params: RobotParams, o: dict[str, Any]) -> None:
-    bm.Population.from_options(o)
+    bm.Population.from_options(o).check_stable(params)
     if int(o["train_seed"]) == int(o["population_seed"]):
         raise ParameterError(
             f"option train_seed = {o['train_seed']} equals population_seed: the robust PID's training robots "
@@ -189,6 +190,7 @@ def _validate(params: RobotParams, o: dict[str, Any]) -> None:
     "fair benchmark: controllers designed on the nominal robot, scored on a population of unknown robots",
     figures="(issue 9)",
     in_all=False,
+    resumable=True,
     quick_in_options=True,
     validate=_validate,
     seeds=Option(3, "seeds of the neural designs' initial weights", low=1, high=100, quick=1),
@@ -204,7 +206,6 @@ def _validate(params: RobotParams, o: dict[str, Any]) -> None:
     workers=Option(0, "local worker processes (0: every core)", low=0, high=256),
     phase_map=Option("nominal", "map the test runs allocate from: the nominal robot's (fair), or each robot's own "
                      "(a diagnostic; tuning stays nominal)", choices=("nominal", "own")),
-    resume=Option(0, "1: keep the finished cases of an interrupted benchmark in --out", low=0, high=1),
     cycles=_CYCLES,
     **_population_options(quick_robots=4),
 )
@@ -247,7 +248,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
         k_oracle = n if int(o["oracle_robots"]) < 0 else int(o["oracle_robots"])
         oracle_conditions = list(range(k_oracle)) + sorted(bm.CHANGES, reverse=True)
         run_kw: dict[str, Any] = {"executor": pool} if pool is not None else {"workers": 1}
-        resume = bool(int(o["resume"]))
+        resume = ctx.resume  # --resume: each sweep keeps its finished cases
         parts: dict[str, xr.Dataset] = {}
         specs = {
             "neural": ({"condition": [str(c) for c in conditions], "variant": list(DESIGNS)}, n_seeds, {}),

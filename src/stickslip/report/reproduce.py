@@ -92,7 +92,7 @@ def plan(quick: bool, workers: int, names: list[str] | None = None) -> list[Step
         opts: dict[str, str] = {}
         if name == "benchmark":
             # quick: its few runs in its own worker (a pool of its own would compute the phase map twice more)
-            opts = {"workers": "1" if quick else str(workers), "resume": "1"}
+            opts = {"workers": "1" if quick else str(workers)}
         steps.append(Step(name, opts))
     return steps
 

@@ -22,6 +22,8 @@ __all__ = [
     "BYTES_PER_SAMPLE",
     "CHUNK_STEPS",
     "DEFAULT_RECORD_INTERVAL",
+    "PHASE_LIMIT",
+    "check_phase",
     "check_stable",
     "simulate",
     "simulation_memory",
@@ -36,6 +38,15 @@ BYTES_PER_SAMPLE = 8 * (loops.N_RECORD + 20)
 """Memory per recorded sample [bytes]: the raw record, the result's 17 arrays and temporaries."""
 
 _STIFFNESS_FIELDS = ("k", "M", "I", "l")
+
+
+PHASE_LIMIT = 2.0 * math.pi
+"""Largest |initial motor angle| [rad] accepted (an angle beyond one turn is one within it, given imprecisely)."""
+
+
+def check_phase(name: str, value: object) -> float:
+    """``value`` as an initial motor angle [rad] in [−2π, 2π], or :class:`ParameterError` naming ``name``."""
+    return check_real(name, value, low=-PHASE_LIMIT, high=PHASE_LIMIT)
 
 
 def _g(x: float, digits: int = 4) -> str:
@@ -253,8 +264,8 @@ def simulate(
             )
 
     if state is None:
-        phase_e = check_real("phases[0]", phases[0])
-        phase_d = check_real("phases[1]", phases[1])
+        phase_e = check_phase("phases[0]", phases[0])
+        phase_d = check_phase("phases[1]", phases[1])
         s = plant.initial_state((phase_e, phase_d))
     elif tuple(float(v) for v in phases) != (0.0, 0.0):
         raise ParameterError(

@@ -119,6 +119,7 @@ class Context:
         quick: a short, coarse version for smoke tests (same code path, smaller sizes).
         options: experiment-specific settings, already parsed and checked (``--quick`` values applied).
         overridden: names of RobotParams fields the user set explicitly.
+        resume: ``--resume`` of an interrupted run of a resumable experiment: keep the finished work in ``out``.
     """
 
     params: RobotParams
@@ -127,6 +128,7 @@ class Context:
     quick: bool = False
     options: dict[str, float | int | str] = field(default_factory=dict)
     overridden: tuple[str, ...] = ()
+    resume: bool = False
 
     @property
     def phases(self) -> tuple[float, float]:
@@ -159,6 +161,8 @@ class Experiment:
         sweep_metrics: the metrics a sweep's figures show (default: the steady rates ``speed``, ``yaw_rate``).
         in_all: part of ``stickslip run all`` (False for the long fair benchmark and its building block, which
             are run on their own).
+        resumable: the experiment keeps its own finished work (the benchmark's case records): ``--resume`` of an
+            interrupted run leaves its files in place and the run gets ``Context.resume`` True.
     """
 
     name: str
@@ -176,6 +180,7 @@ class Experiment:
     measure: Measure | None = None
     sweep_metrics: tuple[str, ...] = ()
     in_all: bool = True
+    resumable: bool = False
 
     def parse_options(self, given: dict[str, Any], quick: bool = False) -> dict[str, float | int | str]:
         """Defaults, then ``--quick`` values for the options not given, then ``given`` (checked).
@@ -272,6 +277,7 @@ def register(
     measure: Measure | None = None,
     sweep_metrics: tuple[str, ...] = (),
     in_all: bool = True,
+    resumable: bool = False,
     quick_in_options: bool = False,
     quick_fixes: tuple[str, ...] = (),
     **options: Option,
@@ -285,6 +291,7 @@ def register(
             name, summary, figures, func, dict(options), fixes=fixes or {}, phase_mismatch=phase_mismatch,
             quick_in_options=quick_in_options, quick_fixes=quick_fixes, variants=variants, estimate=estimate,
             validate=validate, measure=measure, sweep_metrics=tuple(sweep_metrics), in_all=in_all,
+            resumable=resumable,
         )  # fmt: skip
         return func
 

@@ -27,6 +27,7 @@ from stickslip.common.budget import format_bytes, format_seconds
 from stickslip.common.interrupts import from_interrupt, interrupt_seen, noticing_ctrl_c
 from stickslip.common.validation import ParameterError
 from stickslip.robot.params import RobotParams
+from stickslip.robot.simulation import check_phase
 from stickslip.runs import experiment as contract
 from stickslip.runs.experiment import Context, Estimate, Experiment
 from stickslip.runs.store import (
@@ -135,7 +136,12 @@ def run_one(exp: Experiment, target: Path, ctx: Context, est: Estimate | None, c
 
     ``KeyboardInterrupt`` is recorded (status failed, "interrupted") and propagates.
     """
-    clear_run(target)  # an earlier incomplete (or force-replaced) run's files and temporaries
+    if ctx.resume:  # the experiment continues its own finished work: only the old manifest and temporaries go
+        with contextlib.suppress(FileNotFoundError):
+            (target / MANIFEST).unlink()
+        atomic.remove_temporaries(target)
+    else:
+        clear_run(target)  # an earlier incomplete (or force-replaced) run's files and temporaries
     record = RunRecord(target, exp.name, config, list(command))
     record.data["set"] = sorted(ctx.overridden)
     record.data.update(extra or {})
@@ -222,6 +228,8 @@ def run_experiments(
     if force and resume:
         raise ParameterError("--force and --resume: give one (replace the results, or keep the complete ones)")
     params = RobotParams() if params is None else params
+    phase_mismatch = check_phase("phase_mismatch", phase_mismatch)
+    check_folder(out, create=False)  # the cheap checks first: a bad folder before the experiments' own checks
     out = Path(out)
     registry = contract.load_catalogues()
     every = list(names) == ["all"]
@@ -236,7 +244,6 @@ def run_experiments(
     if given and len(experiments) > 1:
         raise ParameterError("--opt applies to one experiment at a time; run that experiment on its own")
     nested = len(experiments) > 1 or every
-    check_folder(out, create=False)  # the cheap checks first: a bad folder before the experiments' own checks
     plans = []
     for exp in experiments:  # every input applied or refused, before any work
         opts = exp.parse_options(given, quick=quick)
@@ -262,7 +269,7 @@ def run_experiments(
                 print(f"[{exp.name}] FAILED: cannot create {target} ({err.strerror})", file=sys.stderr)
                 continue
             quick_run = quick and not exp.quick_in_options  # else quick is already in the options
-            ctx = Context(params, target, phase_mismatch, quick_run, opts, overridden)
+            ctx = Context(params, target, phase_mismatch, quick_run, opts, overridden, resume and exp.resumable)
             try:
                 statuses[exp.name] = run_one(exp, target, ctx, est, configs[exp.name], command, extra)
                 if interrupt_seen():  # a Ctrl-C that a library swallowed still stops the run

@@ -146,9 +146,13 @@ def clear_run(folder: str | Path) -> None:
     remove_temporaries(folder)
 
 
-def check_folder(path: Path, create: bool = True) -> None:
+def check_folder(path: str | Path, create: bool = True) -> None:
     """Raise :class:`ParameterError` (one line) unless ``path`` is, or can be created as, a writable folder;
-    then create it (``create=False``: only the checks that need no new folder)."""
+    then create it (``create=False``: only the checks that need no new folder). An empty or blank name is
+    refused (``Path("")`` would be the current folder)."""
+    if not str(path).strip():
+        raise ParameterError(f"--out {str(path)!r}: an empty name; allowed: a folder path (new or existing)")
+    path = Path(path)
     if path.exists() and not path.is_dir():
         raise ParameterError(f"--out {path}: exists and is not a folder; allowed: a folder (new or existing)")
     probe = path

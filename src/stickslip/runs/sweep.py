@@ -145,13 +145,41 @@ def _read_records(folder: Path, plan: SweepPlan) -> dict[str, dict[str, Any]]:
     found: dict[str, dict[str, Any]] = {}
     wanted = {c.case_id for c in plan.cases}
     for path in sorted((folder / CASES).glob("*.json")):
+        if path.stem not in wanted:
+            continue
         try:
             rec = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, ValueError):
-            continue  # cannot happen for files written atomically; such a case is simply run again
-        if path.stem in wanted and rec.get("case_id") == path.stem and rec.get("status") == "complete":
+        except (OSError, ValueError) as err:
+            problem = f"not readable JSON ({type(err).__name__})"
+        else:
+            problem = record_problem(rec, path.stem)
+        if problem:
+            print(f"stickslip: incomplete: {path}: {problem}; the case is computed again", file=sys.stderr,
+                  flush=True)  # fmt: skip
+        elif rec["status"] == "complete":
             found[path.stem] = rec
     return found
+
+
+def record_problem(rec: Any, case_id: str) -> str:
+    """What is wrong with case record ``rec`` read from ``<case_id>.json`` ('' if nothing): a record that is not
+    an object, names another case, has no known status, or a complete one whose metrics are not numbers."""
+    if not isinstance(rec, dict):
+        return f"a {type(rec).__name__}, not a case record (a JSON object)"
+    if rec.get("case_id") != case_id:
+        return f"case_id {rec.get('case_id')!r}, not {case_id!r}"
+    if rec.get("status") not in ("complete", "failed"):
+        return f"status {rec.get('status')!r}; allowed: 'complete' or 'failed'"
+    if rec["status"] == "complete":
+        metrics = rec.get("metrics")
+        if not isinstance(metrics, dict):
+            return "no metrics"
+        for name, value in metrics.items():
+            try:
+                executors.decode_metric(value)
+            except (TypeError, ValueError):
+                return f"metric {name} = {value!r} is not a number"
+    return ""
 
 
 def _prepare_folder(out: Path, plan: SweepPlan, resume: bool, force: bool) -> None:

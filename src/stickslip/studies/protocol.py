@@ -57,7 +57,7 @@ from stickslip.control.tuning import TuningResult, tune_gains
 from stickslip.robot.limits import RobotLimits, limit_iae, robot_limits, widest
 from stickslip.robot.maps import cached_phase_map
 from stickslip.robot.params import RobotParams
-from stickslip.robot.plant import pack_params
+from stickslip.robot.plant import PLANT_DT, pack_params
 from stickslip.runs.grid import Distribution, draw_population
 from stickslip.studies.scenarios import SCENARIOS, references
 
@@ -166,6 +166,18 @@ class Population:
             b = float(options.get(f"{name}_high", getattr(defaults, name)[1]))
             given[name] = check_range(name, a, b, low, high, lo_open, hi_open)
         return cls(**given)
+
+    def check_stable(self, nominal: RobotParams, dt: float = PLANT_DT) -> None:
+        """Refuse a population whose stiffest, lightest robot (``k_high``, ``mass_low``) is unstable at the
+        plant step ``dt`` [s], before any robot runs; the message gives the largest ``k_high`` that is stable."""
+        stiff = dataclasses.replace(nominal, k=self.k[1], M=nominal.M * self.mass[0])
+        if dt > stiff.max_stable_dt:
+            k_max = self.k[1] * (stiff.max_stable_dt / dt) ** 2  # the step limit goes as 1/sqrt(k)
+            raise ParameterError(
+                f"option k_high = {self.k[1]:g} N/m with mass_low = {self.mass[0]:g}: that robot is unstable at "
+                f"the plant step dt = {dt:g} s (its limit {stiff.max_stable_dt:.3g} s); allowed: k_high <= "
+                f"{k_max:.4g} N/m"
+            )
 
     def options(self) -> dict[str, float]:
         """This population as ``<field>_low``, ``<field>_high`` options."""

@@ -89,3 +89,39 @@ def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     assert np.all(ds.iae.values >= lim.values[None, :, None])
     own = bm.limit_score(0, bm.Population().draw(2, 0, NOMINAL)[0], 1.0)[0]
     assert float(lim.sel(condition="robot-0")) == own
+
+
+def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark, tmp_path, capsys):
+    """--resume, as on every command: an interrupted benchmark (its manifest says running, as a kill leaves it)
+    computes only the cases it had not finished, and gives the same results."""
+    import shutil
+
+    first, _ = tiny_benchmark
+    out = tmp_path / "bm"
+    shutil.copytree(first, out)
+    manifest = json.loads((out / "run.json").read_text())
+    (out / "run.json").write_text(json.dumps({**manifest, "status": "running"}))
+    (out / "benchmark.nc").unlink()
+    lost = sorted((out / "sweeps" / "neural" / "cases").glob("*.json"))[:3]
+    for path in lost:
+        path.unlink()
+    n_neural = len(list((first / "sweeps" / "neural" / "cases").glob("*.json")))
+    mp = pytest.MonkeyPatch()
+    mp.setattr(bm, "tune_pid", lambda robots, evaluate, max_evals=40, mapper=map: TuningResult(
+        HAND_T if len(robots) == 1 else tuple(0.5 * v for v in HAND_T), 1.0, HAND_T, 1.0, 1))  # fmt: skip
+    argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",
+            "--opt", "oracle_evals=2", "--opt", "workers=1", "--resume"]
+    capsys.readouterr()
+    try:
+        assert main(argv) == 0
+    finally:
+        mp.undo()
+    log = "".join(capsys.readouterr())
+    assert f"3 of {n_neural} cases to run" in log, log
+    for key in ("fixed", "oracle", "limit"):
+        n = len(list((first / "sweeps" / key / "cases").glob("*.json")))
+        assert f"0 of {n} cases to run" in log, (key, log)
+    a = xr.load_dataset(first / "benchmark.nc")
+    b = xr.load_dataset(out / "benchmark.nc")
+    assert np.array_equal(a.iae.values, b.iae.values, equal_nan=True)
+    assert json.loads((out / "summary.json").read_text()) == json.loads((first / "summary.json").read_text())

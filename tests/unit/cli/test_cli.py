@@ -5,7 +5,9 @@ import pytest
 
 import stickslip.experiments  # noqa: F401  (registers every experiment)
 from stickslip.cli.main import main
+from stickslip.common.validation import ParameterError
 from stickslip.runs import experiment as experiments
+from stickslip.runs.runner import run_experiments
 
 
 def test_list_names_every_experiment(capsys):
@@ -108,6 +110,11 @@ def test_closed_loop_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, mes
         (["translate", "--opt", "t_end=100000"], "GiB of memory (limit 4 GiB, settable with STICKSLIP_MEMORY"),
         (["friction", "--opt", "duration=100000"], "allowed: --opt record_interval >= "),
         (["friction", "--force", "--resume"], "--force and --resume: give one"),
+        (["benchmark", "--quick", "--opt", "k_high=1e9"],
+         "option k_high = 1e+09 N/m with mass_low = 0.7: that robot is unstable at the plant step dt = 1e-05 s"),
+        (["benchmark", "--quick", "--opt", "resume=1"], "resume"),
+        (["drive", "--quick", "--phase-mismatch", "1e300"],
+         "--phase-mismatch = 1e+300 is out of range; allowed: a finite number >= -6.28319 and <= 6.28319"),
     ],
 )  # fmt: skip
 def test_inputs_that_cannot_be_honoured_are_refused_before_any_work(tmp_path, capsys, argv, message):
@@ -115,6 +122,23 @@ def test_inputs_that_cannot_be_honoured_are_refused_before_any_work(tmp_path, ca
     err = capsys.readouterr().err
     assert message in err and err.count("\n") == 1 and "Traceback" not in err
     assert not (tmp_path / "d").exists()
+
+
+EMPTY_OUT_COMMANDS = [["run", "drive", "--quick"], ["sweep", "drive", "--quick", "--grid", "mu=0.2,0.3"],
+                      ["reproduce", "--quick"], ["animate", "."]]  # fmt: skip
+
+
+@pytest.mark.parametrize("argv", EMPTY_OUT_COMMANDS)
+@pytest.mark.parametrize("out", ["", "  "])
+def test_an_empty_out_is_refused_not_read_as_the_current_folder(tmp_path, monkeypatch, capsys, argv, out):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as stop:
+        main([*argv, "--out", out])
+    assert stop.value.code == 2
+    assert "argument --out: " in capsys.readouterr().err
+    assert not any(tmp_path.iterdir())
+    with pytest.raises(ParameterError, match="an empty name"):
+        run_experiments(["drive"], out, quick=True)
 
 
 

@@ -171,3 +171,29 @@ def test_an_unstable_plant_step_is_refused_naming_k():
     ct, cr = make_controllers(d, "fixed")
     with pytest.raises(ParameterError, match=r"above the stability limit .* of params \(k = 1e\+09 N/m"):
         run_closed_loop(RobotParams(k=1e9), 0.01, 0.0, ct, cr, *make_identifiers(d), t_end=1.0)
+
+
+def test_a_run_too_long_for_memory_is_refused_before_anything_is_allocated(monkeypatch):
+    design = default_design()
+    pair, ids = make_controllers(design, "neural"), make_identifiers(design)
+    monkeypatch.delenv("STICKSLIP_MEMORY_LIMIT", raising=False)
+    words = (r"t_end = 1e\+09 s \(1e\+11 samples of 0.01 s\) would log about .* GiB \(limit 4 GiB, "
+             r"STICKSLIP_MEMORY_LIMIT\); allowed: t_end <= 6.71")
+    with pytest.raises(ParameterError, match=words):
+        run_closed_loop(RobotParams(), 0.01, 0.0, *pair, *ids, t_end=1e9)
+    monkeypatch.setenv("STICKSLIP_MEMORY_LIMIT", "1M")  # the same rule for the blocks' own entry
+    x_d = np.zeros(10_000)
+    with pytest.raises(ParameterError, match=r"limit 1 MiB"):
+        ClosedLoop.start(RobotParams(), x_d, x_d, pair, ids, LoopSettings())
+
+
+@pytest.mark.parametrize("phases", [(1e300, 0.0), (0.0, -7.0), (float("nan"), 0.0)])
+def test_an_initial_motor_angle_beyond_a_turn_is_refused(phases):
+    from stickslip import simulate
+
+    design = default_design()
+    pair, ids = make_controllers(design, "neural"), make_identifiers(design)
+    with pytest.raises(ParameterError, match=r"phases\[[01]\] = .*; allowed: a finite number >= -6.28319"):
+        run_closed_loop(RobotParams(), 0.01, 0.0, *pair, *ids, t_end=0.1, phases=phases)
+    with pytest.raises(ParameterError, match=r"phases\[[01]\] = .*; allowed: a finite number >= -6.28319"):
+        simulate(voltages=(3.0, -3.0), t_end=0.01, phases=phases)

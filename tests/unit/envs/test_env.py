@@ -1,6 +1,7 @@
 """The Gymnasium environment (extra ``rl``): API checker, seeded determinism, the plant it runs, its episode
 ends and the refusal of bad arguments."""
 
+import re
 import warnings
 
 import numpy as np
@@ -109,6 +110,35 @@ def test_action_is_clipped_to_the_unit_box():
         e1.step([np.nan, 0.0])
     with pytest.raises(ParameterError, match="action"):
         e1.step([1.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize(
+    ("action", "what"),
+    [(np.zeros((2, 1)), "shape (2, 1)"), (np.zeros((1, 2)), "shape (1, 2)"), (["1", "0"], "dtype <U1"),
+     ("ab", "dtype <U2"), ([True, False], "dtype bool"), (0.5, "shape ()"), ([[0.1, 0.2]], "shape (1, 2)"),
+     ({"a": 1}, "dtype object")],
+)  # fmt: skip
+def test_an_action_of_another_shape_or_kind_is_refused_not_reshaped_or_converted(action, what):
+    env = StickSlipEnv()
+    env.reset(seed=0)
+    pattern = rf"StickSlipEnv action = .*\({re.escape(what)}\); allowed: 2 finite"
+    with pytest.raises(ParameterError, match=pattern) as err:
+        env.step(action)
+    assert "\n" not in str(err.value)
+    env.step(np.array([0.5, -0.5], dtype=np.float32))  # SB3's kind of action
+    env.step((1, -1))
+
+
+def test_stepping_after_the_episode_ended_warns_and_reset_clears_it():
+    env = StickSlipEnv()
+    env.reset(seed=0, options={"goal": (0.0, 0.0)})
+    assert env.step([0.0, 0.0])[2]  # terminated
+    with pytest.warns(UserWarning, match="after the episode ended"):
+        env.step([0.0, 0.0])
+    env.reset(seed=0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        env.step([0.0, 0.0])
 
 
 def test_goal_reached_at_rest_terminates_with_success():

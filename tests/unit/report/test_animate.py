@@ -189,6 +189,36 @@ def test_refuses_incomplete_result(result_dir: Path, tmp_path: Path, capsys: pyt
              str(result_dir))  # fmt: skip
 
 
+def _rewrite_with_manifest(folder: Path, name: str, edit) -> None:  # type: ignore[no-untyped-def]
+    """Rewrite ``folder/name`` with ``edit`` and record it in run.json as if the run had written it (so that
+    only the file's content, not its size or hash, is wrong)."""
+    import hashlib
+
+    import xarray as xr
+
+    ds = xr.load_dataset(folder / name)
+    edit(ds).to_netcdf(folder / name)
+    manifest = json.loads((folder / "run.json").read_text())
+    data = (folder / name).read_bytes()
+    for f in manifest["files"]:
+        if f["path"] == name:
+            f["size"], f["sha256"] = len(data), hashlib.sha256(data).hexdigest()
+    (folder / "run.json").write_text(json.dumps(manifest))
+
+
+@pytest.mark.parametrize(("edit", "words"), [
+    (lambda ds: ds.drop_vars("V_e"), ("incomplete", "neural.nc: no V_e")),
+    (lambda ds: ds.drop_attrs(), ("incomplete", "neural.nc: no ts, dt, param_M")),
+])  # fmt: skip
+def test_a_log_without_what_the_replay_reads_is_refused_in_one_line(result_dir: Path, tmp_path: Path, edit, words,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    broken = tmp_path / "broken"
+    shutil.copytree(result_dir, broken)
+    _rewrite_with_manifest(broken, "neural.nc", edit)
+    _refused(capsys, ["animate", str(broken), "--out", str(tmp_path / "a.png")], *words)
+    assert not (tmp_path / "a.png").exists()
+
+
 @pytest.mark.parametrize(
     ("flags", "words"),
     [

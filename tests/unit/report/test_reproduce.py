@@ -68,7 +68,7 @@ def test_plan_has_every_experiment_and_the_benchmark_first():
     expected = [n for n, e in experiments.load_catalogues().items() if e.in_all] + ["benchmark"]
     assert sorted(names) == sorted(expected) and names[0] == "benchmark"
     quick = {s.name: s for s in plan(True, 2)}["benchmark"]
-    assert quick.options == {"workers": "1", "resume": "1"}  # its sizes: the benchmark's own --quick
+    assert quick.options == {"workers": "1"}  # its sizes: the benchmark's own --quick
     assert "--quick" in quick.argv(Path("o"), True, False, False)
 
 

@@ -174,6 +174,40 @@ def test_files_whole_and_resume_computes_only_the_missing(tmp_path: Path) -> Non
         sweep("drive", out=out, resume=True, **{**kw, "grid": {"mu": "0.2:0.5:5"}})
 
 
+def test_damaged_case_records_are_reported_and_computed_again_on_resume(tmp_path: Path, capsys) -> None:
+    out = tmp_path / "sw"
+    kw = {"grid": {"mu": "0.2:0.5:4"}, "options": DRIVE, "workers": 1, "show_progress": False}
+    first = sweep("drive", out=out, **kw)
+    paths = sorted((out / CASES).glob("*.json"))
+    good = json.loads(paths[3].read_text())
+    paths[0].write_text("[]")  # not a record
+    paths[1].write_text(json.dumps({**json.loads(paths[1].read_text()), "metrics": {"speed": "fast"}}))
+    paths[2].write_text('{"case_id": 1')  # cut short
+    capsys.readouterr()
+    again = sweep("drive", out=out, resume=True, **kw)
+    err = capsys.readouterr().err
+    assert again.computed == 3 and "Traceback" not in err
+    assert f"incomplete: {paths[0]}: a list, not a case record" in err
+    assert f"incomplete: {paths[1]}: metric speed = 'fast' is not a number" in err
+    assert f"incomplete: {paths[2]}: not readable JSON" in err
+    _same(first.dataset, load_sweep(out))
+    assert json.loads(paths[3].read_text()) == good
+
+
+@pytest.mark.parametrize(
+    ("rec", "problem"),
+    [([], "a list, not a case record"), ({"case_id": "b", "status": "complete"}, "case_id 'b', not 'a'"),
+     ({"case_id": "a", "status": "done"}, "status 'done'"), ({"case_id": "a", "status": "complete"}, "no metrics"),
+     ({"case_id": "a", "status": "complete", "metrics": {"v": [1]}}, "metric v = [1] is not a number"),
+     ({"case_id": "a", "status": "complete", "metrics": {"v": "nan", "w": None, "z": 1.5}}, ""),
+     ({"case_id": "a", "status": "failed"}, "")],
+)  # fmt: skip
+def test_what_makes_a_case_record_unusable(rec: object, problem: str) -> None:
+    from stickslip.runs.sweep import record_problem
+
+    assert record_problem(rec, "a").startswith(problem) and bool(record_problem(rec, "a")) == bool(problem)
+
+
 @pytest.fixture
 def flaky() -> object:
     """An experiment whose measure fails at ve = 1 and kills its process at ve = -1 (in-process use only)."""

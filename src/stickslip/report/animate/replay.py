@@ -196,6 +196,10 @@ def find_closed_loop_results(folder: str | Path) -> list[Path]:
     return [p.parent for p in sorted(folder.glob("*/run.json")) if _closed_loop_state(p.parent)[0] == "ok"]
 
 
+REPLAY_SIGNALS = ("t", "x", "x_d", "phi", "phi_d", "X", "Y", "phi_raw", "theta_e", "theta_d", "V_e", "V_d")
+"""The logged signals the re-play and the drawing read (a log without one of them is refused)."""
+
+
 def load_run(folder: str | Path, controller: str = "neural") -> RecordedRun:
     """Read one controller's run from a complete closed-loop results folder (``stickslip run translate``,
     ``rotate``, ``goto``, ``robust-mass``, ...).
@@ -231,11 +235,19 @@ def load_run(folder: str | Path, controller: str = "neural") -> RecordedRun:
             f"--controller {other}"
         )
     info = json.loads((folder / "scenario.json").read_text(encoding="utf-8"))
-    with xr.open_dataset(nc, engine="scipy") as ds:
-        signals = {"t": np.asarray(ds["t"].values, dtype=float)}
-        signals.update({str(k): np.asarray(v.values, dtype=float) for k, v in ds.data_vars.items()})
-        attrs = dict(ds.attrs)
+    try:
+        with xr.open_dataset(nc, engine="scipy") as ds:
+            signals = {"t": np.asarray(ds["t"].values, dtype=float)}
+            signals.update({str(k): np.asarray(v.values, dtype=float) for k, v in ds.data_vars.items()})
+            attrs = dict(ds.attrs)
+    except (OSError, ValueError, KeyError, TypeError) as err:
+        what = f"not a closed-loop log ({type(err).__name__})"
+        raise ParameterError(f"animate: incomplete: {nc}: {what}; {needs}") from None
     names = RobotParams.field_names()
+    missing = [s for s in REPLAY_SIGNALS if s not in signals] + [
+        a for a in ("ts", "dt", *(f"param_{f}" for f in names)) if a not in attrs]  # fmt: skip
+    if missing:
+        raise ParameterError(f"animate: incomplete: {nc}: no {', '.join(missing)}; {needs}")
     params = RobotParams(**{f: float(attrs[f"param_{f}"]) for f in names})
     ts, dt = float(attrs["ts"]), float(attrs["dt"])
     n = signals["t"].size
