@@ -151,20 +151,44 @@ def refuse_nested(executor: Any, workers: int | None) -> None:
         )
 
 
-def stop_executor(executor: cf.Executor, *, kill: bool) -> None:
-    """Shut ``executor`` down; with ``kill`` (Ctrl-C), cancel what has not started and stop local workers now."""
+SHUTDOWN_TIMEOUT = 5.0
+"""Longest wait [s] for a pool's orderly shutdown once its work is done; then its workers are terminated."""
+
+
+def stop_executor(executor: cf.Executor, *, kill: bool, timeout: float = SHUTDOWN_TIMEOUT) -> None:
+    """Shut ``executor`` down; with ``kill`` (Ctrl-C), cancel what has not started and stop local workers now.
+
+    Without ``kill`` the orderly shutdown gets ``timeout`` [s]: a pool whose worker was killed can leave
+    ``shutdown(wait=True)`` waiting for ever (seen once in 12 kills at high load), so the wait runs in a daemon
+    thread and, past the timeout, the workers are terminated as with ``kill``. Never blocks for longer than
+    about ``timeout`` + 2 s per worker."""
     procs = list((getattr(executor, "_processes", None) or {}).values())
+    if not kill:
+        waiter = threading.Thread(target=_shutdown, args=(executor, False, True), daemon=True)
+        waiter.start()
+        waiter.join(timeout)
+        if not waiter.is_alive():
+            return
+    else:
+        _shutdown(executor, True)
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout=2.0)
+
+
+def _shutdown(executor: cf.Executor, kill: bool, quiet: bool = False) -> None:
+    """``executor.shutdown``; ``quiet``: an error is dropped (in the waiting thread, where it could only print)."""
     try:
-        executor.shutdown(wait=not kill, cancel_futures=kill)
-    except TypeError:  # an executor without cancel_futures (e.g. Dask's ClientExecutor, which cancels anyway)
-        executor.shutdown(wait=not kill)
-    if kill:
-        for proc in procs:
-            with contextlib.suppress(Exception):
-                proc.terminate()
-        for proc in procs:
-            with contextlib.suppress(Exception):
-                proc.join(timeout=2.0)
+        try:
+            executor.shutdown(wait=not kill, cancel_futures=kill)
+        except TypeError:  # an executor without cancel_futures (e.g. Dask's ClientExecutor, which cancels anyway)
+            executor.shutdown(wait=not kill)
+    except Exception:
+        if not quiet:
+            raise
 
 
 def connect_scheduler(address: str, timeout: float = 10.0) -> Any:

@@ -1,0 +1,69 @@
+"""Pools that always end: the orderly shutdown of a pool has a timeout, then its workers are terminated."""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import time
+
+from stickslip.runs import executors
+
+
+class _Proc:
+    def __init__(self) -> None:
+        self.terminated = self.joined = False
+
+    def terminate(self) -> None:
+        self.terminated = True
+
+    def join(self, timeout: float | None = None) -> None:
+        self.joined = True
+
+
+class _StuckPool:
+    """An executor whose orderly shutdown never returns (as a pool whose idle worker was killed can)."""
+
+    def __init__(self) -> None:
+        self._processes = {1: _Proc(), 2: _Proc()}
+        self.kill_calls = 0
+
+    def shutdown(self, wait: bool = True, cancel_futures: bool = False) -> None:
+        if wait:
+            threading.Event().wait()  # for ever
+        self.kill_calls += 1
+
+
+def _ends_within(seconds: float, func) -> float:  # type: ignore[no-untyped-def]
+    t0 = time.perf_counter()
+    worker = threading.Thread(target=func, daemon=True)
+    worker.start()
+    worker.join(seconds)
+    assert not worker.is_alive(), f"still waiting after {seconds} s"
+    return time.perf_counter() - t0
+
+
+def test_a_shutdown_that_never_returns_ends_with_its_workers_terminated() -> None:
+    pool = _StuckPool()
+    took = _ends_within(10.0, lambda: executors.stop_executor(pool, kill=False, timeout=0.3))  # type: ignore[arg-type]
+    assert 0.3 <= took < 5.0
+    assert all(p.terminated and p.joined for p in pool._processes.values())
+
+
+def test_ctrl_c_stops_at_once_and_an_orderly_shutdown_that_returns_terminates_nothing() -> None:
+    pool = _StuckPool()
+    assert _ends_within(5.0, lambda: executors.stop_executor(pool, kill=True)) < 1.0  # type: ignore[arg-type]
+    assert pool.kill_calls == 1 and all(p.terminated for p in pool._processes.values())
+    quick = _StuckPool()
+    quick.shutdown = lambda wait=True, cancel_futures=False: None  # type: ignore[method-assign]
+    executors.stop_executor(quick, kill=False, timeout=5.0)  # type: ignore[arg-type]
+    assert not any(p.terminated for p in quick._processes.values())
+
+
+def test_a_real_pool_whose_idle_worker_was_killed_still_shuts_down() -> None:
+    pool = executors.local_pool(2)
+    assert list(pool.map(abs, [-1, -2, -3, -4])) == [1, 2, 3, 4]
+    victim = next(iter(pool._processes))  # type: ignore[attr-defined]
+    os.kill(victim, signal.SIGKILL)
+    time.sleep(0.2)
+    assert _ends_within(15.0, lambda: executors.stop_executor(pool, kill=False, timeout=3.0)) < 15.0
