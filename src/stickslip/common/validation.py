@@ -7,13 +7,24 @@ that bad input is rejected before any simulation work starts.
 from __future__ import annotations
 
 import math
+import operator
 from numbers import Real
 
-__all__ = ["ParameterError", "check_int", "check_real", "short"]
+__all__ = ["SEED_MAX", "ParameterError", "check_int", "check_real", "short", "shown"]
+
+SEED_MAX = 2**32 - 1
+"""Largest seed accepted by every option and argument that takes one."""
 
 
 class ParameterError(ValueError):
-    """A parameter is outside its allowed range (the message names parameter, value and range)."""
+    """A parameter is outside its allowed range (the message names parameter, value and range).
+
+    The message is kept on one line: line breaks inside it (an array's repr) become spaces."""
+
+    def __init__(self, *args: object) -> None:
+        if args and isinstance(args[0], str):
+            args = (" ".join(part.strip() for part in args[0].splitlines() if part.strip()), *args[1:])
+        super().__init__(*args)
 
 
 def short(value: float) -> str:
@@ -21,6 +32,12 @@ def short(value: float) -> str:
     text = f"{value:g}"
     mant, sep, exp = text.partition("e")
     return f"{mant}e{int(exp)}" if sep else text
+
+
+def shown(value: object, width: int = 60) -> str:
+    """``repr(value)`` on one line, cut to ``width`` characters (an array's repr spans lines)."""
+    text = " ".join(repr(value).split())
+    return text if len(text) <= width else text[: width - 3] + "..."
 
 
 def _range_text(low: float | None, high: float | None, low_open: bool, high_open: bool) -> str:
@@ -47,7 +64,7 @@ def check_real(
     """
     allowed = _range_text(low, high, low_open, high_open)
     if isinstance(value, bool) or not isinstance(value, Real):
-        raise ParameterError(f"{name} = {value!r} is not a number; allowed: {allowed}")
+        raise ParameterError(f"{name} = {shown(value)} is not a number; allowed: {allowed}")
     v = float(value)
     ok = math.isfinite(v)
     if ok and low is not None:
@@ -67,9 +84,12 @@ def check_int(name: str, value: object, *, low: int | None = None, high: int | N
     if high is not None:
         parts.append(f"<= {high}")
     allowed = "an integer" + (" " + " and ".join(parts) if parts else "")
-    if isinstance(value, bool) or not hasattr(value, "__index__"):
-        raise ParameterError(f"{name} = {value!r} is not an integer; allowed: {allowed}")
-    v = int(value)  # type: ignore[call-overload]
+    try:
+        if isinstance(value, bool):
+            raise TypeError
+        v = operator.index(value)  # type: ignore[arg-type]
+    except TypeError:
+        raise ParameterError(f"{name} = {shown(value)} is not an integer; allowed: {allowed}") from None
     if (low is not None and v < low) or (high is not None and v > high):
         raise ParameterError(f"{name} = {v!r} is out of range; allowed: {allowed}")
     return v

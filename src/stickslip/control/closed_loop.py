@@ -32,7 +32,7 @@ from stickslip.control.sampling import TS
 from stickslip.control.siso import LoopDivergedError
 from stickslip.robot import plant
 from stickslip.robot.params import RobotParams
-from stickslip.robot.simulation import check_phase
+from stickslip.robot.simulation import MAX_T_END, check_phase
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr
@@ -347,7 +347,7 @@ def run_closed_loop(
             )
     _controller("controller_t", controller_t, settings)
     _controller("controller_r", controller_r, settings)
-    n = None if t_end is None else round(check_real("t_end", t_end, low=settings.ts) / settings.ts)
+    n = None if t_end is None else round(check_real("t_end", t_end, low=settings.ts, high=MAX_T_END) / settings.ts)
     if n is not None:
         check_loop_memory(n, settings.ts)  # before the references are built
     if path is not None:

@@ -34,7 +34,7 @@ from stickslip.control.sampling import TS
 from stickslip.robot.actuator import motor_speed_scalar
 from stickslip.robot.params import RobotParams
 from stickslip.robot.plant import N_AUX, PLANT_DT, initial_state, pack_params
-from stickslip.robot.simulation import stability_error
+from stickslip.robot.simulation import MAX_T_END, stability_error
 
 __all__ = ["OBSERVATION", "StickSlipEnv"]
 
@@ -78,11 +78,14 @@ def _pair(name: str, value: object, what: str) -> tuple[object, object]:
     return a, b
 
 
-def _range(name: str, value: object, low: float | None = None, high: float | None = None) -> tuple[float, float]:
-    """A (low, high) pair of finite numbers with low <= high, each within [low, high] bounds if given."""
+def _range(name: str, value: object, low: float | None = None, high: float | None = None,
+           within: str = "") -> tuple[float, float]:  # fmt: skip
+    """A (low, high) pair of finite numbers with low <= high, each within [low, high] bounds if given (``within``:
+    the argument those bounds come from, named in the message)."""
     a, b = _pair(name, value, "(low, high)")
-    lo = check_real(f"StickSlipEnv {name}[0]", a, low=low, high=high)
-    hi = check_real(f"StickSlipEnv {name}[1]", b, low=low, high=high)
+    where = f" (within ±{within})" if within else ""
+    lo = check_real(f"StickSlipEnv {name}[0]{where}", a, low=low, high=high)
+    hi = check_real(f"StickSlipEnv {name}[1]{where}", b, low=low, high=high)
     if lo > hi:
         raise ParameterError(f"StickSlipEnv {name} = ({lo!r}, {hi!r}); allowed: low <= high")
     return lo, hi
@@ -212,22 +215,23 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if render_mode is not None:
             raise ParameterError(f"StickSlipEnv render_mode = {render_mode!r}; allowed: None (no rendering)")
         self.dt = check_real("StickSlipEnv dt", dt, low=0.0, low_open=True)
-        self.ts = check_real("StickSlipEnv ts", ts, low=dt)
+        self.ts = check_real("StickSlipEnv ts", ts, low=dt, high=MAX_T_END)
         ratio = ts / dt
         if not math.isclose(ratio, round(ratio), rel_tol=1e-9):
             raise ParameterError(f"StickSlipEnv ts = {ts!r}; allowed: a whole multiple of dt = {dt!r}")
         self.n_sub = round(ratio)
-        self.horizon = check_real("StickSlipEnv horizon", horizon, low=ts)
+        self.horizon = check_real("StickSlipEnv horizon", horizon, low=ts, high=MAX_T_END)
         self.max_steps = round(self.horizon / self.ts)
         self.v_limit = check_real("StickSlipEnv v_limit", v_limit, low=0.0, low_open=True, high=3.0)
-        self.goal_x = _range("goal_x", goal_x, low=-pos_limit, high=pos_limit)
-        self.goal_phi = _range("goal_phi", goal_phi, low=-phi_limit, high=phi_limit)
         tol = {}
         for name, value in (("x_tol", x_tol), ("phi_tol", phi_tol), ("speed_tol", speed_tol),
                             ("yaw_rate_tol", yaw_rate_tol), ("x_scale", x_scale), ("phi_scale", phi_scale),
                             ("pos_limit", pos_limit), ("phi_limit", phi_limit), ("speed_limit", speed_limit),
                             ("yaw_rate_limit", yaw_rate_limit)):  # fmt: skip
             tol[name] = check_real(f"StickSlipEnv {name}", value, low=0.0, low_open=True)
+        p_lim, f_lim = tol["pos_limit"], tol["phi_limit"]
+        self.goal_x = _range("goal_x", goal_x, low=-p_lim, high=p_lim, within="pos_limit")
+        self.goal_phi = _range("goal_phi", goal_phi, low=-f_lim, high=f_lim, within="phi_limit")
         self.x_tol, self.phi_tol = tol["x_tol"], tol["phi_tol"]
         self.speed_tol, self.yaw_rate_tol = tol["speed_tol"], tol["yaw_rate_tol"]
         self.x_scale, self.phi_scale = tol["x_scale"], tol["phi_scale"]
@@ -245,7 +249,6 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         gain = max(c.motor_gain for c in corners)
         eps = max(max(c.mismatch for c in corners), 0.0)
         w_e, w_d = _OMEGA_3V * gain, _OMEGA_3V * gain * (1.0 + eps)
-        p_lim, f_lim = tol["pos_limit"], tol["phi_limit"]
         high = np.array([p_lim, f_lim, p_lim, p_lim, tol["speed_limit"], tol["yaw_rate_limit"], w_e, w_d,
                          1, 1, 1, 1, self.goal_x[1], self.goal_phi[1]], dtype=np.float64)  # fmt: skip
         low = -high

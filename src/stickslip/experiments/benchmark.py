@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from stickslip.common.atomic import write_json, write_netcdf
-from stickslip.common.validation import ParameterError
+from stickslip.common.validation import SEED_MAX, ParameterError
 from stickslip.control.design import DESIGNS, HAND_T, default_design
 from stickslip.control.tuning import tune_gains
 from stickslip.plots import figures as plots
@@ -50,15 +50,15 @@ _MAP_NOTE = {
 def _population_options(quick_robots: int | None = None) -> dict[str, Option]:
     d = bm.Population()
     opts = {
-        "robots": Option(64, "test robots in the population", low=1, high=4096, quick=quick_robots),
-        "population_seed": Option(0, "seed of the test population (PCG64)", low=0),
+        "robots": Option(64, "test robots in the population", low=1, high=bm.MAX_ROBOTS, quick=quick_robots),
+        "population_seed": Option(0, "seed of the test population (PCG64)", low=0, high=SEED_MAX),
     }
     units = {"mu": "[-]", "mass": "[x nominal M]", "k": "[N/m]", "motor_gain": "[x eq 20]", "mismatch": "[-]",
              "tau_m": "[s]"}  # fmt: skip
-    for name in bm.Population.LIMITS:
+    for name, (low, high, _, _) in bm.Population.LIMITS.items():  # the open ends: Population.from_options
         a, b = getattr(d, name)
-        opts[f"{name}_low"] = Option(a, f"population: lowest {name} {units[name]}")
-        opts[f"{name}_high"] = Option(b, f"population: highest {name} {units[name]}")
+        opts[f"{name}_low"] = Option(a, f"population: lowest {name} {units[name]}", low=low, high=high)
+        opts[f"{name}_high"] = Option(b, f"population: highest {name} {units[name]}", low=low, high=high)
     return opts
 
 
@@ -146,8 +146,8 @@ def _gain_options() -> dict[str, Option]:
     variant=Option("neural", "controller, or 'limit': no controller, the robot's own limit on the condition (its "
                    "limit IAE and top rates)", choices=(*VARIANTS, LIMIT)),
     condition=Option(-1, "test robot index, or -1 nominal, -2 mu step, -3 mu drift, -4 payload", low=0,
-                     special=(-1.0, -2.0, -3.0, -4.0)),
-    seed=Option(0, "seed of the neural design's initial weights", low=0),
+                     high=bm.MAX_ROBOTS - 1, special=(-1.0, -2.0, -3.0, -4.0)),
+    seed=Option(0, "seed of the neural design's initial weights", low=0, high=SEED_MAX),
     t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
     oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000),
     phase_map=Option("nominal", "map the allocation uses: the nominal robot's (the benchmark's, fair) or the "
@@ -194,12 +194,13 @@ def _validate(params: RobotParams, o: dict[str, Any]) -> None:
     quick_in_options=True,
     validate=_validate,
     seeds=Option(3, "seeds of the neural designs' initial weights", low=1, high=100, quick=1),
-    train_seed=Option(1, "seed of the robust PID's training robots (must differ from population_seed)", low=0),
+    train_seed=Option(1, "seed of the robust PID's training robots (must differ from population_seed)", low=0,
+                      high=SEED_MAX),
     tune_evals=Option(40, "cost evaluations of the nominal and robust PIDs' tuning", low=1, high=10_000, quick=6),
     oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000,
                         quick=6),
     oracle_robots=Option(-1, "test robots the oracle is re-tuned on (the first N; -1: all)", low=0,
-                         special=(-1.0,)),
+                         high=bm.MAX_ROBOTS, special=(-1.0,)),
     t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
     train_t_end=Option(0.0, "horizon of the training scenarios [s] (0: their own 20 s)", low=0.0, high=1e4,
                        quick=10.0),

@@ -92,7 +92,7 @@ def _figure(r: Any, options: dict[str, Any]) -> Figure:
     vd=Option(-3.0, "voltage of motor d [V]", low=-3.0, high=3.0),
     phase=Option(0.0, "initial angle of motor d relative to motor e [rad]", low=-100.0, high=100.0),
     t_end=Option(2.0, "simulated time [s]", low=0.2, high=3600.0, quick=0.5),
-    t_steady=Option(0.3, "start of the steady window [s] (< t_end - 0.05)", low=0.0),
+    t_steady=Option(0.3, "start of the steady window [s] (< t_end - 0.05)", low=0.0, high=1e4),
 )
 def run_drive(ctx: Context) -> list[Path]:
     """Write the drive's trajectory, its steady rates and a figure."""

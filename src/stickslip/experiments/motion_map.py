@@ -39,9 +39,10 @@ def _estimate(options: dict[str, Any]) -> Estimate:
     phase_mismatch=True,
     estimate=lambda params, options, quick: _estimate(options),
     grid=Option(31, "grid points per axis (up to 501: 251 001 cases)", low=2, high=501, quick=7),
-    t_measure=Option(1.0, "shortest averaging window of each case [s]", low=0.05, quick=0.2),
+    t_measure=Option(1.0, "shortest averaging window of each case [s]", low=0.05, high=3600.0, quick=0.2),
     t_max=Option(
-        20.0, "longest averaging window (slow beats of near-equal motor speeds) [s]", low=0.05, quick=1.0
+        20.0, "longest averaging window (slow beats of near-equal motor speeds) [s]", low=0.05, high=3600.0,
+        quick=1.0,
     ),
 )
 def run_motion_map(ctx: Context) -> list[Path]:

@@ -467,8 +467,8 @@ def _register(study: Study) -> None:
         variants=_variants(study),
         estimate=_estimate(study),
         validate=_validate(study),
-        duration=Option(2.0, "simulated time of each run [s]", low=0.4, quick=0.5),
-        record_interval=Option(2e-4, "recording interval of the trajectories [s]", low=PLANT_DT),
+        duration=Option(2.0, "simulated time of each run [s]", low=0.4, high=1e4, quick=0.5),
+        record_interval=Option(2e-4, "recording interval of the trajectories [s]", low=PLANT_DT, high=1.0),
         relations=Option(study.relations, relations_help, low=4, high=720, special=(0,),
                          quick=8 if study.relations else None),
         map_voltages=Option("coarse", "phase-map voltages: coarse = 2.6 and 3.0 V, full = 2.2 ... 3.0 V in 0.2 V "

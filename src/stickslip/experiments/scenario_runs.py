@@ -16,7 +16,7 @@ from typing import Any
 
 from stickslip.common import progress
 from stickslip.common.atomic import write_json, write_netcdf
-from stickslip.common.validation import ParameterError, short
+from stickslip.common.validation import SEED_MAX, ParameterError, short
 from stickslip.control.closed_loop import LoopSettings
 from stickslip.control.design import DESIGNS, TS, design_named, with_estimator
 from stickslip.control.estimators import ESTIMATORS
@@ -128,11 +128,12 @@ _PATH_OPTIONS: dict[str, dict[str, Option]] = {
 def scenario_options(scenario: Scenario) -> dict[str, Option]:
     """The ``--opt`` options of ``scenario``'s command."""
     opts = {
-        "t_end": Option(0.0, f"horizon [s] (0: the scenario's {scenario.t_end:g} s)", low=0.0,
+        "t_end": Option(0.0, f"horizon [s] (0: the scenario's {scenario.t_end:g} s)", low=0.0, high=1e6,
                         quick=min(3.0, scenario.t_end)),
-        **({"tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, quick=4)}
+        **({"tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, high=10_000, quick=4)}
            if scenario.tune_loop else {}),
-        "seed": Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0),
+        "seed": Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0,
+                       high=SEED_MAX),
         "design": Option("neural", "named design of the neural controllers (stickslip.control.design.DESIGNS)",
                          choices=tuple(DESIGNS)),
         "estimator": Option("design", "plant-gain estimator of both loops instead of the design's (design: keep)",
@@ -321,7 +322,7 @@ def _seed_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimat
     figures="(design)",
     quick_fixes=("seeds",),
     estimate=_design_estimate,
-    seeds=Option(5, "seeds per setting", low=1, quick=1),
+    seeds=Option(5, "seeds per setting", low=1, high=100, quick=1),
 )
 def run_design_study(ctx: Context) -> list[Path]:
     """Write the design study (how the default K_max and η were chosen)."""
@@ -346,7 +347,7 @@ def run_design_study(ctx: Context) -> list[Path]:
     figures="(robustness)",
     quick_fixes=("seeds",),
     estimate=_seed_estimate,
-    seeds=Option(5, "seeds", low=1, quick=2),
+    seeds=Option(5, "seeds", low=1, high=100, quick=2),
     jacobian_sign=Option(1, "known plant-gain sign given to both neural PIDs (0: none, the ablation)", -1, 1),
     allocation=Option("", "allocation of every scenario ('': each scenario's own)",
                       choices=("", "phase", "mixer", "primitives")),

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from stickslip.common import progress
 from stickslip.common.budget import format_bytes, memory_limit
-from stickslip.common.validation import ParameterError, check_int, check_real, short
+from stickslip.common.validation import ParameterError, check_int, check_real, short, shown
 from stickslip.robot import loops, plant
 from stickslip.robot.actuator import motor_speed
 from stickslip.robot.params import RobotParams
@@ -22,6 +22,7 @@ __all__ = [
     "BYTES_PER_SAMPLE",
     "CHUNK_STEPS",
     "DEFAULT_RECORD_INTERVAL",
+    "MAX_T_END",
     "PHASE_LIMIT",
     "check_phase",
     "check_stable",
@@ -40,6 +41,8 @@ BYTES_PER_SAMPLE = 8 * (loops.N_RECORD + 20)
 _STIFFNESS_FIELDS = ("k", "M", "I", "l")
 
 
+MAX_T_END = 1e6
+"""Longest horizon [s] of any run (11.6 days of simulated time, 1e11 plant steps)."""
 PHASE_LIMIT = 2.0 * math.pi
 """Largest |initial motor angle| [rad] accepted (an angle beyond one turn is one within it, given imprecisely)."""
 
@@ -134,6 +137,14 @@ def _integrate_chunked(s, p, table, steps_per_sample, n_steps, dt, record_every,
             return
 
 
+def _numbers(name: str, value: object) -> NDArray[np.float64]:
+    """``value`` as an array of real numbers, or :class:`ParameterError` (text, complex, ragged, objects)."""
+    raw = np.asarray(value) if not isinstance(value, str) else np.asarray([value])
+    if raw.dtype.kind not in "fiu":
+        raise ParameterError(f"{name} = {shown(value)} (dtype {raw.dtype}); allowed: real numbers [V or rad/s]")
+    return raw.astype(np.float64)
+
+
 def _input_table(name: str, value: object) -> NDArray[np.float64]:
     """(n, 2) table of per-sample (e, d) values from a constant pair, a pair of sequences, or an (n, 2) array."""
     if isinstance(value, Sequence) and not isinstance(value, str) and len(value) == 2:
@@ -148,8 +159,8 @@ def _input_table(name: str, value: object) -> NDArray[np.float64]:
                 PlausibilityWarning,
                 stacklevel=3,
             )
-        e = np.atleast_1d(np.asarray(value[0], dtype=np.float64))
-        d = np.atleast_1d(np.asarray(value[1], dtype=np.float64))
+        e = np.atleast_1d(_numbers(name, value[0]))
+        d = np.atleast_1d(_numbers(name, value[1]))
         if e.ndim != 1 or d.ndim != 1 or e.shape != d.shape:
             raise ParameterError(
                 f"{name} = (e, d) must be two numbers or two 1-D sequences of equal length; "
@@ -157,7 +168,7 @@ def _input_table(name: str, value: object) -> NDArray[np.float64]:
             )
         table = np.column_stack([e, d])
     else:
-        table = np.asarray(value, dtype=np.float64)
+        table = _numbers(name, value)
         if table.ndim != 2 or table.shape[1] != 2:
             raise ParameterError(
                 f"{name} must be a pair (e, d) or an array of shape (n_samples, 2); got shape {table.shape}"
@@ -221,7 +232,7 @@ def simulate(
         raise ParameterError(f"params must be a RobotParams, got {type(params).__name__}")
     if (voltages is None) == (omegas is None):
         raise ParameterError("give exactly one of voltages=(V_e, V_d) and omegas=(omega_e, omega_d)")
-    t_end = check_real("t_end", t_end, low=0.0, low_open=True)
+    t_end = check_real("t_end", t_end, low=0.0, low_open=True, high=MAX_T_END)
     dt = check_real("dt", dt, low=0.0, low_open=True)
     check_stable(params, dt)
     n_steps = int(round(t_end / dt))

@@ -80,6 +80,8 @@ __all__ = [
     "tune_pid",
 ]
 
+MAX_ROBOTS = 4096
+"""Largest test population (``--opt robots``)."""
 N_TRAIN = 5
 """Training robots of the robust PID."""
 TRAIN_SCENARIOS = ("translate", "track-staircase")
@@ -147,9 +149,9 @@ class Population:
     tau_m: tuple[float, float] = (0.0, 0.05)
 
     LIMITS: ClassVar[dict[str, tuple[float, float | None, bool, bool]]] = {
-        "mu": (0.0, None, False, False),
-        "mass": (0.0, None, True, False),
-        "k": (0.0, None, True, False),
+        "mu": (0.0, 10.0, False, False),
+        "mass": (0.0, 100.0, True, False),
+        "k": (0.0, 1e9, True, False),
         "motor_gain": (0.0, 10.0, True, False),
         "mismatch": (-0.5, 0.5, True, True),
         "tau_m": (0.0, 10.0, False, False),

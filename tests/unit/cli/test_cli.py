@@ -108,7 +108,7 @@ def test_closed_loop_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, mes
         (["translate", "--phase-mismatch", "3.14159"], "--phase-mismatch 3.14159: experiment translate does not"),
         (["translate", "--opt", "deadzone=-0.5"], "option deadzone = -0.5 is out of range"),
         (["translate", "--opt", "t_end=100000"], "GiB of memory (limit 4 GiB, settable with STICKSLIP_MEMORY"),
-        (["friction", "--opt", "duration=100000"], "allowed: --opt record_interval >= "),
+        (["friction", "--opt", "duration=9000"], "allowed: --opt record_interval >= "),
         (["friction", "--force", "--resume"], "--force and --resume: give one"),
         (["benchmark", "--quick", "--opt", "k_high=1e9"],
          "option k_high = 1e+09 N/m with mass_low = 0.7: that robot is unstable at the plant step dt = 1e-05 s"),

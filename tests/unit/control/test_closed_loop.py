@@ -177,9 +177,12 @@ def test_a_run_too_long_for_memory_is_refused_before_anything_is_allocated(monke
     design = default_design()
     pair, ids = make_controllers(design, "neural"), make_identifiers(design)
     monkeypatch.delenv("STICKSLIP_MEMORY_LIMIT", raising=False)
-    words = (r"t_end = 1e\+09 s \(1e\+11 samples of 0.01 s\) would log about .* GiB \(limit 4 GiB, "
+    words = (r"t_end = 1e\+06 s \(1e\+08 samples of 0.01 s\) would log about .* GiB \(limit 4 GiB, "
              r"STICKSLIP_MEMORY_LIMIT\); allowed: t_end <= 6.71")
     with pytest.raises(ParameterError, match=words):
+        run_closed_loop(RobotParams(), 0.01, 0.0, *pair, *ids, t_end=1e6)
+    too_long = r"t_end = 1000000000.0 is out of range; allowed: a finite number >= 0.01 and <= 1e\+06"
+    with pytest.raises(ParameterError, match=too_long):
         run_closed_loop(RobotParams(), 0.01, 0.0, *pair, *ids, t_end=1e9)
     monkeypatch.setenv("STICKSLIP_MEMORY_LIMIT", "1M")  # the same rule for the blocks' own entry
     x_d = np.zeros(10_000)
