@@ -25,6 +25,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
+    "CONVENTIONS",
     "TEMP_MARK",
     "json_safe",
     "recording",
@@ -113,16 +114,21 @@ def write_json(path: str | Path, obj: Any) -> Path:
     return write_text(path, json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n")
 
 
+CONVENTIONS = "CF-1.8"
+"""The ``Conventions`` attribute of every NetCDF file written (the metadata conventions they follow)."""
+
+
 def write_netcdf(ds: xr.Dataset, path: str | Path, params: Any = None) -> Path:
-    """Write ``ds`` as NetCDF (``engine="scipy"``) to ``path`` atomically.
+    """Write ``ds`` as NetCDF (``engine="scipy"``) to ``path`` atomically, with ``Conventions`` = CF-1.8.
 
     ``params`` (a :class:`~stickslip.robot.params.RobotParams`), if given, adds every robot parameter as a global
     attribute ``param_<name>`` where the dataset does not already have one.
     """
+    ds = ds.copy(deep=False)
+    ds.attrs.setdefault("Conventions", CONVENTIONS)
     if params is not None:
         import dataclasses
 
-        ds = ds.copy(deep=False)
         for name, value in dataclasses.asdict(params).items():
             ds.attrs.setdefault(f"param_{name}", value)
     return write_bytes(path, bytes(ds.to_netcdf(None, engine="scipy")))

@@ -19,7 +19,7 @@ from gymnasium import spaces
 from numba import njit
 from numpy.typing import NDArray
 
-from stickslip.common.validation import ParameterError, check_real
+from stickslip.common.validation import ParameterError, check_real, shown
 from stickslip.control.kernel import PlantBlock, plant_advance
 from stickslip.control.measurement import (
     PHI,
@@ -33,7 +33,7 @@ from stickslip.control.measurement import (
 from stickslip.control.sampling import TS
 from stickslip.robot.actuator import motor_speed_scalar
 from stickslip.robot.params import RobotParams
-from stickslip.robot.plant import N_AUX, PLANT_DT, initial_state, pack_params
+from stickslip.robot.plant import N_AUX, PLANT_DT, S_PHI, S_X, S_Y, initial_state, pack_params
 from stickslip.robot.simulation import MAX_T_END, stability_error
 
 __all__ = ["OBSERVATION", "StickSlipEnv"]
@@ -181,7 +181,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     parameter, the value and what is allowed.
     """
 
-    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 - Gymnasium's class attribute
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 25}  # noqa: RUF012 - Gymnasium's
 
     def __init__(
         self,
@@ -212,8 +212,10 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         params = RobotParams() if params is None else params
         if not isinstance(params, RobotParams):
             raise ParameterError(f"StickSlipEnv params must be a RobotParams, got {type(params).__name__}")
-        if render_mode is not None:
-            raise ParameterError(f"StickSlipEnv render_mode = {render_mode!r}; allowed: None (no rendering)")
+        if render_mode not in (None, "rgb_array"):
+            raise ParameterError(
+                f"StickSlipEnv render_mode = {shown(render_mode)}; allowed: None or 'rgb_array' (render() frames)"
+            )
         self.dt = check_real("StickSlipEnv dt", dt, low=0.0, low_open=True)
         self.ts = check_real("StickSlipEnv ts", ts, low=dt, high=MAX_T_END)
         ratio = ts / dt
@@ -256,7 +258,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         self._low, self._high = low, high
         self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self.render_mode = None
+        self.render_mode = render_mode
 
         self._episode_params = params
         self._goal = (0.0, 0.0)
@@ -413,6 +415,19 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             "clipped": clipped,
             "is_success": False,
         }
+
+    def render(self) -> NDArray[np.uint8] | None:
+        """With ``render_mode="rgb_array"``: the robot from above, its goal and the time, as an RGB array
+        (:func:`stickslip.envs.render.frame`, 240 × 320 px); otherwise None."""
+        if self.render_mode != "rgb_array":
+            return None
+        if self._plant is None:
+            raise RuntimeError("StickSlipEnv.render before reset(); call reset() first")
+        from stickslip.envs.render import frame
+
+        s = self._plant.s
+        t = self._k * self.ts
+        return frame(float(s[S_X]), float(s[S_Y]), float(s[S_PHI]), *self._goal, t, self._episode_params.l)
 
     @property
     def episode_params(self) -> RobotParams:

@@ -12,7 +12,6 @@ from __future__ import annotations
 import contextlib
 import datetime as _dt
 import errno
-import fcntl
 import hashlib
 import json
 import os
@@ -175,8 +174,44 @@ def check_folder(path: str | Path, create: bool = True) -> None:
         ) from None
 
 
+try:  # POSIX
+    import fcntl
+except ImportError:  # Windows: msvcrt's byte-range lock; elsewhere none (see FolderLock)
+    fcntl = None  # type: ignore[assignment]
+try:
+    import msvcrt
+except ImportError:
+    msvcrt = None  # type: ignore[assignment]
+
+
+def _lock(fd: int) -> None:
+    """Take the exclusive lock on ``fd`` without waiting (OSError if another process holds it)."""
+    if fcntl is not None:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    elif msvcrt is not None:
+        os.lseek(fd, 0, os.SEEK_SET)
+        msvcrt.locking(fd, msvcrt.LK_NBLCK, 1)  # type: ignore[attr-defined]
+
+
+def _unlock(fd: int) -> None:
+    if fcntl is not None:
+        fcntl.flock(fd, fcntl.LOCK_UN)
+    elif msvcrt is not None:
+        os.lseek(fd, 0, os.SEEK_SET)
+        msvcrt.locking(fd, msvcrt.LK_UNLCK, 1)  # type: ignore[attr-defined]
+
+
+def _read_holder(fd: int) -> str:
+    try:
+        os.lseek(fd, 1, os.SEEK_SET)
+        return os.read(fd, 64).decode(errors="replace").strip() or "?"
+    except OSError:
+        return "?"
+
+
 class FolderLock:
-    """An exclusive ``flock`` on ``<folder>/.stickslip.lock``, held until :meth:`release` or process exit."""
+    """An exclusive lock on ``<folder>/.stickslip.lock``, held until :meth:`release` or process exit: ``flock``
+    on POSIX, ``msvcrt.locking`` on Windows (a platform with neither runs unlocked)."""
 
     def __init__(self, folder: str | Path) -> None:
         self.path = Path(folder) / LOCK_NAME
@@ -189,9 +224,9 @@ class FolderLock:
         except OSError as err:
             raise ParameterError(f"--out {self.path.parent}: cannot write there ({err.strerror})") from None
         try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            _lock(fd)
         except OSError as err:
-            holder = os.pread(fd, 64, 0).decode(errors="replace").strip() or "?"
+            holder = _read_holder(fd)
             os.close(fd)
             if err.errno in (errno.EWOULDBLOCK, errno.EAGAIN, errno.EACCES):
                 raise FolderLockedError(
@@ -199,15 +234,18 @@ class FolderLock:
                     "wait for it to finish or choose another folder"
                 ) from None
             raise ParameterError(f"--out {self.path.parent}: cannot lock ({err.strerror})") from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        with contextlib.suppress(OSError):  # the holder's pid, for the message of a second run (Windows: after
+            os.ftruncate(fd, 1)  # the locked first byte)
+            os.lseek(fd, 1, os.SEEK_SET)
+            os.write(fd, f"{os.getpid()}\n".encode())
         self._fd = fd
         return self
 
     def release(self) -> None:
         """Drop the lock (the file stays: removing it would race with a process waiting on it)."""
         if self._fd is not None:
-            fcntl.flock(self._fd, fcntl.LOCK_UN)
+            with contextlib.suppress(OSError):
+                _unlock(self._fd)
             os.close(self._fd)
             self._fd = None
 

@@ -59,7 +59,8 @@ class SweepResult:
 
     Attributes:
         dataset: one variable per metric over the sweep's dimensions (NaN where a case failed), plus per case
-            ``status`` ("complete"/"failed"), ``error`` (its last line), ``case_id`` and ``elapsed`` [s].
+            ``status`` ("complete"/"failed"), ``error`` (its last line) and ``case_id`` (each case's wall time is
+            in its record, not here: two identical sweeps write identical files).
         records: case id -> the full record (as in ``out/cases/<id>.json``).
         path: the output folder, or None.
         computed: how many cases this call computed (the others were kept from an earlier, resumed run).
@@ -91,7 +92,6 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
     status = np.full(shape, "", dtype=object)
     error = np.full(shape, "", dtype=object)
     ids = np.full(shape, "", dtype=object)
-    elapsed = np.full(shape, np.nan)
     n_warn = np.zeros(shape, dtype=np.int32)
     for case in plan.cases:
         rec = records[case.case_id]
@@ -102,7 +102,6 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
         err = (rec.get("error") or "").strip()
         error[case.index] = err.splitlines()[-1] if err else ""
         ids[case.index] = case.case_id
-        elapsed[case.index] = executors.decode_metric(rec.get("elapsed"))
     dims = plan.dims
     from stickslip.plots.sweep import unit_of
     from stickslip.robot.params import param_unit
@@ -115,7 +114,6 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
     variables["status"] = (dims, status.astype(str), {"long_name": "case status (complete or failed)"})
     variables["error"] = (dims, error.astype(str), {"long_name": "last line of the case's error, if it failed"})
     variables["case_id"] = (dims, ids.astype(str), {"long_name": "case record cases/<case_id>.json"})
-    variables["elapsed"] = (dims, elapsed, {"units": "s", "long_name": "wall time of the case"})
     coords: dict[str, Any] = {}
     for d in dims:
         values = plan.coords[d]

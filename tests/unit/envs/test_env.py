@@ -39,6 +39,22 @@ def test_check_env_passes_without_warnings():
     assert env.observation_space.shape == (14,) and env.action_space.shape == (2,)
 
 
+def test_rgb_array_frames_show_the_robot_moving_and_pass_the_checker():
+    env = gym.make(ENV_ID, render_mode="rgb_array")  # as Stable-Baselines3 and RecordVideo ask for it
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        check_env(env.unwrapped)
+    env.reset(seed=0, options={"goal": (0.01, 0.0)})
+    first = env.render()
+    for _ in range(100):
+        env.step(np.array([1.0, -1.0], dtype=np.float32))
+    later = env.render()
+    assert first.shape == later.shape == (240, 320, 3) and first.dtype == np.uint8
+    assert np.count_nonzero(np.any(first != later, axis=2)) > 50  # the robot (and the clock) moved
+    assert StickSlipEnv().render() is None  # no render mode: no frames
+    assert "rgb_array" in StickSlipEnv.metadata["render_modes"] and StickSlipEnv.metadata["render_fps"] > 0
+
+
 @pytest.mark.parametrize(
     "kwargs",
     [
@@ -179,7 +195,7 @@ def test_observation_lies_in_its_space_over_an_episode():
         ({"randomize": {"mu": (-0.1, 0.2)}}, r"randomize\['mu'\] = \(-0.1, 0.2\): RobotParams.mu = -0.1"),
         ({"randomize": {"k": (1e4, 1e9)}}, r"k = 1e9 makes the plant step"),
         ({"params": {"mu": 0.2}}, r"params must be a RobotParams"),
-        ({"render_mode": "human"}, r"render_mode = 'human'; allowed: None"),
+        ({"render_mode": "human"}, r"render_mode = 'human'; allowed: None or 'rgb_array'"),
         ({"random_phases": 1}, r"random_phases = 1; allowed: True or False"),
     ],
 )

@@ -238,3 +238,16 @@ def test_phase_mismatch_is_refused_where_unused_and_accepted_where_used():
         else:
             with pytest.raises(ParameterError, match=f"--phase-mismatch 0.5: experiment {name} does not use it"):
                 exp.check(RobotParams(), opts, quick=True, phase_mismatch=0.5)
+
+
+def test_the_package_and_a_run_work_without_fcntl(tmp_path):
+    """As on Windows, where there is no fcntl (the lock is msvcrt's there; here neither: the run is unlocked)."""
+    import subprocess
+    import sys
+
+    code = ("import sys; sys.modules['fcntl'] = None; sys.modules['msvcrt'] = None\n"
+            "from stickslip.cli.main import main\n"
+            f"sys.exit(main(['run', 'drive', '--quick', '--out', {str(tmp_path / 'd')!r}]))\n")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    assert (tmp_path / "d" / "run.json").is_file() and "Traceback" not in done.stderr

@@ -174,6 +174,19 @@ def test_files_whole_and_resume_computes_only_the_missing(tmp_path: Path) -> Non
         sweep("drive", out=out, resume=True, **{**kw, "grid": {"mu": "0.2:0.5:5"}})
 
 
+def test_two_identical_sweeps_write_byte_identical_files(tmp_path: Path) -> None:
+    import hashlib
+
+    kw = {"grid": {"mu": "0.2:0.5:3"}, "options": DRIVE, "workers": 1, "show_progress": False}
+    digests = []
+    for name in ("a", "b"):
+        sweep("drive", out=tmp_path / name, **kw)
+        digests.append(hashlib.sha256((tmp_path / name / DATASET).read_bytes()).hexdigest())
+    assert digests[0] == digests[1]
+    ds = load_sweep(tmp_path / "a")
+    assert ds.attrs["Conventions"] == "CF-1.8" and "elapsed" not in ds  # each case's wall time: its record
+
+
 def test_damaged_case_records_are_reported_and_computed_again_on_resume(tmp_path: Path, capsys) -> None:
     out = tmp_path / "sw"
     kw = {"grid": {"mu": "0.2:0.5:4"}, "options": DRIVE, "workers": 1, "show_progress": False}
