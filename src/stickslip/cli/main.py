@@ -43,10 +43,8 @@ from stickslip.cli.arguments import out_path
 from stickslip.cli.study_command import resolve_run, resolve_sweep, sweep_namespace
 from stickslip.cli.studyfile import Study
 from stickslip.common.interrupts import from_interrupt, noticing_ctrl_c
-from stickslip.common.validation import ParameterError
+from stickslip.common.validation import ParameterError, check_phase
 from stickslip.robot.params import RobotParams
-from stickslip.robot.simulation import check_phase
-from stickslip.runs.runner import run_experiments
 
 __all__ = ["build_parser", "main"]
 
@@ -63,6 +61,14 @@ def _pairs(items: Sequence[str], flag: str) -> dict[str, str]:
             )
         out[name.strip()] = value.strip()
     return out
+
+
+def run_experiments(*args: Any, **kwargs: Any) -> Any:
+    """:func:`stickslip.runs.runner.run_experiments`, imported when a run starts (so that ``--version``, ``--help``
+    and the refusals of the parser do not wait for NumPy, Numba and xarray)."""
+    from stickslip.runs.runner import run_experiments as run
+
+    return run(*args, **kwargs)
 
 
 def parse_overrides(items: Sequence[str]) -> tuple[RobotParams, tuple[str, ...]]:

@@ -21,8 +21,7 @@ from stickslip.cli.studyfile import (
     _sweep_table,
     load,
 )
-from stickslip.common.validation import ParameterError
-from stickslip.robot.simulation import check_phase
+from stickslip.common.validation import ParameterError, check_phase
 
 __all__ = ["resolve_run", "resolve_sweep", "sweep_namespace"]
 

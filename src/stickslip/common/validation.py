@@ -10,10 +10,17 @@ import math
 import operator
 from numbers import Real
 
-__all__ = ["SEED_MAX", "ParameterError", "check_int", "check_real", "short", "shown"]
+__all__ = [
+    "MAX_T_END", "PHASE_LIMIT", "SEED_MAX", "ParameterError", "check_int", "check_phase", "check_real", "short",
+    "shown",
+]
 
 SEED_MAX = 2**32 - 1
 """Largest seed accepted by every option and argument that takes one."""
+MAX_T_END = 1e6
+"""Longest horizon [s] of any run (11.6 days of simulated time, 1e11 plant steps)."""
+PHASE_LIMIT = 2.0 * math.pi
+"""Largest |initial motor angle| [rad] accepted (an angle beyond one turn is one within it, given imprecisely)."""
 
 
 class ParameterError(ValueError):
@@ -93,3 +100,8 @@ def check_int(name: str, value: object, *, low: int | None = None, high: int | N
     if (low is not None and v < low) or (high is not None and v > high):
         raise ParameterError(f"{name} = {v!r} is out of range; allowed: {allowed}")
     return v
+
+
+def check_phase(name: str, value: object) -> float:
+    """``value`` as an initial motor angle [rad] in [−2π, 2π], or :class:`ParameterError` naming ``name``."""
+    return check_real(name, value, low=-PHASE_LIMIT, high=PHASE_LIMIT)

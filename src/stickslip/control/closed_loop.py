@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from stickslip.common import progress
 from stickslip.common.budget import format_bytes, memory_limit
-from stickslip.common.validation import ParameterError, check_real
+from stickslip.common.validation import MAX_T_END, ParameterError, check_phase, check_real
 from stickslip.control import kernel as loop
 from stickslip.control.allocation import Mixer, PhaseAllocator, Primitives
 from stickslip.control.controller import FixedPID, NeuralPID
@@ -32,7 +32,6 @@ from stickslip.control.sampling import TS
 from stickslip.control.siso import LoopDivergedError
 from stickslip.robot import plant
 from stickslip.robot.params import RobotParams
-from stickslip.robot.simulation import MAX_T_END, check_phase
 
 if TYPE_CHECKING:  # pragma: no cover
     import xarray as xr

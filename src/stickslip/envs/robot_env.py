@@ -19,7 +19,7 @@ from gymnasium import spaces
 from numba import njit
 from numpy.typing import NDArray
 
-from stickslip.common.validation import ParameterError, check_real, shown
+from stickslip.common.validation import MAX_T_END, ParameterError, check_real, shown
 from stickslip.control.kernel import PlantBlock, plant_advance
 from stickslip.control.measurement import (
     PHI,
@@ -34,7 +34,7 @@ from stickslip.control.sampling import TS
 from stickslip.robot.actuator import motor_speed_scalar
 from stickslip.robot.params import RobotParams
 from stickslip.robot.plant import N_AUX, PLANT_DT, S_PHI, S_X, S_Y, initial_state, pack_params
-from stickslip.robot.simulation import MAX_T_END, stability_error
+from stickslip.robot.simulation import stability_error
 
 __all__ = ["OBSERVATION", "StickSlipEnv"]
 

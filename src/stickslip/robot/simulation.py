@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from stickslip.common import progress
 from stickslip.common.budget import format_bytes, memory_limit
-from stickslip.common.validation import ParameterError, check_int, check_real, short, shown
+from stickslip.common.validation import MAX_T_END, ParameterError, check_int, check_phase, check_real, short, shown
 from stickslip.robot import loops, plant
 from stickslip.robot.actuator import motor_speed
 from stickslip.robot.params import RobotParams
@@ -22,9 +22,6 @@ __all__ = [
     "BYTES_PER_SAMPLE",
     "CHUNK_STEPS",
     "DEFAULT_RECORD_INTERVAL",
-    "MAX_T_END",
-    "PHASE_LIMIT",
-    "check_phase",
     "check_stable",
     "simulate",
     "simulation_memory",
@@ -40,16 +37,6 @@ BYTES_PER_SAMPLE = 8 * (loops.N_RECORD + 20)
 
 _STIFFNESS_FIELDS = ("k", "M", "I", "l")
 
-
-MAX_T_END = 1e6
-"""Longest horizon [s] of any run (11.6 days of simulated time, 1e11 plant steps)."""
-PHASE_LIMIT = 2.0 * math.pi
-"""Largest |initial motor angle| [rad] accepted (an angle beyond one turn is one within it, given imprecisely)."""
-
-
-def check_phase(name: str, value: object) -> float:
-    """``value`` as an initial motor angle [rad] in [−2π, 2π], or :class:`ParameterError` naming ``name``."""
-    return check_real(name, value, low=-PHASE_LIMIT, high=PHASE_LIMIT)
 
 
 def _g(x: float, digits: int = 4) -> str:

@@ -25,9 +25,8 @@ from stickslip.common import atomic, progress
 from stickslip.common.atomic import json_safe
 from stickslip.common.budget import format_bytes, format_seconds
 from stickslip.common.interrupts import from_interrupt, interrupt_seen, noticing_ctrl_c
-from stickslip.common.validation import ParameterError
+from stickslip.common.validation import ParameterError, check_phase
 from stickslip.robot.params import RobotParams
-from stickslip.robot.simulation import check_phase
 from stickslip.runs import experiment as contract
 from stickslip.runs.experiment import Context, Estimate, Experiment
 from stickslip.runs.store import (

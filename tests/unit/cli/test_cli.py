@@ -170,3 +170,28 @@ def test_run_all_nests_every_experiment_of_the_catalogue_but_the_benchmark(tmp_p
     assert ran == {n: out / n for n, e in experiments.REGISTRY.items() if e.in_all}
     assert all(config["quick"] is True for *_, config, _ in no_work)
     assert {n for n, e in experiments.REGISTRY.items() if not e.in_all} == {"benchmark", "benchmark-case"}
+
+
+@pytest.mark.parametrize("code", ["import stickslip", "import stickslip.cli.main",
+                                  "from stickslip.cli.main import main; main(['--help'])"])  # fmt: skip
+def test_the_package_and_the_parser_start_without_the_numerical_stack(code):
+    """``import stickslip`` and the command line's parser load neither NumPy, Numba nor xarray (they come with
+    the first name or command that needs them): ``stickslip --version`` starts in about 0.1 s."""
+    import subprocess
+    import sys
+
+    heavy = "('numpy', 'numba', 'xarray', 'scipy', 'matplotlib')"
+    probe = (f"import sys\ntry:\n    {code}\nexcept SystemExit:\n    pass\n"
+             f"print(sorted(m for m in {heavy} if m in sys.modules))")  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip().splitlines()[-1] == "[]", done.stdout
+
+
+def test_the_public_names_load_on_first_use():
+    import stickslip as ss
+
+    assert set(ss.__all__) <= set(dir(ss))
+    assert ss.simulate.__module__ == "stickslip.robot.simulation" and ss.RobotParams().mu == 0.36
+    with pytest.raises(AttributeError, match="no attribute 'nope'"):
+        _ = ss.nope
