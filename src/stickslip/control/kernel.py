@@ -171,7 +171,7 @@ def plant_advance(plant, p, filt, enc, v_e, v_d):  # type: ignore[no-untyped-def
     encoder_update(enc, plant.s, w_e, w_d, plant.n_sub * plant.dt)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def closed_loop_kernel(plant, filt, enc, controllers, identifiers, alloc, guidance, ref, k0, k1, log):  # type: ignore[no-untyped-def]
     """Run controller samples ``k0`` … ``k1 − 1``, filling rows of ``log`` (n, :data:`N_LOG`).
 

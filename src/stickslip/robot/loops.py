@@ -29,7 +29,7 @@ from stickslip.robot.plant import (
 __all__ = ["N_RECORD", "advance", "drive", "integrate"]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def drive(s, p, t_e, t_d, lag, n_steps, dt, aux):  # type: ignore[no-untyped-def]
     """``n_steps`` steps toward motor target speeds ``t_e``, ``t_d`` [rad/s]
     (:func:`~stickslip.robot.plant.motor_targets`): the motor speeds (slots S_OMEGA_E, S_OMEGA_D) follow with
@@ -48,7 +48,7 @@ def drive(s, p, t_e, t_d, lag, n_steps, dt, aux):  # type: ignore[no-untyped-def
             step(s, p, s[S_OMEGA_E], s[S_OMEGA_D], dt, aux)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def advance(s, p, w_e, w_d, n_steps, dt, aux):  # type: ignore[no-untyped-def]
     """Advance ``s`` in place by ``n_steps`` steps at constant commanded motor speeds; returns the mean of x
     (eq 21) [m] over the post-step states of the interval, the sampled-data measurement a controller sees.
@@ -79,7 +79,7 @@ N_RECORD = 15
 """Columns of :func:`integrate`'s record: state 0–7, aux 0–4, motor speeds ω_e, ω_d."""
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def integrate(s, p, omegas, steps_per_sample, n_steps, dt, record_every, out):  # type: ignore[no-untyped-def]
     """Run ``n_steps`` steps from ``s`` (in place) with sample-and-hold commanded motor speeds.
 

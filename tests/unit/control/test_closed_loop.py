@@ -200,3 +200,38 @@ def test_an_initial_motor_angle_beyond_a_turn_is_refused(phases):
         run_closed_loop(RobotParams(), 0.01, 0.0, *pair, *ids, t_end=0.1, phases=phases)
     with pytest.raises(ParameterError, match=r"phases\[[01]\] = .*; allowed: a finite number >= -6.28319"):
         simulate(voltages=(3.0, -3.0), t_end=0.01, phases=phases)
+
+
+def test_the_compiled_loop_releases_the_gil_so_other_threads_run_meanwhile():
+    """A Dask worker's event loop (or any thread) keeps running while a chunk of the closed loop computes."""
+    import threading
+    import time
+
+    from stickslip.control.kernel import closed_loop_kernel
+
+    design = default_design()
+    settings = LoopSettings()
+    x_d = np.full(4000, 0.01)
+    run = ClosedLoop.start(RobotParams(), x_d, np.zeros_like(x_d), make_controllers(design, "fixed"),
+                           make_identifiers(design), settings)  # fmt: skip
+    run.run(10)  # compiled and warm
+    b = run.blocks
+    ticks = []
+    done = threading.Event()
+
+    def count() -> None:
+        while not done.is_set():
+            ticks.append(time.perf_counter())
+            time.sleep(0.001)
+
+    counter = threading.Thread(target=count, daemon=True)
+    counter.start()
+    t0 = time.perf_counter()
+    closed_loop_kernel(b["plant"], b["filter"], b["encoder"], (b["ctl_t"], b["ctl_r"]), (b["id_t"], b["id_r"]),
+                       b["alloc"], b["guidance"], b["ref"], 10, 4000, run.log)  # one call: 40 s of robot, ~0.3 s
+    t1 = time.perf_counter()
+    done.set()
+    counter.join()
+    during = [t for t in ticks if t0 < t < t1]
+    # with the GIL held for the whole call the counter would not tick at all until it returns
+    assert t1 - t0 > 0.05 and len(during) >= 0.25 * (t1 - t0) / 0.001, (t1 - t0, len(during))
