@@ -37,6 +37,7 @@ from stickslip.runs import executors
 from stickslip.runs.experiment import Context, Option, register
 from stickslip.studies import protocol as bm
 from stickslip.studies.premise import controller_period
+from stickslip.studies.scenarios import SCENARIOS
 from stickslip.studies.scores import FIXED, LIMIT, LIMIT_FIELDS, VARIANTS, benchmark_tables, collect
 
 __all__ = ["VARIANTS", "benchmark_tables", "measure_case"]  # the tables live in stickslip.studies.scores
@@ -191,6 +192,11 @@ def _validate(params: RobotParams, o: dict[str, Any]) -> None:
     figures="(issue 9)",
     in_all=False,
     resumable=True,
+    resolve=lambda o, quick: {  # 0 and -1 stand for: the training scenarios' own horizons, every robot
+        "train_t_end": float(o["train_t_end"]) or {s: SCENARIOS[s].t_end for s in bm.TRAIN_SCENARIOS},
+        "oracle_robots": int(o["robots"]) if int(o["oracle_robots"]) < 0 else int(o["oracle_robots"]),
+        "ts": _period(o),
+    },
     quick_in_options=True,
     validate=_validate,
     seeds=Option(3, "seeds of the neural designs' initial weights", low=1, high=100, quick=1),

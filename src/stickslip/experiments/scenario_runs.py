@@ -295,9 +295,17 @@ def _scenario_estimate(scenario: Scenario) -> Callable[[Any, dict[str, Any], boo
     return estimate
 
 
+def _resolver(scenario: Scenario):  # type: ignore[no-untyped-def]
+    def resolve(o: dict[str, Any], quick: bool) -> dict[str, Any]:
+        return {"t_end": float(o["t_end"]) or scenario.t_end, "ts": period(o)}
+
+    return resolve
+
+
 for _scenario in SCENARIOS.values():
     register(
         _scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
+        resolve=_resolver(_scenario),
         fixes={f: _FIX_REASONS.get(f, "fixes it") for f in _scenario.fixes}, quick_in_options=True,
         estimate=_scenario_estimate(_scenario), measure=functools.partial(measure_scenario, _scenario.name),
         sweep_metrics=_sweep_metrics(_scenario), **scenario_options(_scenario),

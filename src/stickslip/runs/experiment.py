@@ -163,6 +163,9 @@ class Experiment:
             are run on their own).
         resumable: the experiment keeps its own finished work (the benchmark's case records): ``--resume`` of an
             interrupted run leaves its files in place and the run gets ``Context.resume`` True.
+        resolve: ``resolve(options, quick) -> {name: value}``, the values a run actually uses for options whose
+            parsed value stands for another (``t_end`` 0: the scenario's own horizon); recorded in run.json as
+            ``options_used``. None: every option is used as parsed.
     """
 
     name: str
@@ -181,6 +184,7 @@ class Experiment:
     sweep_metrics: tuple[str, ...] = ()
     in_all: bool = True
     resumable: bool = False
+    resolve: Callable[[dict[str, Any], bool], dict[str, Any]] | None = None
 
     def parse_options(self, given: dict[str, Any], quick: bool = False) -> dict[str, float | int | str]:
         """Defaults, then ``--quick`` values for the options not given, then ``given`` (checked).
@@ -206,6 +210,10 @@ class Experiment:
             parsed.update({n: o.quick for n, o in self.options.items() if o.quick is not None})
         parsed.update({name: self.options[name].parse(name, value) for name, value in given.items()})
         return parsed
+
+    def options_used(self, options: dict[str, Any], quick: bool = False) -> dict[str, Any]:
+        """``options`` with the values a run actually uses in place of the ones that stand for another."""
+        return {**options, **(self.resolve(options, quick) if self.resolve is not None else {})}
 
     def fixed_params(self, options: dict[str, Any]) -> dict[str, str]:
         """RobotParams fields this run sweeps or fixes, with the reason."""
@@ -278,6 +286,7 @@ def register(
     sweep_metrics: tuple[str, ...] = (),
     in_all: bool = True,
     resumable: bool = False,
+    resolve: Callable[[dict[str, Any], bool], dict[str, Any]] | None = None,
     quick_in_options: bool = False,
     quick_fixes: tuple[str, ...] = (),
     **options: Option,
@@ -291,7 +300,7 @@ def register(
             name, summary, figures, func, dict(options), fixes=fixes or {}, phase_mismatch=phase_mismatch,
             quick_in_options=quick_in_options, quick_fixes=quick_fixes, variants=variants, estimate=estimate,
             validate=validate, measure=measure, sweep_metrics=tuple(sweep_metrics), in_all=in_all,
-            resumable=resumable,
+            resumable=resumable, resolve=resolve,
         )  # fmt: skip
         return func
 

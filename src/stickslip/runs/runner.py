@@ -142,6 +142,7 @@ def run_one(exp: Experiment, target: Path, ctx: Context, est: Estimate | None, c
     else:
         clear_run(target)  # an earlier incomplete (or force-replaced) run's files and temporaries
     record = RunRecord(target, exp.name, config, list(command))
+    record.data["options_used"] = json_safe(exp.options_used(dict(ctx.options), ctx.quick))
     record.data["set"] = sorted(ctx.overridden)
     record.data.update(extra or {})
     record.start()

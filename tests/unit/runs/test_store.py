@@ -251,3 +251,21 @@ def test_the_package_and_a_run_work_without_fcntl(tmp_path):
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr
     assert (tmp_path / "d" / "run.json").is_file() and "Traceback" not in done.stderr
+
+
+def test_run_json_records_the_values_a_run_used_beside_the_options_given(translate_run):
+    from stickslip.experiments.scenario_runs import period
+    from stickslip.runs import experiment as contract
+
+    manifest = json.loads((translate_run / "run.json").read_text())
+    given, used = manifest["config"]["options"], manifest["options_used"]
+    assert given["ts"] == 0.0 and used["ts"] == 0.01  # 0: the default period
+    assert used["t_end"] == given["t_end"] > 0
+    translate = contract.get("translate")
+    opts = translate.parse_options({})
+    assert opts["t_end"] == 0.0 and translate.options_used(opts)["t_end"] == 20.0  # the scenario's own horizon
+    two = translate.parse_options({"cycles": "2"})
+    assert translate.options_used(two)["ts"] == period(two) > 0.08
+    bench = contract.get("benchmark")
+    used = bench.options_used(bench.parse_options({"robots": "8"}))
+    assert used["oracle_robots"] == 8 and used["train_t_end"] == {"translate": 20.0, "track-staircase": 20.0}
