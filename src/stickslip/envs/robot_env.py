@@ -212,7 +212,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         params = RobotParams() if params is None else params
         if not isinstance(params, RobotParams):
             raise ParameterError(f"StickSlipEnv params must be a RobotParams, got {type(params).__name__}")
-        if render_mode not in (None, "rgb_array"):
+        if not (render_mode is None or (isinstance(render_mode, str) and render_mode == "rgb_array")):
             raise ParameterError(
                 f"StickSlipEnv render_mode = {shown(render_mode)}; allowed: None or 'rgb_array' (render() frames)"
             )
@@ -230,7 +230,8 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                             ("yaw_rate_tol", yaw_rate_tol), ("x_scale", x_scale), ("phi_scale", phi_scale),
                             ("pos_limit", pos_limit), ("phi_limit", phi_limit), ("speed_limit", speed_limit),
                             ("yaw_rate_limit", yaw_rate_limit)):  # fmt: skip
-            tol[name] = check_real(f"StickSlipEnv {name}", value, low=0.0, low_open=True)
+            # the observation space is float32: its bounds must fit (3.4e38)
+            tol[name] = check_real(f"StickSlipEnv {name}", value, low=0.0, low_open=True, high=1e30)
         p_lim, f_lim = tol["pos_limit"], tol["phi_limit"]
         self.goal_x = _range("goal_x", goal_x, low=-p_lim, high=p_lim, within="pos_limit")
         self.goal_phi = _range("goal_phi", goal_phi, low=-f_lim, high=f_lim, within="phi_limit")

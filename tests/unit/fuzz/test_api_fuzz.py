@@ -22,6 +22,8 @@ WILD = st.one_of(
                      np.nan, np.float32(2.0), np.int64(3), np.array([1.0]), np.zeros((2, 2)), 1j]),
     st.text(max_size=6),
 )
+pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")  # an overflow or invalid cast is a failure too
+
 FAST = settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 DEEP = settings(max_examples=1000, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
