@@ -413,5 +413,13 @@ def load_sweep(folder: str | Path) -> xr.Dataset:
     path = Path(folder) / DATASET
     if not path.is_file():
         raise ParameterError(f"{folder}: no {DATASET} (a sweep that has not finished; --resume completes it)")
-    with xr.open_dataset(path, engine="scipy") as ds:
-        return ds.load()
+    try:
+        with xr.open_dataset(path, engine="scipy") as ds:
+            ds = ds.load()
+    except (OSError, ValueError, TypeError, KeyError) as err:
+        raise ParameterError(f"incomplete: {path}: not a readable sweep dataset ({type(err).__name__})") from None
+    missing = [v for v in ("status", "error", "case_id") if v not in ds.variables]
+    if missing or "experiment" not in ds.attrs:
+        what = ", ".join(missing + (["the experiment attribute"] if "experiment" not in ds.attrs else []))
+        raise ParameterError(f"incomplete: {path}: no {what} (not written by a sweep, or damaged)")
+    return ds

@@ -187,6 +187,32 @@ def test_two_identical_sweeps_write_byte_identical_files(tmp_path: Path) -> None
     assert ds.attrs["Conventions"] == "CF-1.8" and "elapsed" not in ds  # each case's wall time: its record
 
 
+def test_a_sweep_dataset_without_its_variables_is_reported_not_a_traceback(tmp_path: Path, capsys) -> None:
+    """Even when the manifest has been made to match the edited file (only its content is wrong)."""
+    import hashlib
+
+    import xarray as xr
+
+    from stickslip.cli.main import main
+
+    out = tmp_path / "sw"
+    sweep("drive", out=out, grid={"mu": "0.2,0.3"}, options=DRIVE, workers=1, show_progress=False)
+    path = out / DATASET
+    xr.load_dataset(path).drop_vars("status").to_netcdf(path)
+    manifest = json.loads((out / "run.json").read_text())
+    data = path.read_bytes()
+    for f in manifest["files"]:
+        if f["path"] == DATASET:
+            f["size"], f["sha256"] = len(data), hashlib.sha256(data).hexdigest()
+    (out / "run.json").write_text(json.dumps(manifest))
+    with pytest.raises(ParameterError, match=rf"incomplete: {path}: no status"):
+        load_sweep(out)
+    capsys.readouterr()
+    assert main(["summary", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "incomplete" in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
 def test_damaged_case_records_are_reported_and_computed_again_on_resume(tmp_path: Path, capsys) -> None:
     out = tmp_path / "sw"
     kw = {"grid": {"mu": "0.2:0.5:4"}, "options": DRIVE, "workers": 1, "show_progress": False}
