@@ -14,7 +14,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from stickslip.common.atomic import write_json
-from stickslip.common.validation import ParameterError
+from stickslip.common.validation import PHASE_LIMIT, ParameterError
 from stickslip.plots import figures as plots
 from stickslip.robot.analysis import steady_rates
 from stickslip.robot.params import RobotParams
@@ -90,7 +90,7 @@ def _figure(r: Any, options: dict[str, Any]) -> Figure:
     quick_in_options=True,
     ve=Option(3.0, "voltage of motor e [V]", low=-3.0, high=3.0),
     vd=Option(-3.0, "voltage of motor d [V]", low=-3.0, high=3.0),
-    phase=Option(0.0, "initial angle of motor d relative to motor e [rad]", low=-100.0, high=100.0),
+    phase=Option(0.0, "initial angle of motor d relative to motor e [rad]", low=-PHASE_LIMIT, high=PHASE_LIMIT),
     t_end=Option(2.0, "simulated time [s]", low=0.2, high=3600.0, quick=0.5),
     t_steady=Option(0.3, "start of the steady window [s] (< t_end - 0.05)", low=0.0, high=1e4),
 )

@@ -113,6 +113,8 @@ def test_closed_loop_bad_input_exits_2_with_one_line(tmp_path, capsys, argv, mes
         (["benchmark", "--quick", "--opt", "k_high=1e9"],
          "option k_high = 1e+09 N/m with mass_low = 0.7: that robot is unstable at the plant step dt = 1e-05 s"),
         (["benchmark", "--quick", "--opt", "resume=1"], "resume"),
+        (["drive", "--opt", "phase=50"],
+         "option phase = 50.0 is out of range; allowed: a finite number >= -6.28319 and <= 6.28319"),
         (["motion-map", "--opt", "grid=100000"],
          "option grid = 100000 is out of range; allowed: an integer >= 2 and <= 501"),
         (["drive", "--quick", "--phase-mismatch", "1e300"],
