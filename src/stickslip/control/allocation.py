@@ -482,7 +482,7 @@ class PhaseAllocator:
             self.hold_margin, self.lateral_demand_weight, f_top / l_top,
             *(MapLearning.packed_off() if self.learning is None else self.learning.packed()), f_top, r_top,
         ], dtype=np.float64)  # fmt: skip
-        prior = None if self.learning is None else self.learning.prior_sd()
+        prior = None if self.learning is None or self.learning.model != "fourier" else self.learning.prior_sd()
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg, prior_sd=prior)
 
 

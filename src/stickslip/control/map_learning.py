@@ -214,11 +214,15 @@ def basis(psi, v):  # type: ignore[no-untyped-def]
 def model_arrays(table: np.ndarray, prior_sd: np.ndarray | None) -> tuple[np.ndarray, ...]:
     """The map model's arrays of an allocation block with phase entries ``table``: the regressors per entry
     (|V| 2.2–3 V onto v ∈ [−1, 1]), the coefficients (0: the nominal map), their prior covariance (standard
-    deviations ``prior_sd``, default 1) and scratch."""
-    bases = np.array([basis(row[4], (row[3] - 2.6) / 0.4) for row in table]).reshape(table.shape[0], -1)
-    sd = np.ones(N_BASIS) if prior_sd is None else prior_sd
+    deviations ``prior_sd``) and scratch. ``prior_sd`` None: the model is off, and the arrays are zeros of the
+    same shapes (the compiled loop takes one block type; the regressors cost more than the rest of the block)."""
+    m = table.shape[0]
     cov = np.zeros((4, 2, N_BASIS, N_BASIS))
-    cov[:, :] = np.diag(sd * sd)
+    if prior_sd is None:
+        bases = np.zeros((m, N_BASIS - 1))
+    else:
+        bases = np.array([basis(row[4], (row[3] - 2.6) / 0.4) for row in table]).reshape(m, -1)
+        cov[:, :] = np.diag(prior_sd * prior_sd)
     return np.ascontiguousarray(bases), np.zeros((4, 2, N_BASIS)), cov, np.zeros((2, N_BASIS))
 
 
