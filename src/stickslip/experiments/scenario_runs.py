@@ -16,7 +16,7 @@ from typing import Any
 
 from stickslip.common import progress
 from stickslip.common.atomic import write_json, write_netcdf
-from stickslip.common.validation import SEED_MAX, ParameterError, short
+from stickslip.common.validation import MAX_T_END, SEED_MAX, ParameterError, short
 from stickslip.control.closed_loop import LoopSettings
 from stickslip.control.design import DESIGNS, TS, design_named, with_estimator
 from stickslip.control.estimators import ESTIMATORS
@@ -128,7 +128,7 @@ _PATH_OPTIONS: dict[str, dict[str, Option]] = {
 def scenario_options(scenario: Scenario) -> dict[str, Option]:
     """The ``--opt`` options of ``scenario``'s command."""
     opts = {
-        "t_end": Option(0.0, f"horizon [s] (0: the scenario's {scenario.t_end:g} s)", low=0.0, high=1e6,
+        "t_end": Option(0.0, f"horizon [s] (0: the scenario's {scenario.t_end:g} s)", low=0.0, high=MAX_T_END,
                         quick=min(3.0, scenario.t_end)),
         **({"tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, high=10_000, quick=4)}
            if scenario.tune_loop else {}),

@@ -38,7 +38,6 @@ BYTES_PER_SAMPLE = 8 * (loops.N_RECORD + 20)
 _STIFFNESS_FIELDS = ("k", "M", "I", "l")
 
 
-
 def _g(x: float, digits: int = 4) -> str:
     return short(float(f"{x:.{digits}g}"))
 

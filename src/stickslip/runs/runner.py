@@ -135,12 +135,9 @@ def run_one(exp: Experiment, target: Path, ctx: Context, est: Estimate | None, c
 
     ``KeyboardInterrupt`` is recorded (status failed, "interrupted") and propagates.
     """
-    if ctx.resume:  # the experiment continues its own finished work: only the old manifest and temporaries go
-        with contextlib.suppress(FileNotFoundError):
-            (target / MANIFEST).unlink()
-        atomic.remove_temporaries(target)
-    else:
-        clear_run(target)  # an earlier incomplete (or force-replaced) run's files and temporaries
+    # an earlier incomplete (or force-replaced) run's files and temporaries; a resumed resumable experiment
+    # continues from its files, so only the old manifest and temporaries go
+    clear_run(target, keep_files=ctx.resume)
     record = RunRecord(target, exp.name, config, list(command))
     record.data["options_used"] = json_safe(exp.options_used(dict(ctx.options), ctx.quick))
     record.data["set"] = sorted(ctx.overridden)

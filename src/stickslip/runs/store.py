@@ -132,11 +132,12 @@ def folder_state(folder: str | Path) -> FolderState:
     return FolderState("complete", "", m)
 
 
-def clear_run(folder: str | Path) -> None:
-    """Delete an earlier run from ``folder``: the files its manifest lists, the manifest, temporaries."""
+def clear_run(folder: str | Path, keep_files: bool = False) -> None:
+    """Delete an earlier run from ``folder``: the files its manifest lists (unless ``keep_files``: a resumable
+    experiment continues from them), the manifest, temporaries."""
     folder = Path(folder)
     with contextlib.suppress(ManifestError):
-        m = read_manifest(folder)
+        m = None if keep_files else read_manifest(folder)
         for entry in (m or {}).get("files", []):
             with contextlib.suppress(OSError):
                 (folder / entry["path"]).unlink()
