@@ -21,7 +21,7 @@ _EXPORTS = {
     "ParameterError": "stickslip.common.validation",
     "Mixer": "stickslip.control.allocation",
     "PhaseAllocator": "stickslip.control.allocation",
-    "Primitive": "stickslip.control.allocation",
+    "Primitive": "stickslip.control.primitives",
     "Primitives": "stickslip.control.allocation",
     "ClosedLoopResult": "stickslip.control.closed_loop",
     "LoopSettings": "stickslip.control.closed_loop",
@@ -59,13 +59,14 @@ _EXPORTS = {
 
 if TYPE_CHECKING:
     from stickslip.common.validation import ParameterError
-    from stickslip.control.allocation import Mixer, PhaseAllocator, Primitive, Primitives
+    from stickslip.control.allocation import Mixer, PhaseAllocator, Primitives
     from stickslip.control.closed_loop import ClosedLoopResult, LoopSettings, run_closed_loop
     from stickslip.control.controller import FixedPID, FixedPIDConfig, NeuralPID, NeuralPIDConfig
     from stickslip.control.guidance import Path
     from stickslip.control.identifier import NeuralIdentifier, NeuralIdentifierConfig, NotFittedError
     from stickslip.control.measurement import Encoder, MeasurementFilter
     from stickslip.control.metrics import loop_metrics, path_metrics, tracking_metrics
+    from stickslip.control.primitives import Primitive
     from stickslip.control.siso import LoopDivergedError, SISOResult, run_siso
     from stickslip.robot.actuator import motor_speed
     from stickslip.robot.analysis import SteadyRates, period_average, ripple, steady_rates

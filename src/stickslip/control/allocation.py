@@ -37,8 +37,9 @@ from numpy.typing import NDArray
 
 from stickslip.common.validation import ParameterError, check_int, check_real
 from stickslip.control.map_learning import N_PACKED, MapLearning, learn_map, model_arrays, speed_scale
+from stickslip.control.primitives import Primitive, primitives
 from stickslip.robot.actuator import OMEGA_MAX, voltage_for_speed_scalar
-from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, cached_motion_map, cached_phase_map
+from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, cached_phase_map
 from stickslip.robot.params import RobotParams
 
 __all__ = [
@@ -46,13 +47,11 @@ __all__ = [
     "AllocationBlock",
     "Mixer",
     "PhaseAllocator",
-    "Primitive",
     "Primitives",
     "allocate",
     "deadzone_inverse",
     "make_allocation",
     "mix",
-    "primitives",
     "saturate",
 ]
 
@@ -77,8 +76,9 @@ forgotten sums [Σ f f₀, Σ f₀², Σ r r₀, Σ r₀²]; the map model's ``b
 family and rate (forward, yaw), ``work`` (2, N_BASIS) scratch."""
 _ENTRY, _HELD, _SE, _SD, _PSI_T, _RATE, _SPIN_T, _RUN = range(8)
 N_MEM = 15
-N_CFG = 13 + N_PACKED + 2
-"""Length of the phase cfg: 13 choice/steering settings, those of map learning, the reach F [m/s] and R [rad/s]."""
+N_CFG = 13 + N_PACKED + 3
+"""Length of the phase cfg: 13 choice/steering settings, those of map learning, the reach F [m/s] and R [rad/s],
+then whether motors off is a candidate of the choice (1) or only below the stop fraction (0)."""
 
 
 @njit(cache=True)
@@ -144,6 +144,12 @@ def phase_choose(a, want_f, want_r, want_l, th_e, th_d):  # type: ignore[no-unty
         switch += cfg[9] * (1.0 - a.mem[_SPIN_T] / cfg[8])
     psi_equal = (th_d - th_e) % _TWO_PI  # the relation now, for equal and for opposite spin
     psi_opposite = (th_d + th_e) % _TWO_PI
+    if cfg[N_CFG - 1] > 0.0:  # motors off is a candidate too: no motion, and no steering or spin to pay for
+        best = want_f * want_f + want_r * want_r
+        if not math.isnan(want_l):
+            best += cfg[11] * want_l * want_l
+        if int(a.mem[_ENTRY]) == -1:
+            best -= cfg[10]
     for i in range(a.table.shape[0]):  # the table holds only entries above the floor
         row = a.table[i]
         other_spin = row[0] != a.mem[_SE] or row[1] != a.mem[_SD]
@@ -274,43 +280,6 @@ class Mixer:
 
 
 @dataclass(frozen=True)
-class Primitive:
-    """A motion primitive: constant voltages and the steady rates they give (from the motion map).
-
-    Attributes:
-        V_e, V_d: motor voltages [V]; forward: steady forward speed [m/s]; yaw: steady yaw rate [rad/s].
-    """
-
-    V_e: float
-    V_d: float
-    forward: float
-    yaw: float
-
-
-def primitives(
-    params: RobotParams, *, n: int = 13, v_max: float = 3.0, t_measure: float = 1.0, t_max: float = 8.0
-) -> tuple[Primitive, ...]:
-    """Five primitives (stop, ±translation, ±yaw) for ``params``, from an ``n`` × ``n`` motion map.
-
-    The mixer cannot rotate the robot at μ = 0.36 (V_e = V_d stays below the yaw slip threshold at the
-    relation 0, plant.md T8); unequal voltage pairs do, slowly (≈ 0.01 rad/s), averaged over their beats.
-    """
-    ds = cached_motion_map(params, n=n, v_max=v_max, t_measure=t_measure, t_max=t_max)
-    v = ds.V_e.values
-    fwd = ds.forward_speed.values
-    yaw = ds.yaw_rate.values
-    out = [Primitive(0.0, 0.0, 0.0, 0.0)]
-    i_top = int(np.argmin(np.abs(v - v_max)))
-    i_bottom = int(np.argmin(np.abs(v + v_max)))
-    out.append(Primitive(v[i_top], v[i_bottom], float(fwd[i_top, i_bottom]), float(yaw[i_top, i_bottom])))
-    out.append(Primitive(v[i_bottom], v[i_top], float(fwd[i_bottom, i_top]), float(yaw[i_bottom, i_top])))
-    for sign in (1.0, -1.0):
-        i, j = np.unravel_index(int(np.argmax(sign * yaw)), yaw.shape)
-        out.append(Primitive(float(v[i]), float(v[j]), float(fwd[i, j]), float(yaw[i, j])))
-    return tuple(out)
-
-
-@dataclass(frozen=True)
 class Primitives:
     """Switching between motion primitives (module docstring).
 
@@ -366,6 +335,12 @@ class PhaseAllocator:
             largest lateral speed) in the choice; without guidance there is none and ``lateral_weight`` applies.
         learning: online learning of the map's forward and yaw rates from the measured motion
             (:class:`~stickslip.control.map_learning.MapLearning`); None = off (the map as given).
+        off_choice: motors off (no motion, cost = the demand's own size) is a candidate of every choice, not
+            only below ``stop_fraction``. At hold, when the only entries of the spin in use drive the wrong way
+            and the spin dwell holds a reversal off, the robot then stops instead of driving on. With the
+            robot's own map it brought the benchmark's test robots from 1.59 to 1.54 times their limit IAE
+            (median; worst 3.63 → 2.73), but from the nominal map with the map identified online it cost
+            (2.01 → 2.10 on the training population): off by default.
     """
 
     phase_map: xr.Dataset | None = field(default=None, compare=False)
@@ -385,6 +360,7 @@ class PhaseAllocator:
     hold_margin: float = 0.0
     lateral_demand_weight: float = 1.0
     learning: MapLearning | None = None
+    off_choice: bool = False
     name = "phase"
 
     def __post_init__(self) -> None:
@@ -400,6 +376,8 @@ class PhaseAllocator:
                    "lateral_demand_weight")  # fmt: skip
         for name in weights:
             check_real(f"PhaseAllocator.{name}", getattr(self, name), low=0.0)
+        if not isinstance(self.off_choice, bool):
+            raise ParameterError(f"PhaseAllocator.off_choice = {self.off_choice!r}; allowed: True or False")
         if self.learning is not None and not isinstance(self.learning, MapLearning):
             raise ParameterError(f"PhaseAllocator.learning must be a MapLearning or None, got {self.learning!r}")
         if self.phase_map is not None:
@@ -481,6 +459,7 @@ class PhaseAllocator:
             self.switch_weight, self.lateral_weight, OMEGA_MAX, max(self.spin_dwell, 1e-9), self.dwell_weight,
             self.hold_margin, self.lateral_demand_weight, f_top / l_top,
             *(MapLearning.packed_off() if self.learning is None else self.learning.packed()), f_top, r_top,
+            float(self.off_choice),
         ], dtype=np.float64)  # fmt: skip
         prior = None if self.learning is None or self.learning.model != "fourier" else self.learning.prior_sd()
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg, prior_sd=prior)

@@ -38,6 +38,7 @@ from stickslip.control.controller import (
 )
 from stickslip.control.guidance import guide
 from stickslip.control.identifier import id_block_jacobian, id_block_observe, id_block_predict
+from stickslip.control.map_learning import error_scale
 from stickslip.control.measurement import (
     PHI,
     X_BODY,
@@ -209,10 +210,11 @@ def closed_loop_kernel(plant, filt, enc, controllers, identifiers, alloc, guidan
         # Identifiers learn from their last prediction; controllers from the last Jacobian (eq 16).
         id_block_observe(id_t, x_m)
         id_block_observe(id_r, phi_m)
+        e_c = e_t / error_scale(alloc)  # the translation error the controller sees (map learning, item 6)
         if k > 0:
-            pid_block_learn(ctl_t, e_t, id_block_jacobian(id_t))
+            pid_block_learn(ctl_t, e_c, id_block_jacobian(id_t))
             pid_block_learn(ctl_r, e_r, id_block_jacobian(id_r))
-        u_t = pid_block_control(ctl_t, e_t) + ref.du_t[k]
+        u_t = pid_block_control(ctl_t, e_c) + ref.du_t[k]
         u_r = pid_block_control(ctl_r, e_r) + ref.du_r[k]
         if not math.isfinite(u_t):
             return k, 3

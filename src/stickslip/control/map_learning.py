@@ -26,6 +26,9 @@ the steady forward speed f₀ᵢ and yaw rate r₀ᵢ of the map it was built fr
    nominal one is held to the nominal top speed (the perfect map of such a robot with the nominal reach: 7.6×
    its limit IAE on the benchmark's task, 2.8× with its own forward reach; ``benchmarks/map_gap.py``). The yaw
    demand keeps the nominal reach R (scaling it too gave no gain there: 3.4×).
+6. with ``keep_loop_gain`` too, the translation controller sees e / ρ: its gains are scaled by 1/ρ, so that
+   the speed it asks for an error is the designed one (a 3.5× faster robot would otherwise see a 3.5× higher
+   loop gain and limit-cycle round the reference) while a saturated output still asks for the top speed ρ F.
 
 Per-sample rates carry the motor-cycle ripple (a 10 ms period is about a quarter cycle at 3 V); the running
 mean over tens of samples, at ever-changing motor phases, averages it out. The lateral column is not learned.
@@ -41,13 +44,21 @@ from numba import njit
 
 from stickslip.common.validation import ParameterError, check_real
 
-__all__ = ["MapLearning", "block_reach", "learn_map", "model_arrays", "speed_scale", "visited_entries"]
+__all__ = [
+    "MapLearning",
+    "block_reach",
+    "error_scale",
+    "learn_map",
+    "model_arrays",
+    "speed_scale",
+    "visited_entries",
+]
 
 # Allocation-block cfg and mem positions used here (allocation.py builds them in this order).
 (_C_ON, _C_RATE, _C_SETTLE, _C_CONF, _C_FAM, _C_SMAX, _C_PRIOR, _C_SEGMENT, _C_FOLLOW, _C_MODEL, _C_NOISE,
- _C_DRIFT, _C_FTOP, _C_RTOP) = range(13, 27)  # fmt: skip
-N_PACKED = 12
-"""Map learning's entries in the allocator cfg (13 to 24)."""
+ _C_DRIFT, _C_KEEP, _C_FTOP, _C_RTOP) = range(13, 28)  # fmt: skip
+N_PACKED = 13
+"""Map learning's entries in the allocator cfg (13 to 25)."""
 N_HARMONICS = 3
 """Harmonics in ψ of the map model's correction (``model = "fourier"``)."""
 N_BASIS = 2 * (2 * N_HARMONICS + 1) + 1
@@ -79,6 +90,9 @@ class MapLearning:
             correction (fractions of the reach, ≥ 0).
         drift: the random walk of every coefficient per second of learning, as a standard deviation (≥ 0): how
             fast the model may follow a robot that changes.
+        keep_loop_gain: with ``follow_speed``, the translation controller is fed e / ρ (its gains scaled by 1/ρ):
+            the demanded speed for an error stays the designed one on any robot, and only the largest demand,
+            at saturation, grows to the identified top speed (item 6 of the module docstring).
     """
 
     rate: float = 0.05
@@ -95,6 +109,7 @@ class MapLearning:
     scale_sd: float = 1.0
     shape_sd: float = 1.0
     drift: float = 0.01
+    keep_loop_gain: bool = False
 
     def __post_init__(self) -> None:
         check_real("MapLearning.rate", self.rate, low=0.0, high=1.0, low_open=True)
@@ -104,8 +119,14 @@ class MapLearning:
         check_real("MapLearning.max_scale", self.max_scale, low=0.0, low_open=True)
         check_real("MapLearning.family_prior", self.family_prior, low=0.0)
         check_real("MapLearning.segment", self.segment, low=0.0, low_open=True)
-        if not isinstance(self.follow_speed, bool):
-            raise ParameterError(f"MapLearning.follow_speed = {self.follow_speed!r}; allowed: True or False")
+        for name in ("follow_speed", "keep_loop_gain"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"MapLearning.{name} = {getattr(self, name)!r}; allowed: True or False")
+        if self.keep_loop_gain and not self.follow_speed:
+            raise ParameterError(
+                "MapLearning.keep_loop_gain = True needs follow_speed = True (it scales the gains by the followed "
+                "speed ρ); allowed: keep_loop_gain False, or both True"
+            )
         check_real("MapLearning.max_speed_scale", self.max_speed_scale, low=1.0, high=1e3)
         if self.model not in MODELS:
             raise ParameterError(f"MapLearning.model = {self.model!r}; allowed: {', '.join(map(repr, MODELS))}")
@@ -114,10 +135,10 @@ class MapLearning:
             check_real(f"MapLearning.{name}", getattr(self, name), low=0.0, high=1e3)
 
     def packed(self) -> list[float]:
-        """The allocator cfg entries 13–24 (learning on); entry 21 is the bound on ρ, 0 when it is not followed."""
+        """The allocator cfg entries 13–25 (learning on); entry 21 is the bound on ρ, 0 when it is not followed."""
         return [1.0, self.rate, self.settle, self.confidence, self.family_rate, self.max_scale, self.family_prior,
                 self.segment, self.max_speed_scale if self.follow_speed else 0.0, float(MODELS.index(self.model)),
-                self.noise, self.drift]  # fmt: skip
+                self.noise, self.drift, float(self.keep_loop_gain)]  # fmt: skip
 
     def prior_sd(self) -> np.ndarray:
         """Prior standard deviations of the model's :data:`N_BASIS` coefficients of one rate."""
@@ -125,8 +146,8 @@ class MapLearning:
 
     @staticmethod
     def packed_off() -> list[float]:
-        """The allocator cfg entries 13–24 with learning off."""
-        return [0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0]
+        """The allocator cfg entries 13–25 with learning off."""
+        return [0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0]
 
 
 @njit(cache=True)
@@ -170,6 +191,12 @@ def _refresh_speed(a):  # type: ignore[no-untyped-def]
 def speed_scale(a):  # type: ignore[no-untyped-def]
     """ρ: the forward demand's scale of allocation block ``a`` (1 unless the identified speed is followed)."""
     return a.mem[_M_SPEED] if a.cfg[_C_ON] > 0.0 and a.cfg[_C_FOLLOW] > 0.0 else 1.0
+
+
+@njit(cache=True)
+def error_scale(a):  # type: ignore[no-untyped-def]
+    """The divisor of the translation error fed to the controller: ρ with ``keep_loop_gain``, else 1."""
+    return speed_scale(a) if a.cfg[_C_KEEP] > 0.0 else 1.0
 
 
 @njit(cache=True)

@@ -28,6 +28,7 @@ import xarray as xr
 from stickslip.common.atomic import write_json, write_netcdf
 from stickslip.common.validation import SEED_MAX, ParameterError
 from stickslip.control.design import DESIGNS, HAND_T, default_design
+from stickslip.control.min_time import min_time_pair, min_time_settings
 from stickslip.control.tuning import tune_gains
 from stickslip.plots import figures as plots
 from stickslip.plots.benchmark import benchmark_figure
@@ -38,7 +39,7 @@ from stickslip.runs.experiment import Context, Option, register
 from stickslip.studies import protocol as bm
 from stickslip.studies.premise import controller_period
 from stickslip.studies.scenarios import SCENARIOS
-from stickslip.studies.scores import FIXED, LIMIT, LIMIT_FIELDS, VARIANTS, benchmark_tables, collect
+from stickslip.studies.scores import FIXED, LIMIT, LIMIT_FIELDS, MIN_TIME, VARIANTS, benchmark_tables, collect
 
 __all__ = ["VARIANTS", "benchmark_tables", "measure_case"]  # the tables live in stickslip.studies.scores
 
@@ -102,6 +103,9 @@ def measure_case(params: RobotParams, o: dict[str, Any]) -> dict[str, float]:
     if variant in DESIGNS:
         design, pair = bm.neural_pair(variant, int(o["seed"]), settings.ts)
         s = bm.run_condition(code, robot, pair, design, settings, t_end)
+    elif variant == MIN_TIME:  # the nominal map as the prior, identified online; no tuning on any robot
+        s = bm.run_condition(code, robot, min_time_pair(ts=settings.ts), default_design(),
+                             min_time_settings(settings), t_end)  # fmt: skip
     else:
         design = default_design()
 
@@ -259,7 +263,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
         parts: dict[str, xr.Dataset] = {}
         specs = {
             "neural": ({"condition": [str(c) for c in conditions], "variant": list(DESIGNS)}, n_seeds, {}),
-            "fixed": ({"condition": [str(c) for c in conditions], "variant": list(FIXED)}, None, {}),
+            "fixed": ({"condition": [str(c) for c in conditions], "variant": [*FIXED, MIN_TIME]}, None, {}),
             "oracle": ({"condition": [str(c) for c in oracle_conditions]}, None,
                        {"variant": "oracle_pid", "oracle_evals": int(o["oracle_evals"])}),
             # the change conditions first: the drift's limit takes the phase maps of its 21 robots

@@ -17,11 +17,13 @@ import xarray as xr
 from stickslip.control.design import DESIGNS
 from stickslip.studies import protocol as bm
 
-__all__ = ["FIXED", "LIMIT", "LIMIT_FIELDS", "VARIANTS", "benchmark_tables", "collect", "limit_stats"]
+__all__ = ["FIXED", "LIMIT", "LIMIT_FIELDS", "MIN_TIME", "VARIANTS", "benchmark_tables", "collect", "limit_stats"]
 
-VARIANTS = (*DESIGNS, "nominal_pid", "robust_pid", "oracle_pid")
-"""Every controller of the benchmark: the named neural designs (:data:`~stickslip.control.design.DESIGNS`) and
-the three fixed-PID baselines."""
+MIN_TIME = "min-time"
+"""The minimum-time controller on the identified map (:mod:`stickslip.control.min_time`)."""
+VARIANTS = (*DESIGNS, "nominal_pid", "robust_pid", "oracle_pid", MIN_TIME)
+"""Every controller of the benchmark: the named neural designs (:data:`~stickslip.control.design.DESIGNS`), the
+three fixed-PID baselines and the min-time controller."""
 FIXED = ("nominal_pid", "robust_pid")
 """The fixed PIDs tuned once (on the nominal robot, and on the training robots)."""
 LIMIT = "limit"
@@ -64,7 +66,7 @@ def benchmark_tables(ds: xr.Dataset) -> dict[str, Any]:
     has_limit = "limit_iae" in ds
     summary: dict[str, Any] = {}
     changes: dict[str, Any] = {}
-    for v in (*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"):
+    for v in (*DESIGNS, "nominal_pid", "oracle_pid", MIN_TIME, "robust_pid"):
         seeds = slice(None) if v in DESIGNS else slice(0, 1)
         ratio = (pop.sel(variant=v) / robust).isel(seed=seeds).values
         mean, worst = _stats(ratio)

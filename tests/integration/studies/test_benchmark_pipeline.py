@@ -56,7 +56,7 @@ def test_benchmark_tunes_the_nominal_pid_on_the_nominal_robot_only(tiny_benchmar
 def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     out, _ = tiny_benchmark
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"}
+    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid", "min-time"}
     limit_keys = {"limit_ratio_median", "limit_ratio_mean", "limit_ratio_worst", "robots_over_2x",
                   "limit_ratio_nominal"}  # fmt: skip
     assert set(summary.pop("robust_pid")) == limit_keys

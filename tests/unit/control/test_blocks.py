@@ -118,6 +118,21 @@ def test_phase_allocator_picks_the_map_entry_of_the_demand():
     assert allocate(enc, 1e-4, 0.0, 3.0, 3.0, Encoder().block(np.zeros(N_STATE)), 0.01) == (0.0, 0.0)
 
 
+def test_motors_off_is_a_candidate_of_the_choice_only_when_asked():
+    """With ``off_choice``, a demand that every entry would meet worse than standing still switches the motors
+    off; without it the nearest entry drives on (the motors are off only below the stop fraction)."""
+    for off in (False, True):
+        blk = PhaseAllocator(off_choice=off).block(P, 3.0)
+        blk.table[:, 5], blk.table[:, 6], blk.table[:, 7] = 0.5, 0.0, 0.0  # every entry: half speed forward
+        i = phase_choose(blk, -0.05, 0.0, math.nan, 0.0, 0.0)  # a little backwards
+        assert (i == -1) if off else (i >= 0)
+        assert phase_choose(blk, 0.4, 0.0, math.nan, 0.0, 0.0) >= 0  # a demand an entry meets better drives
+    blk = PhaseAllocator(off_choice=True).block(P, 3.0)
+    assert blk.table[phase_choose(blk, 1.0, 0.0, math.nan, 0.0, 0.0), 5] > 0.75
+    with pytest.raises(ParameterError, match=r"PhaseAllocator\.off_choice = 1; allowed: True or False"):
+        PhaseAllocator(off_choice=1)
+
+
 @pytest.mark.parametrize("tau", [0.0, 0.03])
 def test_phase_steering_reaches_the_relation_as_computed(tau):
     """Commanding u for one period, then none, ends at ψ + u T + ψ̇₀ τ; the steering picks u to land on ψ*."""
