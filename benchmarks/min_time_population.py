@@ -1,18 +1,22 @@
-"""The min-time controller over a population: each robot on the benchmark's held-out task, against its limit.
+"""The min-time controller and the identified design over a population: each robot on the benchmark's held-out
+task, against its limit.
 
     python benchmarks/min_time_population.py                        # the benchmark's 64 test robots (seed 0)
-    python benchmarks/min_time_population.py --seed 1 --robots 16   # the population its settings were chosen on
+    python benchmarks/min_time_population.py --seed 1 --robots 16   # the population the settings were chosen on
     python benchmarks/min_time_population.py --seed 5 --robots 32 --wide   # wider ranges, never seen
 
-Rows, IAE over the limit IAE (one run per robot; the neural design with seed 0):
+Rows, IAE over the limit IAE (one run per robot; the neural designs with seed 0):
 - ``neural``: the default design allocating from the nominal map (the benchmark's setting);
+- ``identified``: the neural design on the allocator that identifies the map, the speed and the motors' lag
+  (:func:`stickslip.control.design.identified_design`);
 - ``min-time``: the min-time controller (:mod:`stickslip.control.min_time`) from the nominal map, identified
-  online;
-- ``min-time, own map``: the same law allocating from the robot's own map with its own reach and the gain
-  scaled by its true top speed: what a perfect identification would give (a ceiling, not a competitor);
-- ``... + off``: the same with motors off a candidate of the allocator's choice (``off_choice``).
-Then the median, mean and worst over the robots, how many are over 2× and how many diverged. Runs on every core;
-the robots' maps come from the map cache (computed once, ~6 s each).
+  online, with exploration;
+- ``... + off``: the same with motors off a candidate of the allocator's choice (``off_choice``);
+- ``min-time, own map``: the same law allocating from the robot's own map with its own reach (the gain scaled by
+  its true top speed) and the motors' lag identified: what a perfect map identification would give (a ceiling,
+  not a competitor).
+Then the median, mean and worst over the robots, how many are over 2× and how many diverged. The robots' maps
+come from the map cache (computed once, ~6 s each on one core).
 """
 
 from __future__ import annotations
@@ -32,7 +36,7 @@ from stickslip.studies import protocol as bm
 
 TS = 0.01
 WIDE = {"mu": (0.1, 0.5), "mass": (0.6, 1.4), "k": (8e3, 1.5e5)}
-ROWS = ("neural", "min-time", "min-time + off", "min-time, own map", "min-time, own map + off")
+ROWS = ("neural", "identified", "min-time", "min-time + off", "min-time, own map", "min-time, own map + off")
 
 
 def _one(job: tuple[str, RobotParams]) -> tuple[float, bool]:
@@ -41,14 +45,14 @@ def _one(job: tuple[str, RobotParams]) -> tuple[float, bool]:
     nom_map = bm.nominal_map(nominal)
     base = bm.settings_for(nom_map, nominal, TS)
     design = bm.default_design()
-    if row == "neural":
-        design, pair = bm.neural_pair("neural", 0, TS)
+    if row in ("neural", "identified"):
+        design, pair = bm.neural_pair(row, 0, TS)
         settings = base
     elif "own map" in row:  # the robot's own map and reach, the law's gain scaled by its true top speed
         own = cached_phase_map(robot)
         lim, lim_nom = robot_limits(own), robot_limits(nom_map)
         alloc = dataclasses.replace(base.allocation, phase_map=own, max_yaw=min(lim_nom.top_yaw, lim.top_yaw),
-                                    off_choice=row.endswith("off"))  # fmt: skip
+                                    off_choice=row.endswith("off"), identify_motors=True)  # fmt: skip
         settings = dataclasses.replace(base, allocation=alloc)
         pair = min_time_pair(MinTimeConfig(reach=lim.top_speed), ts=TS)
     else:

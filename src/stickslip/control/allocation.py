@@ -36,9 +36,19 @@ from numba import njit
 from numpy.typing import NDArray
 
 from stickslip.common.validation import ParameterError, check_int, check_real
-from stickslip.control.map_learning import N_PACKED, MapLearning, learn_map, model_arrays, speed_scale
+from stickslip.control.exploration import explore, probe_room_ok
+from stickslip.control.map_learning import (
+    MEM_SLOTS,
+    N_PACKED,
+    MapLearning,
+    init_memory,
+    learn_map,
+    model_arrays,
+    speed_scale,
+)
+from stickslip.control.motor_id import motor_lag, motor_memory, motor_observe
 from stickslip.control.primitives import Primitive, primitives
-from stickslip.robot.actuator import OMEGA_MAX, voltage_for_speed_scalar
+from stickslip.robot.actuator import OMEGA_MAX, motor_speed_scalar, voltage_for_speed_scalar
 from stickslip.robot.maps import PHASE_MAP_VOLTAGES, SPINS, cached_phase_map
 from stickslip.robot.params import RobotParams
 
@@ -59,7 +69,8 @@ MIXER, PRIMITIVES, PHASE = 0, 1, 2
 _TWO_PI = 2.0 * math.pi
 
 AllocationBlock = namedtuple(
-    "AllocationBlock", "kind v_limit v_min prims dwell table cfg mem table0 stats fam basis coef cov work"
+    "AllocationBlock",
+    "kind v_limit v_min prims dwell table cfg mem table0 stats fam basis coef cov work mirror motor",
 )
 """One record for every allocation (the compiled loop takes one type): ``kind`` (0 mixer, 1 primitives, 2 phase),
 ``v_limit`` [V], ``v_min`` dead-zone inverse [V], ``prims`` (n, 4) primitive table, ``dwell``, ``table`` (m, 8)
@@ -73,10 +84,13 @@ scale ρ]; map learning (:mod:`stickslip.control.map_learning`): ``table0`` the 
 built), ``stats`` (m, 3) per entry [samples learned, forward, yaw] and ``fam`` (4, 4) per spin family the
 forgotten sums [Σ f f₀, Σ f₀², Σ r r₀, Σ r₀²]; the map model's ``basis`` (m, N_BASIS − 1) regressors per entry,
 ``coef`` (4, 2, N_BASIS) and ``cov`` (4, 2, N_BASIS, N_BASIS) its coefficients and their covariance per spin
-family and rate (forward, yaw), ``work`` (2, N_BASIS) scratch."""
+family and rate (forward, yaw), ``work`` (2, N_BASIS) scratch, ``mirror`` (m, 3) each entry's mirror and the signs
+of its rates (:func:`~stickslip.control.map_learning.mirror_table`); ``motor`` the motors' identification
+(:mod:`stickslip.control.motor_id`)."""
 _ENTRY, _HELD, _SE, _SD, _PSI_T, _RATE, _SPIN_T, _RUN = range(8)
-N_MEM = 15
-N_CFG = 13 + N_PACKED + 3
+N_MEM = MEM_SLOTS
+N_CFG = 13 + N_PACKED + 4
+_C_OFF, _C_MOTORS = 13 + N_PACKED + 2, 13 + N_PACKED + 3
 """Length of the phase cfg: 13 choice/steering settings, those of map learning, the reach F [m/s] and R [rad/s],
 then whether motors off is a candidate of the choice (1) or only below the stop fraction (0)."""
 
@@ -144,7 +158,7 @@ def phase_choose(a, want_f, want_r, want_l, th_e, th_d):  # type: ignore[no-unty
         switch += cfg[9] * (1.0 - a.mem[_SPIN_T] / cfg[8])
     psi_equal = (th_d - th_e) % _TWO_PI  # the relation now, for equal and for opposite spin
     psi_opposite = (th_d + th_e) % _TWO_PI
-    if cfg[N_CFG - 1] > 0.0:  # motors off is a candidate too: no motion, and no steering or spin to pay for
+    if cfg[_C_OFF] > 0.0:  # motors off is a candidate too: no motion, and no steering or spin to pay for
         best = want_f * want_f + want_r * want_r
         if not math.isnan(want_l):
             best += cfg[11] * want_l * want_l
@@ -185,7 +199,8 @@ def phase_steer(a, i, th_e, th_d, w_e, w_d, ts):  # type: ignore[no-untyped-def]
     sd = row[1]
     s = se * sd
     rate_now = w_d - s * w_e
-    delta = wrap(row[4] - (th_d - s * th_e) - rate_now * cfg[1])
+    tau = motor_lag(a.motor) if cfg[_C_MOTORS] > 0.0 else cfg[1]  # identified, or the model's τ̂
+    delta = wrap(row[4] - (th_d - s * th_e) - rate_now * tau)
     u = saturate(delta / ts, cfg[0])
     m_e = row[2] - sd * 0.5 * u
     m_d = row[2] + sd * 0.5 * u
@@ -207,9 +222,10 @@ def phase_steer(a, i, th_e, th_d, w_e, w_d, ts):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def allocate(a, u_t, u_r, lim_t, lim_r, enc, ts, want_l=math.nan):  # type: ignore[no-untyped-def]
+def allocate(a, u_t, u_r, lim_t, lim_r, enc, ts, want_l=math.nan, distance=0.0):  # type: ignore[no-untyped-def]
     """(V_e, V_d) [V] for loop outputs ``u_t``, ``u_r`` (limits ``lim_*``), encoder ``enc``, period ``ts`` [s];
-    ``want_l``: a lateral-speed demand as a fraction of the map's reach (phase allocation; NaN: none)."""
+    ``want_l``: a lateral-speed demand as a fraction of the map's reach (phase allocation; NaN: none);
+    ``distance``: |translation error| [m], which map learning's probes need room in (0: none)."""
     if a.kind == MIXER:
         return mix(u_t, u_r, a.v_limit, a.v_min)
     want_f = u_t / lim_t
@@ -225,15 +241,22 @@ def allocate(a, u_t, u_r, lim_t, lim_r, enc, ts, want_l=math.nan):  # type: igno
     th_e = enc.mem[0]
     th_d = enc.mem[1]
     a.mem[_SPIN_T] += ts
-    i = phase_choose(a, want_f, want_r, want_l, th_e, th_d)
+    room = abs(u_t) >= 0.999 * lim_t and probe_room_ok(a, distance)
+    i = explore(a, want_f, room, ts)  # a probe of the map (map learning), or the choice
+    if i < 0:
+        i = phase_choose(a, want_f, want_r, want_l, th_e, th_d)
     if a.cfg[13] > 0.0:
         learn_map(a, enc, ts, i)
     a.mem[_RUN] = a.mem[_RUN] + 1.0 if i == int(a.mem[_ENTRY]) else 0.0
     a.mem[_ENTRY] = i
     if i < 0:
         a.mem[_RATE] = 0.0
-        return 0.0, 0.0
-    return phase_steer(a, i, th_e, th_d, enc.mem[2], enc.mem[3], ts)
+        v_e, v_d = 0.0, 0.0
+    else:
+        v_e, v_d = phase_steer(a, i, th_e, th_d, enc.mem[2], enc.mem[3], ts)
+    if a.cfg[_C_MOTORS] > 0.0:
+        motor_observe(a.motor, enc.mem[2], enc.mem[3], motor_speed_scalar(v_e), motor_speed_scalar(v_d), ts)
+    return v_e, v_d
 
 
 @njit(cache=True)
@@ -247,12 +270,12 @@ def _block(kind: int, v_limit: float, *, v_min: float = 0.0, prims: NDArray[np.f
            prior_sd: NDArray[np.float64] | None = None) -> AllocationBlock:  # fmt: skip
     mem = np.zeros(N_MEM)
     mem[_ENTRY] = -1.0
-    mem[N_MEM - 1] = 1.0  # map learning's speed scale ρ (stickslip.control.map_learning)
+    init_memory(mem)  # map learning's slots: its speed scale ρ = 1, no probe (stickslip.control.map_learning)
     table = np.zeros((1, 8)) if table is None else table
     return AllocationBlock(
         kind, float(v_limit), float(v_min), np.zeros((1, 4)) if prims is None else prims, int(dwell),
         table, np.zeros(N_CFG) if cfg is None else cfg, mem, table.copy(), np.zeros((table.shape[0], 3)),
-        np.zeros((4, 4)), *model_arrays(table, prior_sd),
+        np.zeros((4, 4)), *model_arrays(table, prior_sd), motor_memory(),
     )  # fmt: skip
 
 
@@ -335,12 +358,11 @@ class PhaseAllocator:
             largest lateral speed) in the choice; without guidance there is none and ``lateral_weight`` applies.
         learning: online learning of the map's forward and yaw rates from the measured motion
             (:class:`~stickslip.control.map_learning.MapLearning`); None = off (the map as given).
-        off_choice: motors off (no motion, cost = the demand's own size) is a candidate of every choice, not
-            only below ``stop_fraction``. At hold, when the only entries of the spin in use drive the wrong way
-            and the spin dwell holds a reversal off, the robot then stops instead of driving on. With the
-            robot's own map it brought the benchmark's test robots from 1.59 to 1.54 times their limit IAE
-            (median; worst 3.63 → 2.73), but from the nominal map with the map identified online it cost
-            (2.01 → 2.10 on the training population): off by default.
+        off_choice: motors off (cost: the demand's own size) is a candidate of every choice, not only below
+            ``stop_fraction``: at hold the robot stops rather than drive the wrong way while the spin dwell holds
+            a reversal off (measured: docs, "The min-time controller").
+        identify_motors: identify the motors' lag τ_m online from the encoder (:mod:`stickslip.control.
+            motor_id`) and steer the relation with it in place of ``tau_model``.
     """
 
     phase_map: xr.Dataset | None = field(default=None, compare=False)
@@ -361,6 +383,7 @@ class PhaseAllocator:
     lateral_demand_weight: float = 1.0
     learning: MapLearning | None = None
     off_choice: bool = False
+    identify_motors: bool = False
     name = "phase"
 
     def __post_init__(self) -> None:
@@ -376,8 +399,9 @@ class PhaseAllocator:
                    "lateral_demand_weight")  # fmt: skip
         for name in weights:
             check_real(f"PhaseAllocator.{name}", getattr(self, name), low=0.0)
-        if not isinstance(self.off_choice, bool):
-            raise ParameterError(f"PhaseAllocator.off_choice = {self.off_choice!r}; allowed: True or False")
+        for name in ("off_choice", "identify_motors"):
+            if not isinstance(getattr(self, name), bool):
+                raise ParameterError(f"PhaseAllocator.{name} = {getattr(self, name)!r}; allowed: True or False")
         if self.learning is not None and not isinstance(self.learning, MapLearning):
             raise ParameterError(f"PhaseAllocator.learning must be a MapLearning or None, got {self.learning!r}")
         if self.phase_map is not None:
@@ -459,7 +483,7 @@ class PhaseAllocator:
             self.switch_weight, self.lateral_weight, OMEGA_MAX, max(self.spin_dwell, 1e-9), self.dwell_weight,
             self.hold_margin, self.lateral_demand_weight, f_top / l_top,
             *(MapLearning.packed_off() if self.learning is None else self.learning.packed()), f_top, r_top,
-            float(self.off_choice),
+            float(self.off_choice), float(self.identify_motors),
         ], dtype=np.float64)  # fmt: skip
         prior = None if self.learning is None or self.learning.model != "fourier" else self.learning.prior_sd()
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg, prior_sd=prior)

@@ -47,6 +47,8 @@ class ControlDesign:
         map_learning: online learning of the phase allocator's map (:mod:`stickslip.control.map_learning`) in
             the runs of this design's neural controllers; None = the map as given. Applied by
             :func:`design_settings`.
+        identify_motors: the phase allocator identifies the motors' lag online in those runs
+            (:mod:`stickslip.control.motor_id`; ``PhaseAllocator.identify_motors``).
     """
 
     neural_t: NeuralPIDConfig
@@ -56,6 +58,7 @@ class ControlDesign:
     fixed_t: tuple[float, float, float]
     fixed_r: tuple[float, float, float]
     map_learning: MapLearning | None = None
+    identify_motors: bool = False
 
     @property
     def ts(self) -> float:
@@ -212,22 +215,40 @@ def safe_map_learning_design(seed: int = 0, ts: float = TS) -> ControlDesign:
     return dataclasses.replace(safe_design(seed=seed, ts=ts), map_learning=MapLearning())
 
 
+IDENTIFIED_LEARNING = MapLearning(model="fourier", settle=0.3, follow_speed=True, keep_loop_gain=True)
+"""The map identification of :func:`identified_design`."""
+
+
+def identified_design(seed: int = 0, ts: float = TS) -> ControlDesign:
+    """The default design on an allocator that identifies what differs between robots (issue 16, item 2): the
+    map model from the nominal map as its prior (holds of ≥ 0.3 s), the top speed followed with the loop gain
+    kept (the translation controller fed e / ρ), and the motors' lag. No exploration: on the nominal robot it
+    gives the default design's ``translate`` to the digit (exploration cost 20 % there). Chosen on the training
+    population (seed 1, 16 robots): IAE over the limit, median / mean / worst 1.74 / 2.16 / 4.92 against the
+    default design's 2.03 / 4.65 / 32.3."""
+    d = default_design(seed=seed, ts=ts)
+    return dataclasses.replace(d, map_learning=IDENTIFIED_LEARNING, identify_motors=True)
+
+
 DESIGNS.update({"mfac": mfac_design, "rls": rls_design, "map-learning": map_learning_design,
                 "rls-map-learning": rls_map_learning_design,
-                "safe-map-learning": safe_map_learning_design})  # fmt: skip
+                "safe-map-learning": safe_map_learning_design, "identified": identified_design})  # fmt: skip
 
 
 def design_settings(
     design: ControlDesign, settings: LoopSettings, pair: tuple[Any, Any] | None = None
 ) -> LoopSettings:
-    """``settings`` with the design's map learning applied to a phase allocator, for a run of the controller
-    ``pair`` (only when one of them is adaptive: the fixed baselines keep the map as given); else unchanged."""
+    """``settings`` with the design's map learning and motor identification applied to a phase allocator, for a
+    run of the controller ``pair`` (only when one of them is adaptive: the fixed baselines keep the map as
+    given); else unchanged."""
     adaptive = pair is None or any(getattr(c, "adaptive", False) for c in pair)
-    if design.map_learning is None or not adaptive or not isinstance(settings.allocation, PhaseAllocator):
+    learns = design.map_learning is not None or design.identify_motors
+    if not learns or not adaptive or not isinstance(settings.allocation, PhaseAllocator):
         return settings
-    return dataclasses.replace(
-        settings, allocation=dataclasses.replace(settings.allocation, learning=design.map_learning)
-    )
+    alloc = settings.allocation
+    alloc = dataclasses.replace(alloc, learning=design.map_learning or alloc.learning,
+                                identify_motors=design.identify_motors or alloc.identify_motors)  # fmt: skip
+    return dataclasses.replace(settings, allocation=alloc)
 
 
 def design_named(name: str, seed: int = 0, ts: float = TS) -> ControlDesign:

@@ -29,6 +29,20 @@ the steady forward speed f₀ᵢ and yaw rate r₀ᵢ of the map it was built fr
 6. with ``keep_loop_gain`` too, the translation controller sees e / ρ: its gains are scaled by 1/ρ, so that
    the speed it asks for an error is the designed one (a 3.5× faster robot would otherwise see a 3.5× higher
    loop gain and limit-cycle round the reference) while a saturated output still asks for the top speed ρ F.
+7. with ``explore`` > 0 (the map model only), a saturated translation demand may start a *probe*: a spin family
+   whose entries have not been measured in the demanded direction, and whose best rate there under the model,
+   times (1 + ``explore``), beats the best rate the model knows, has its best entry held for ``settle`` +
+   ``probe_time`` [s], long enough for one learned segment, which informs the whole family. Each family and
+   direction is probed at most once (or not at all once the choice has used it), so the exploration is bounded:
+   at most eight probes in a run, each only while the robot would drive at full speed anyway. A robot whose
+   fastest entries lie in a family the nominal map finds slow (the fast robots' ``+-`` family) finds them on
+   its first move.
+8. with ``mirror`` > 0 (the map model only): reversing both motors mirrors the robot's motion. Over the phase
+   maps of the nominal robot and 12 test robots, the ``--`` family's rates equal the ``++`` family's entry for
+   entry (forward the same, yaw reversed, within 0.2 % of the top rate) and the ``-+`` family's nearly equal the
+   ``+-`` family's (forward reversed, yaw the same; within 1–9 % forward, up to 39 % yaw). So a hold of one family
+   is also a measurement, noisier by the factor ``mirror``, of the mirrored entry (the signs read off the nominal
+   map); a robot whose ``+-`` family is fast then drives backwards fast too, without a second probe.
 
 Per-sample rates carry the motor-cycle ripple (a 10 ms period is about a quarter cycle at 3 V); the running
 mean over tens of samples, at ever-changing motor phases, averages it out. The lateral column is not learned.
@@ -45,10 +59,13 @@ from numba import njit
 from stickslip.common.validation import ParameterError, check_real
 
 __all__ = [
+    "MEM_SLOTS",
     "MapLearning",
     "block_reach",
     "error_scale",
+    "init_memory",
     "learn_map",
+    "mirror_table",
     "model_arrays",
     "speed_scale",
     "visited_entries",
@@ -56,15 +73,18 @@ __all__ = [
 
 # Allocation-block cfg and mem positions used here (allocation.py builds them in this order).
 (_C_ON, _C_RATE, _C_SETTLE, _C_CONF, _C_FAM, _C_SMAX, _C_PRIOR, _C_SEGMENT, _C_FOLLOW, _C_MODEL, _C_NOISE,
- _C_DRIFT, _C_KEEP, _C_FTOP, _C_RTOP) = range(13, 28)  # fmt: skip
-N_PACKED = 13
-"""Map learning's entries in the allocator cfg (13 to 25)."""
+ _C_DRIFT, _C_KEEP, _C_EXPLORE, _C_PROBE, _C_MIRROR, _C_FTOP, _C_RTOP) = range(13, 31)  # fmt: skip
+N_PACKED = 16
+"""Map learning's entries in the allocator cfg (13 to 28)."""
 N_HARMONICS = 3
 """Harmonics in ψ of the map model's correction (``model = "fourier"``)."""
 N_BASIS = 2 * (2 * N_HARMONICS + 1) + 1
 """Regressors of one rate of the map model: the nominal rate (a scale), then (1, cos nψ, sin nψ) × (1, v)."""
 MODELS = ("entries", "fourier")
 _M_ENTRY, _M_RUN, _M_SEG, _M_SEG_I, _M_COUNT, _M_XS, _M_YS, _M_PHIS, _M_SPEED = 0, 7, 8, 9, 10, 11, 12, 13, 14
+_M_XI, _M_XT, _M_XD, _M_XDONE = 15, 16, 17, 18  # the probe: its entry, its time, its direction; 8 flags from 18
+MEM_SLOTS = 26
+"""Length of the allocation block's memory (the allocator's 8 slots, then map learning's)."""
 
 
 @dataclass(frozen=True)
@@ -90,6 +110,14 @@ class MapLearning:
             correction (fractions of the reach, ≥ 0).
         drift: the random walk of every coefficient per second of learning, as a standard deviation (≥ 0): how
             fast the model may follow a robot that changes.
+        explore: bounded exploration (item 7 of the module docstring; needs the map model): in a saturated move,
+            a spin family not yet measured in that direction is probed when its best rate there, times
+            (1 + ``explore``), exceeds the best the model knows (0: off).
+        mirror: with the map model, each learned hold also teaches the mirror family (both spins reversed, the
+            same |V| and ψ) its mirrored rates, with this multiple of the measurement noise (0: off; item 8).
+        probe_time: a probe holds its entry ``settle`` + ``probe_time`` [s], then the choice takes over; with
+            ``explore`` on, segments shorter than ``probe_time`` are not learned from (a hold cut short by the
+            choice measures the stick-slip transient, not the entry).
         keep_loop_gain: with ``follow_speed``, the translation controller is fed e / ρ (its gains scaled by 1/ρ):
             the demanded speed for an error stays the designed one on any robot, and only the largest demand,
             at saturation, grows to the identified top speed (item 6 of the module docstring).
@@ -110,6 +138,9 @@ class MapLearning:
     shape_sd: float = 1.0
     drift: float = 0.01
     keep_loop_gain: bool = False
+    explore: float = 0.0
+    probe_time: float = 0.1
+    mirror: float = 0.0
 
     def __post_init__(self) -> None:
         check_real("MapLearning.rate", self.rate, low=0.0, high=1.0, low_open=True)
@@ -131,14 +162,28 @@ class MapLearning:
         if self.model not in MODELS:
             raise ParameterError(f"MapLearning.model = {self.model!r}; allowed: {', '.join(map(repr, MODELS))}")
         check_real("MapLearning.noise", self.noise, low=0.0, high=1e3, low_open=True)
+        check_real("MapLearning.explore", self.explore, low=0.0, high=100.0)
+        check_real("MapLearning.probe_time", self.probe_time, low=0.01, high=10.0)
+        check_real("MapLearning.mirror", self.mirror, low=0.0, high=100.0)
+        if self.mirror > 0.0 and self.model != "fourier":
+            raise ParameterError(
+                f"MapLearning.mirror = {self.mirror!r} needs model = 'fourier'; allowed: mirror 0, or model "
+                "'fourier'"
+            )
+        if self.explore > 0.0 and self.model != "fourier":
+            raise ParameterError(
+                f"MapLearning.explore = {self.explore!r} needs model = 'fourier' (a probe of one entry informs "
+                "its whole spin family only through the model); allowed: explore 0, or model 'fourier'"
+            )
         for name in ("scale_sd", "shape_sd", "drift"):
             check_real(f"MapLearning.{name}", getattr(self, name), low=0.0, high=1e3)
 
     def packed(self) -> list[float]:
-        """The allocator cfg entries 13–25 (learning on); entry 21 is the bound on ρ, 0 when it is not followed."""
+        """The allocator cfg entries 13–28 (learning on); entry 21 is the bound on ρ, 0 when it is not followed."""
         return [1.0, self.rate, self.settle, self.confidence, self.family_rate, self.max_scale, self.family_prior,
                 self.segment, self.max_speed_scale if self.follow_speed else 0.0, float(MODELS.index(self.model)),
-                self.noise, self.drift, float(self.keep_loop_gain)]  # fmt: skip
+                self.noise, self.drift, float(self.keep_loop_gain), self.explore, self.probe_time,
+                self.mirror]  # fmt: skip
 
     def prior_sd(self) -> np.ndarray:
         """Prior standard deviations of the model's :data:`N_BASIS` coefficients of one rate."""
@@ -146,8 +191,8 @@ class MapLearning:
 
     @staticmethod
     def packed_off() -> list[float]:
-        """The allocator cfg entries 13–25 with learning off."""
-        return [0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0]
+        """The allocator cfg entries 13–28 with learning off."""
+        return [0.0, 1.0, 0.0, 1.0, 1.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.1, 0.0]
 
 
 @njit(cache=True)
@@ -241,8 +286,9 @@ def basis(psi, v):  # type: ignore[no-untyped-def]
 def model_arrays(table: np.ndarray, prior_sd: np.ndarray | None) -> tuple[np.ndarray, ...]:
     """The map model's arrays of an allocation block with phase entries ``table``: the regressors per entry
     (|V| 2.2–3 V onto v ∈ [−1, 1]), the coefficients (0: the nominal map), their prior covariance (standard
-    deviations ``prior_sd``) and scratch. ``prior_sd`` None: the model is off, and the arrays are zeros of the
-    same shapes (the compiled loop takes one block type; the regressors cost more than the rest of the block)."""
+    deviations ``prior_sd``), scratch and the mirror entries (:func:`mirror_table`). ``prior_sd`` None: the model
+    is off, and the arrays are zeros (mirrors −1) of the same shapes (the compiled loop takes one block type;
+    the regressors cost more than the rest of the block)."""
     m = table.shape[0]
     cov = np.zeros((4, 2, N_BASIS, N_BASIS))
     if prior_sd is None:
@@ -250,7 +296,8 @@ def model_arrays(table: np.ndarray, prior_sd: np.ndarray | None) -> tuple[np.nda
     else:
         bases = np.array([basis(row[4], (row[3] - 2.6) / 0.4) for row in table]).reshape(m, -1)
         cov[:, :] = np.diag(prior_sd * prior_sd)
-    return np.ascontiguousarray(bases), np.zeros((4, 2, N_BASIS)), cov, np.zeros((2, N_BASIS))
+    mirror = np.full((m, 3), -1.0) if prior_sd is None else mirror_table(table)
+    return np.ascontiguousarray(bases), np.zeros((4, 2, N_BASIS)), cov, np.zeros((2, N_BASIS)), mirror
 
 
 @njit(cache=True)
@@ -266,15 +313,15 @@ def _model_rate(a, j, q):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def _update_model(a, i, f, r, w, ts):  # type: ignore[no-untyped-def]
-    """One Kalman update of the map model from entry ``i`` measured at rates ``f``, ``r`` over ``w`` periods,
-    then the choice's rates of every entry of its family."""
+def _kalman(a, i, f, r, w, ts, noise_factor):  # type: ignore[no-untyped-def]
+    """One Kalman update of the map model of entry ``i``'s family from rates ``f``, ``r`` measured over ``w``
+    periods (the measurement noise times ``noise_factor``), then the choice's rates of every entry of that
+    family."""
     cfg = a.cfg
-    a.stats[i, 0] += w
     fam = _family(a.table0[i, 0], a.table0[i, 1])
     h = a.work[0]
     ph = a.work[1]
-    noise = cfg[_C_NOISE] * cfg[_C_NOISE] / w
+    noise = cfg[_C_NOISE] * cfg[_C_NOISE] * noise_factor * noise_factor / w
     drift = cfg[_C_DRIFT] * cfg[_C_DRIFT] * w * ts
     for q in range(2):
         y = f if q == 0 else r
@@ -306,7 +353,40 @@ def _update_model(a, i, f, r, w, ts):  # type: ignore[no-untyped-def]
         if _family(t0[0], t0[1]) == fam:
             a.table[j, 5] = _model_rate(a, j, 0)
             a.table[j, 6] = _model_rate(a, j, 1)
+
+
+@njit(cache=True)
+def _update_model(a, i, f, r, w, ts):  # type: ignore[no-untyped-def]
+    """The map model learns entry ``i`` measured at rates ``f``, ``r`` over ``w`` periods; with ``mirror`` on,
+    its mirror family learns the mirrored entry too (item 8 of the module docstring)."""
+    a.stats[i, 0] += w
+    _kalman(a, i, f, r, w, ts, 1.0)
+    j = int(a.mirror[i, 0])
+    if a.cfg[_C_MIRROR] > 0.0 and j >= 0:
+        _kalman(a, j, a.mirror[i, 1] * f, a.mirror[i, 2] * r, w, ts, a.cfg[_C_MIRROR])
     _refresh_speed(a)
+
+
+def mirror_table(table: np.ndarray) -> np.ndarray:
+    """Per entry of a phase table (rows [s_e, s_d, Ω*, |V|, ψ, f, r, …]): the entry with both spins reversed at the
+    same |V| and ψ (−1: none), and the signs of its forward and yaw rates against this entry's over their spin
+    family in the table's own (nominal) rates: [index, sign f, sign r]."""
+    m = table.shape[0]
+    out = np.full((m, 3), -1.0)
+    out[:, 1:] = 1.0
+    key = {(row[0], row[1], round(row[3], 9), round(row[4] % (2 * math.pi), 9)): j for j, row in enumerate(table)}
+    for j, row in enumerate(table):
+        out[j, 0] = key.get((-row[0], -row[1], round(row[3], 9), round(row[4] % (2 * math.pi), 9)), -1)
+    for se in (-1.0, 1.0):
+        for sd in (-1.0, 1.0):
+            rows = np.flatnonzero((table[:, 0] == se) & (table[:, 1] == sd) & (out[:, 0] >= 0))
+            if rows.size == 0:
+                continue
+            other = out[rows, 0].astype(int)
+            for q in (0, 1):
+                dot = float(np.sum(table[rows, 5 + q] * table[other, 5 + q]))
+                out[rows, 1 + q] = -1.0 if dot < 0.0 else 1.0
+    return out
 
 
 @njit(cache=True)
@@ -338,7 +418,7 @@ def learn_map(a, enc, ts, i_new):  # type: ignore[no-untyped-def]
         mem[_M_SEG] = 0.0
     if mem[_M_SEG] > 0.0 and (i_new != i or mem[_M_COUNT] * ts >= cfg[_C_SEGMENT] - 1e-12):
         w = mem[_M_COUNT]
-        if w >= 1.0:
+        if w >= 1.0 and (cfg[_C_EXPLORE] <= 0.0 or w * ts >= cfg[_C_PROBE] - 1e-9):  # exploring: whole segments
             ph = 0.5 * (phi + mem[_M_PHIS])
             dx = X - mem[_M_XS]
             dy = Y - mem[_M_YS]
@@ -356,6 +436,12 @@ def learn_map(a, enc, ts, i_new):  # type: ignore[no-untyped-def]
             mem[_M_PHIS] = phi
         else:
             mem[_M_SEG] = 0.0
+
+
+def init_memory(mem: np.ndarray) -> None:
+    """Map learning's slots of a fresh allocation block's memory: ρ = 1, no probe under way."""
+    mem[_M_SPEED] = 1.0
+    mem[_M_XI] = -1.0
 
 
 def block_reach(block: object) -> tuple[float, float]:

@@ -32,9 +32,10 @@ from stickslip.control.map_learning import MapLearning
 
 __all__ = ["MIN_TIME_LEARNING", "MinTimeConfig", "min_time_pair", "min_time_settings"]
 
-MIN_TIME_LEARNING = MapLearning(model="fourier", settle=0.3, follow_speed=True, keep_loop_gain=True)
+MIN_TIME_LEARNING = MapLearning(model="fourier", settle=0.3, follow_speed=True, keep_loop_gain=True, explore=1.0)
 """The map identification of the min-time controller: the map model from the nominal prior, entries learned from
-holds of ≥ 0.3 s, the top speed followed with the loop gain kept."""
+holds of ≥ 0.3 s, the top speed followed with the loop gain kept, and a spin family that might be twice as fast
+as the best known probed once in each direction."""
 
 
 @dataclass(frozen=True)
@@ -76,10 +77,12 @@ def min_time_pair(config: MinTimeConfig | None = None, ts: float | None = None) 
 
 
 def min_time_settings(settings: LoopSettings, learning: MapLearning = MIN_TIME_LEARNING) -> LoopSettings:
-    """``settings`` with its phase allocator identifying the map (``learning``); the min-time law needs one."""
+    """``settings`` with its phase allocator identifying the map (``learning``) and the motors' lag
+    (``identify_motors``); the min-time law needs a phase allocator."""
     if not isinstance(settings.allocation, PhaseAllocator):
         raise ParameterError(
             f"the min-time controller allocates through the phase map; got allocation "
             f"{type(settings.allocation).__name__}; allowed: PhaseAllocator"
         )
-    return dataclasses.replace(settings, allocation=dataclasses.replace(settings.allocation, learning=learning))
+    alloc = dataclasses.replace(settings.allocation, learning=learning, identify_motors=True)
+    return dataclasses.replace(settings, allocation=alloc)

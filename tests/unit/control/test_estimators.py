@@ -164,7 +164,7 @@ def test_designs_run_in_the_compiled_loop(design: str) -> None:
 def test_unknown_design_and_estimator_refused() -> None:
     from stickslip.control.design import default_design, design_named, with_estimator
 
-    allowed = "neural, paper, safe, mfac, rls, map-learning, rls-map-learning, safe-map-learning"
+    allowed = "neural, paper, safe, mfac, rls, map-learning, rls-map-learning, safe-map-learning, identified"
     with pytest.raises(ParameterError, match=rf"design = 'mfac2'; allowed: {allowed}$"):
         design_named("mfac2")
     with pytest.raises(ParameterError, match=r"estimator = 'ekf'; allowed: neural, mfac, rls"):

@@ -69,3 +69,63 @@ def test_min_time_refusals() -> None:
     with pytest.raises(ParameterError, match=r"MapLearning\.keep_loop_gain = 1; allowed: True or False"):
         MapLearning(follow_speed=True, keep_loop_gain=1)  # type: ignore[arg-type]
     assert MIN_TIME_LEARNING.follow_speed and MIN_TIME_LEARNING.keep_loop_gain
+
+
+def _probes(robot: RobotParams, t_end: float,
+            learning: MapLearning = MIN_TIME_LEARNING) -> tuple[list, ClosedLoop]:  # fmt: skip
+    """The probes (sample, entry) of a min-time run on ``robot``, and the run."""
+    settings = min_time_settings(bm.settings_for(bm.nominal_map(NOMINAL), NOMINAL), learning)
+    x_d = bm._reference(t_end, settings.ts)
+    run = ClosedLoop.start(robot, x_d, np.zeros_like(x_d), min_time_pair(ts=settings.ts),
+                           make_identifiers(default_design()), settings)  # fmt: skip
+    probes, last = [], -1
+    for k in range(1, x_d.size + 1):
+        assert run.run(k) == 0
+        now = int(run.blocks["alloc"].mem[15])
+        if now >= 0 and now != last:
+            probes.append((k, now))
+        last = now
+    return probes, run
+
+
+def test_exploration_finds_a_fast_robots_fast_family_on_its_first_move() -> None:
+    probes, run = _probes(FAST, 1.0)
+    a = run.blocks["alloc"]
+    k, first = probes[0]
+    assert k <= 2 and (a.table0[first, 0], a.table0[first, 1]) == (1.0, -1.0)  # the nominal map's slow +- family
+    assert speed_scale(a) > 2.5  # found at 0.4 s: the robot is 3.5x the nominal one
+
+
+def test_exploration_is_bounded_and_leaves_the_nominal_robots_map_alone() -> None:
+    probes, run = _probes(NOMINAL, 20.0)
+    a = run.blocks["alloc"]
+    assert 1 <= len(probes) <= 6  # at most one per spin group and direction
+    assert 0.9 < speed_scale(a) < 1.15
+    off = MapLearning(model="fourier", settle=0.3, follow_speed=True, keep_loop_gain=True)
+    assert _probes(NOMINAL, 5.0, off)[0] == []
+    with pytest.raises(ParameterError, match=r"MapLearning\.explore = 1\.0 needs model = 'fourier'"):
+        MapLearning(explore=1.0)
+    with pytest.raises(ParameterError, match=r"MapLearning\.probe_time"):
+        MapLearning(model="fourier", explore=1.0, probe_time=0.0)
+
+
+def test_the_mirror_table_pairs_reversed_spins_and_the_mirror_learns_the_mirrored_rates() -> None:
+    from stickslip.control.map_learning import _update_model, mirror_table
+
+    learning = MapLearning(model="fourier", mirror=1.0, noise=0.05, drift=0.0)
+    a = bm.PhaseAllocator(phase_map=bm.nominal_map(NOMINAL), learning=learning).block(NOMINAL, 3.0)
+    m = mirror_table(a.table0)
+    j = m[:, 0].astype(int)
+    assert np.all(j >= 0) and np.array_equal(j[j], np.arange(j.size))  # an involution
+    assert np.array_equal(a.table0[j, :2], -a.table0[:, :2]) and np.allclose(a.table0[j, 3:5], a.table0[:, 3:5])
+    pp = (a.table0[:, 0] == 1.0) & (a.table0[:, 1] == 1.0)
+    pm = (a.table0[:, 0] == 1.0) & (a.table0[:, 1] == -1.0)
+    assert np.all(m[pp, 1:] == (1.0, -1.0)) and np.all(m[pm, 1:] == (-1.0, 1.0))  # read off the nominal map
+    i = int(np.argmax(np.where(pm, a.table0[:, 5], -np.inf)))  # the best +- entry, measured 3x as fast
+    before = a.table[j[i], 5]
+    _update_model(a, i, 3.0 * a.table0[i, 5], a.table0[i, 6], 50.0, 0.01)
+    assert a.table[i, 5] == pytest.approx(3.0 * a.table0[i, 5], rel=0.05)
+    assert a.table[j[i], 5] == pytest.approx(-3.0 * a.table0[i, 5], rel=0.1) and before < 0.0
+    assert a.stats[j[i], 0] == 0.0  # the mirror is informed, not visited
+    with pytest.raises(ParameterError, match=r"MapLearning\.mirror = 1\.0 needs model = 'fourier'"):
+        MapLearning(mirror=1.0)
