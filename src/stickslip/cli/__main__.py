@@ -1,8 +1,7 @@
 """``python -m stickslip.cli``: the command line."""
 
-import sys
 
-from stickslip.cli.main import main
+from stickslip.cli.main import run
 
 if __name__ == "__main__":
-    sys.exit(main())
+    run()

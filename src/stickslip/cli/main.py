@@ -30,6 +30,7 @@ run writes into it.
 from __future__ import annotations
 
 import argparse
+import atexit
 import contextlib
 import dataclasses
 import os
@@ -278,8 +279,27 @@ class _PipeGuard:
         return getattr(self.stream, name)
 
 
+def run() -> None:
+    """The ``stickslip`` console script: :func:`main`, then a prompt exit with its code.
+
+    Once a command has returned, every result is written and closed; the interpreter's own teardown of the
+    numerical stack (NumPy, SciPy, xarray, Numba's LLVM) then took 0.5–1 s more before the process ended, on every
+    command and after every Ctrl-C. So the exit handlers run (multiprocessing's among them: its semaphores are
+    unlinked, its children ended), the standard streams are flushed, and the process ends at once.
+    """
+    code = main()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    atexit._run_exitfuncs()
+    for stream in (sys.stdout, sys.stderr):
+        with contextlib.suppress(Exception):
+            stream.flush()
+    os._exit(code)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the ``stickslip`` console script; returns the exit code.
+    """Entry point of the command line (the console script calls it through :func:`run`); returns the exit code.
 
     A closed standard output (a pipe whose reader exited) is not an error: the rest of the output is dropped,
     the experiments still run and write their results, and the exit code is the run's own (0 when all
@@ -335,4 +355,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    run()

@@ -13,7 +13,7 @@ import sys
 from collections.abc import Iterator
 from typing import Any
 
-__all__ = ["from_interrupt", "interrupt_seen", "noticing_ctrl_c"]
+__all__ = ["deferring_ctrl_c", "from_interrupt", "interrupt_seen", "noticing_ctrl_c"]
 
 _interrupt = {"seen": False}
 
@@ -54,6 +54,32 @@ def noticing_ctrl_c() -> Iterator[None]:
     finally:
         signal.signal(signal.SIGINT, previous)
         sys.unraisablehook = previous_hook
+
+
+@contextlib.contextmanager
+def deferring_ctrl_c() -> Iterator[None]:
+    """Hold a Ctrl-C that arrives inside the block until its end, then raise it (main thread only; elsewhere a
+    plain block). For steps that must not be cut in the middle: a local pool starting a worker process, whose
+    fork server has forked it by then, would leave it unregistered, alive, and reading the pool's semaphores
+    after this process had unlinked them."""
+    held: list[int] = []
+
+    def hold(signum: int, frame: object) -> None:
+        held.append(signum)
+
+    try:
+        previous = signal.signal(signal.SIGINT, hold)
+    except ValueError:  # not the main thread
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if held and previous is not signal.SIG_IGN:
+        if callable(previous):
+            previous(signal.SIGINT, None)  # the handler that was in force: it remembers, then raises
+        raise KeyboardInterrupt
 
 
 def from_interrupt(err: BaseException) -> bool:

@@ -21,7 +21,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from stickslip.common import progress
 from stickslip.common.budget import format_bytes, memory_limit
-from stickslip.common.validation import MAX_T_END, ParameterError, check_phase, check_real
+from stickslip.common.validation import MAX_T_END, ParameterError, check_phase, check_real, shown
 from stickslip.control import kernel as loop
 from stickslip.control.allocation import Mixer, PhaseAllocator, Primitives
 from stickslip.control.controller import FixedPID, NeuralPID
@@ -154,7 +154,13 @@ class ClosedLoopResult:
 
 
 def _as_reference(name: str, value: ArrayLike, n: int | None) -> NDArray[np.float64]:
-    a = np.asarray(value, dtype=np.float64)
+    raw = np.asarray([value]) if isinstance(value, str) else np.asarray(value)
+    if raw.dtype.kind not in "fiu" or raw.ndim > 1:
+        raise ParameterError(
+            f"{name} = {shown(value)} (dtype {raw.dtype}, shape {raw.shape}); allowed: a real number or a 1-D "
+            "array of real numbers, one per controller sample"
+        )
+    a = raw.astype(np.float64)
     if a.ndim == 0:
         if n is None:
             raise ParameterError(f"{name}: a constant reference needs t_end")

@@ -293,14 +293,9 @@ def _init_worker(parent: int, nominal_map: Any) -> None:
 def _pool(workers: int, nominal_map: Any) -> cf.ProcessPoolExecutor:
     """Local worker processes as :func:`stickslip.runs.executors.local_pool` starts them (forkserver, Ctrl-C
     left to this process, exit with it), each given the nominal phase map."""
-    import multiprocessing
+    from stickslip.runs.executors import local_pool
 
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-    if "forkserver" in methods:
-        ctx.set_forkserver_preload(["stickslip.runs.warm"])
-    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_init_worker,
-                                  initargs=(os.getpid(), nominal_map))  # fmt: skip
+    return local_pool(workers, initializer=_init_worker, initargs=(os.getpid(), nominal_map))
 
 
 def _save_log(out: Path, res: StepResult) -> None:

@@ -259,6 +259,14 @@ def simulate(
             raise ParameterError(
                 f"sample_period = {sample_period!r} must be a whole multiple of dt = {dt!r} (ratio {ratio:.6g})"
             )
+        n_in = table.shape[0]
+        if n_in > 1 and n_in * steps_per_sample < n_steps:
+            name = "voltages" if omegas is None else "omegas"
+            raise ParameterError(
+                f"{name} has {n_in} samples of sample_period = {sample_period:g} s ({n_in * sample_period:g} s) "
+                f"but t_end = {t_end:g} s; allowed: at least {math.ceil(n_steps / steps_per_sample)} samples, or "
+                f"t_end <= {n_in * sample_period:g} s (a sequence is not extended by holding its last value)"
+            )
 
     if state is None:
         phase_e = check_phase("phases[0]", phases[0])

@@ -12,6 +12,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import contextlib
 import multiprocessing
+import multiprocessing.util
 import os
 import signal
 import socket
@@ -22,6 +23,7 @@ import traceback
 import warnings
 from typing import TYPE_CHECKING, Any
 
+from stickslip.common.interrupts import deferring_ctrl_c
 from stickslip.common.validation import ParameterError
 
 if TYPE_CHECKING:
@@ -100,15 +102,43 @@ def _watch_parent(pid: int) -> None:
             pass
 
 
+def _terminated(signum: int, frame: object) -> None:
+    """A local worker's SIGTERM (the pool stopping it, :func:`stop_executor`): run the process's exit
+    finalizers first, which unlink the semaphores it created (Numba's threading layer makes one, a
+    multiprocessing lock, when ``set_num_threads`` launches it), then exit at once. Killed without them, the
+    resource tracker found those semaphores leaked and warned about them after every interrupted sweep."""
+    with contextlib.suppress(Exception):
+        multiprocessing.util._run_finalizers(0)  # type: ignore[attr-defined]
+    os._exit(128 + signum)
+
+
 def _worker_init(parent: int) -> None:
-    """Local worker set-up: Ctrl-C is the parent's to handle; Numba's parallel loops on one thread; exit with
-    the parent."""
+    """Local worker set-up: Ctrl-C is the parent's to handle, SIGTERM exits cleanly (:func:`_terminated`);
+    Numba's parallel loops on one thread; exit with the parent."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, _terminated)
     threading.Thread(target=_watch_parent, args=(parent,), daemon=True, name="stickslip-parent-watch").start()
     with contextlib.suppress(Exception):
         import numba
 
         numba.set_num_threads(1)
+        _release_numba_lock()
+
+
+def _release_numba_lock() -> None:
+    """Unlink the named semaphore Numba's threading layer created in this worker (a multiprocessing lock, made
+    when ``set_num_threads`` launched the layer) and take it off the resource tracker's list: the worker keeps
+    its handle, which is all it needs (it starts no processes), and a worker killed outright (SIGKILL, the OOM
+    killer) then leaves nothing for the tracker to find and warn about."""
+    from numba.np.ufunc import parallel
+
+    lock = getattr(parallel, "_backend_init_process_lock", None)
+    name = getattr(getattr(lock, "_semlock", None), "name", None)
+    if not name:
+        return
+    for finalizer in list(multiprocessing.util._finalizer_registry.values()):  # type: ignore[attr-defined]
+        if getattr(finalizer, "_args", None) == (name,):
+            finalizer()  # the lock's own clean-up: sem_unlink, then unregister
 
 
 def worker_count(workers: int | None) -> int:
@@ -124,14 +154,27 @@ def worker_count(workers: int | None) -> int:
     return workers
 
 
-def local_pool(workers: int) -> cf.ProcessPoolExecutor:
-    """A pool of ``workers`` local processes (forkserver start method, :func:`_worker_init`)."""
+class _LocalPool(cf.ProcessPoolExecutor):
+    """A process pool whose submissions a Ctrl-C cannot cut in the middle (:func:`deferring_ctrl_c`): Python
+    starts a pool's workers as work is submitted, and one whose start was cut would be left running, unknown to
+    the pool, reading its semaphores after this process had unlinked them (a traceback after every other
+    interrupted sweep)."""
+
+    def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> cf.Future:  # type: ignore[override]
+        with deferring_ctrl_c():
+            return super().submit(fn, *args, **kwargs)
+
+
+def local_pool(workers: int, initializer: Any = None, initargs: tuple[Any, ...] = ()) -> cf.ProcessPoolExecutor:
+    """A pool of ``workers`` local processes (forkserver start method) set up by :func:`_worker_init`, or by
+    ``initializer(*initargs)``, which must call it."""
     methods = multiprocessing.get_all_start_methods()
     ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
     if "forkserver" in methods:
         ctx.set_forkserver_preload(["stickslip.runs.warm"])
-    return cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_worker_init,
-                                  initargs=(os.getpid(),))  # fmt: skip
+    if initializer is None:
+        initializer, initargs = _worker_init, (os.getpid(),)
+    return _LocalPool(max_workers=workers, mp_context=ctx, initializer=initializer, initargs=initargs)
 
 
 def refuse_nested(executor: Any, workers: int | None) -> None:
@@ -171,12 +214,19 @@ def stop_executor(executor: cf.Executor, *, kill: bool, timeout: float = SHUTDOW
             return
     else:
         _shutdown(executor, True)
+    # and the workers it was still starting: Python spawns a pool's workers as work is submitted, so one
+    # started while Ctrl-C arrived may be missing from the pool's table; left alone, it would read the pool's
+    # semaphores after this process unlinked them at exit and print a traceback
+    procs = [*procs, *(p for p in multiprocessing.active_children() if p not in procs)]
     for proc in procs:
         with contextlib.suppress(Exception):
             proc.terminate()
     for proc in procs:
         with contextlib.suppress(Exception):
             proc.join(timeout=2.0)
+            if proc.is_alive():  # busy in compiled code, where its SIGTERM handler cannot run: kill it
+                proc.kill()
+                proc.join(timeout=1.0)
 
 
 def _shutdown(executor: cf.Executor, kill: bool, quiet: bool = False) -> None:

@@ -3,6 +3,7 @@ line, workers that exit with the sweep (issue 8)."""
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import signal
@@ -92,9 +93,55 @@ def test_a_killed_worker_loses_no_case(tmp_path: Path) -> None:
     _same(res.dataset, sweep("drive", workers=1, **kw).dataset)
 
 
+@pytest.mark.slow
+def test_fifty_worker_kills_never_leave_the_sweep_waiting(tmp_path: Path) -> None:
+    """50 SIGKILLs of a local worker in one 2-worker sweep (each once a case has finished since the last): the
+    sweep always goes on (a watchdog ends the test process if it waits 10 min), every case is complete or
+    recorded as lost with its reason, and ``resume`` completes the lost ones."""
+    import faulthandler
+
+    kw = {"grid": {"mu": "0.15:0.45:128"}, "options": DRIVE, "show_progress": False}
+    out = tmp_path / "o"
+    kills: list[int] = []
+    stop = threading.Event()
+
+    def done() -> int:
+        return len(list((out / CASES).glob("*.json"))) if (out / CASES).is_dir() else 0
+
+    def killer() -> None:
+        last = -1
+        while not stop.is_set() and len(kills) < 50:
+            workers = _grandchildren(os.getpid())
+            if workers and done() > last:
+                last = done()
+                with contextlib.suppress(ProcessLookupError):
+                    os.kill(workers[len(kills) % len(workers)], signal.SIGKILL)
+                    kills.append(last)
+            time.sleep(0.01)
+
+    faulthandler.dump_traceback_later(600, exit=True)  # a hang fails the run instead of stalling CI
+    try:
+        thread = threading.Thread(target=killer, daemon=True)
+        thread.start()
+        res = sweep("drive", workers=2, out=out, **kw)
+        stop.set()
+        thread.join()
+        statuses = list(res.dataset.status.values.ravel())
+        errors = res.dataset.error.values.ravel()
+        lost = [str(e) for e, st in zip(errors, statuses, strict=True) if st != "complete"]
+        assert all("worker process died" in e for e in lost), lost
+        print(f"\n{len(kills)} worker kills, {len(lost)} of 128 cases lost and resumed")
+        again = sweep("drive", workers=2, out=out, resume=True, **kw)
+    finally:
+        faulthandler.cancel_dump_traceback_later()
+    assert len(kills) >= 50, f"only {len(kills)} kills landed"
+    assert set(again.dataset.status.values.ravel()) == {"complete"}
+
+
 def test_ctrl_c_keeps_finished_cases_and_resume_finishes(tmp_path: Path) -> None:
-    """A real SIGINT to ``stickslip sweep``: exit 130 within a second or two, every case file whole, no
-    dataset; ``--resume`` computes only the missing cases and gives the uninterrupted numbers."""
+    """A real SIGINT to ``stickslip sweep``: exit 130 within a second or two, no resource-tracker warning,
+    every case file whole, no dataset; ``--resume`` computes only the missing cases and gives the uninterrupted
+    numbers."""
     out = tmp_path / "o"
     cmd = [sys.executable, "-m", "stickslip.cli", "sweep", "drive", "--grid", "mu=0.2:0.45:12", "--opt",
            "t_end=8", "--opt", "t_steady=0.1", "--workers", "2", "--out", str(out)]  # fmt: skip
@@ -109,6 +156,7 @@ def test_ctrl_c_keeps_finished_cases_and_resume_finishes(tmp_path: Path) -> None
     latency = time.monotonic() - sent
     assert proc.returncode == 130, err
     assert "--resume" in err and latency < 5.0
+    assert "leaked semaphore" not in err  # the terminated workers unlink what they created
     kept = list((out / CASES).glob("*.json"))
     assert 2 <= len(kept) < 12 and not (out / DATASET).exists()
     for path in kept:

@@ -50,7 +50,7 @@ def assert_quick_benchmark(out) -> None:  # type: ignore[no-untyped-def]
     from stickslip.control.design import DESIGNS
 
     summary = json.loads((out / "summary.json").read_text())
-    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid"}
+    assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid", "min-time"}
     assert all(np.isfinite(row["limit_ratio_median"]) and row["limit_ratio_median"] >= 1.0
                for row in summary.values())  # fmt: skip
     with xr.open_dataset(out / "benchmark.nc", engine="scipy") as ds:

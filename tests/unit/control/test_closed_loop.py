@@ -166,6 +166,22 @@ def test_reference_length_mismatch_is_rejected():
         run_closed_loop(P, np.zeros(10), np.zeros(20), ct, cr, *make_identifiers(d))
 
 
+@pytest.mark.parametrize(
+    ("x_d", "words"),
+    [
+        (np.zeros((10, 2)), r"x_d = .*shape \(10, 2\)\); allowed: a real number or a 1-D array"),
+        (["0.01", "0.02"], r"x_d = .*dtype <U4.*allowed: a real number or a 1-D array"),
+        ("0.01", r"x_d = '0.01' .*allowed: a real number"),
+        (np.zeros(10, dtype=complex), r"dtype complex128"),
+    ],
+)
+def test_a_reference_that_is_not_a_real_series_is_refused_not_flattened(x_d, words):
+    d = default_design()
+    ct, cr = make_controllers(d, "fixed")
+    with pytest.raises(ParameterError, match=words):
+        run_closed_loop(P, x_d, np.zeros(10), ct, cr, *make_identifiers(d))
+
+
 def test_an_unstable_plant_step_is_refused_naming_k():
     d = default_design()
     ct, cr = make_controllers(d, "fixed")

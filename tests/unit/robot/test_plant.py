@@ -235,6 +235,11 @@ def test_recording_memory_follows_record_every():
         ({"voltages": [[3, -3], [1, 1]], "t_end": 1.0, "sample_period": 1.5e-5}, "whole multiple of dt"),
         ({"voltages": (3, -3), "t_end": 1.0, "record_every": 0}, "record_every = 0"),
         ({"voltages": (3, -3, 1), "t_end": 1.0}, r"shape \(3,\)"),
+        (
+            {"voltages": [[3, -3], [1, 1]], "t_end": 1.0, "sample_period": 0.1},
+            r"voltages has 2 samples of sample_period = 0.1 s \(0.2 s\) but t_end = 1 s; allowed: at least 10 "
+            r"samples, or t_end <= 0.2 s",
+        ),
     ],
 )
 def test_bad_input_is_rejected_with_clear_error(kwargs, match):

@@ -141,7 +141,7 @@ def test_simulate_refuses_a_run_beyond_the_memory_limit_naming_record_every():
 
 
 def test_chunked_simulation_equals_one_call(monkeypatch):
-    kwargs = {"voltages": np.array([[3, -3], [2, -2.5], [1, 3]]), "sample_period": 0.0137, "t_end": 0.1}
+    kwargs = {"voltages": np.array([[3, -3], [2, -2.5], [1, 3]]), "sample_period": 0.0137, "t_end": 0.0411}
     one = simulate(record_every=3, **kwargs)
     monkeypatch.setattr(simulation, "CHUNK_STEPS", 500)
     many = simulate(record_every=3, **kwargs)
