@@ -12,7 +12,9 @@ by itself. Then:
   seen after any earlier event, is still there with the same bytes and the same modification time: a resume
   computes none of them again.
 
-At the end each folder but reproduce's is resumed to completion (reproduce's quick run takes minutes; its
+Not in CI (its 5–6 min would take it past its budget) and not yet passing reliably: in 1 of 3 runs of 30 events
+here, a benchmark resumed after a worker kill had computed its 54 finished ``neural`` cases again (see the
+issue). At the end each folder but reproduce's is resumed to completion (reproduce's quick run takes minutes; its
 resumes are checked event by event). ``STICKSLIP_SOAK_EVENTS`` sets the number of events (default 100); two
 chains of folders run side by side, one per core.
 """
@@ -36,7 +38,7 @@ import xarray as xr
 from stickslip.common import atomic
 from stickslip.runs import store
 
-pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("phase-maps")]  # the benchmark's maps computed there
+pytestmark = pytest.mark.soak  # its own layer: python -m pytest -m soak -n 0 (about 6 min on 2 cores)
 
 EXE = str(Path(sys.executable).with_name("stickslip"))
 ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
