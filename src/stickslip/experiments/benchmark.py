@@ -18,6 +18,7 @@ from __future__ import annotations
 import concurrent.futures as cf
 import dataclasses
 import functools
+import json
 import time
 from pathlib import Path
 from typing import Any
@@ -29,7 +30,7 @@ from stickslip.common.atomic import write_json, write_netcdf
 from stickslip.common.validation import SEED_MAX, ParameterError
 from stickslip.control.design import DESIGNS, HAND_T, default_design
 from stickslip.control.min_time import min_time_pair, min_time_settings
-from stickslip.control.tuning import tune_gains
+from stickslip.control.tuning import TuningResult, tune_gains
 from stickslip.plots import figures as plots
 from stickslip.plots.benchmark import benchmark_figure
 from stickslip.robot.maps import cached_phase_map
@@ -178,6 +179,38 @@ def _train_eval(nominal: RobotParams, t_end: float | None, ts: float, gains: tup
     return bm.training_iae(gains, robot, scenario, bm.settings_for(bm.nominal_map(nominal), nominal, ts), t_end)
 
 
+TUNING_FILE = "tuning.json"
+"""The baselines' tuning, written once it is done, so that ``--resume`` does not tune again."""
+_TUNING_KEYS = ("tune_evals", "train_t_end", "train_seed")
+
+
+def _tuning_key(o: dict[str, Any], nominal: RobotParams) -> dict[str, Any]:
+    """What the tuning depends on, JSON-normalised."""
+    key: dict[str, Any] = {k: o[k] for k in _TUNING_KEYS}
+    key["nominal"], key["ts"] = dataclasses.asdict(nominal), _period(o)
+    key["population"] = bm.Population.from_options(o).options()
+    return json.loads(json.dumps(key, default=float))
+
+
+def _write_tuning(path: Path, o: dict[str, Any], params: RobotParams, nominal: TuningResult,
+                  robust: TuningResult) -> None:  # fmt: skip
+    write_json(path, {"options": _tuning_key(o, params), "nominal_pid": dataclasses.asdict(nominal),
+                      "robust_pid": dataclasses.asdict(robust)})  # fmt: skip
+
+
+def _read_tuning(path: Path, o: dict[str, Any], params: RobotParams) -> tuple[TuningResult, TuningResult] | None:
+    """The tuning an interrupted run wrote, if it was made with these options; else None (and it is redone)."""
+    try:
+        record = json.loads(path.read_text())
+        if record["options"] != _tuning_key(o, params):
+            return None
+        nom, rob = (TuningResult(tuple(r["gains"]), float(r["cost"]), tuple(r["start"]), float(r["start_cost"]),
+                                 int(r["evaluations"])) for r in (record["nominal_pid"], record["robust_pid"]))
+        return nom, rob
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
 def _validate(params: RobotParams, o: dict[str, Any]) -> None:
     bm.Population.from_options(o).check_stable(params)
     if int(o["train_seed"]) == int(o["population_seed"]):
@@ -233,17 +266,25 @@ def run_benchmark(ctx: Context) -> list[Path]:
     test = pop.draw(n, int(o["population_seed"]), nominal)
     train_t = float(o["train_t_end"]) or None
     workers = executors.worker_count(int(o["workers"]) or None)
-    pool = executors.local_pool(workers) if workers > 1 else None
+    # one pool for the tuning and the four sweeps, started again if a worker dies
+    pool = executors.SharedPool(workers) if workers > 1 else None
     mapper = pool.map if pool is not None else map
     evaluate = functools.partial(_train_eval, nominal, train_t, _period(o))
     written: list[Path] = []
+    interrupted = True
     try:
-        print(f"    tuning the nominal PID (nominal robot) and the robust PID ({bm.N_TRAIN} training robots) ...",
-              flush=True)  # fmt: skip
-        with cf.ThreadPoolExecutor(2) as threads:
-            f_nom = threads.submit(bm.tune_pid, [nominal], evaluate, int(o["tune_evals"]), mapper)
-            f_rob = threads.submit(bm.tune_pid, train, evaluate, int(o["tune_evals"]), mapper)
-            tuned_nominal, tuned_robust = f_nom.result(), f_rob.result()
+        tuned = _read_tuning(ctx.out / TUNING_FILE, o, nominal) if ctx.resume else None
+        if tuned is not None:
+            tuned_nominal, tuned_robust = tuned
+            print(f"    the tuning of the interrupted run, from {TUNING_FILE} (--resume)", flush=True)
+        else:
+            print(f"    tuning the nominal PID (nominal robot) and the robust PID ({bm.N_TRAIN} training robots) "
+                  "...", flush=True)  # fmt: skip
+            with cf.ThreadPoolExecutor(2) as threads:
+                f_nom = threads.submit(bm.tune_pid, [nominal], evaluate, int(o["tune_evals"]), mapper)
+                f_rob = threads.submit(bm.tune_pid, train, evaluate, int(o["tune_evals"]), mapper)
+                tuned_nominal, tuned_robust = f_nom.result(), f_rob.result()
+            _write_tuning(ctx.out / TUNING_FILE, o, nominal, tuned_nominal, tuned_robust)
         t_train = time.perf_counter() - t0
         g_nom = tuple(round(g, 4) for g in tuned_nominal.gains)
         g_rob = tuple(round(g, 4) for g in tuned_robust.gains)
@@ -261,6 +302,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
         run_kw: dict[str, Any] = {"executor": pool} if pool is not None else {"workers": 1}
         resume = ctx.resume  # --resume: each sweep keeps its finished cases
         parts: dict[str, xr.Dataset] = {}
+        failed: list[str] = []
         specs = {
             "neural": ({"condition": [str(c) for c in conditions], "variant": list(DESIGNS)}, n_seeds, {}),
             "fixed": ({"condition": [str(c) for c in conditions], "variant": [*FIXED, MIN_TIME]}, None, {}),
@@ -276,13 +318,21 @@ def run_benchmark(ctx: Context) -> list[Path]:
                 out=ctx.out / "sweeps" / key, resume=resume, force=not resume, figures=False, **run_kw,
             )  # fmt: skip
             if res.failed:
-                print(f"    {key}: {len(res.failed)} case(s) failed: {res.failed[0]['error'].splitlines()[-1]}")
+                failed.append(f"{key}: {len(res.failed)} of {res.dataset.status.size} cases ("
+                              f"{res.failed[0]['error'].splitlines()[-1]})")  # fmt: skip
+                print(f"    {failed[-1]}", flush=True)
             ds = res.dataset
             ds = ds.assign_coords(condition=[str(int(float(c))) for c in ds.condition.values])
             parts[key] = ds
+        interrupted = False
     finally:
         if pool is not None:
-            executors.stop_executor(pool, kill=False)
+            pool.close(kill=interrupted)
+    if failed:  # scores with holes would not be the benchmark's: the run fails, and --resume runs them again
+        raise RuntimeError(
+            "cases failed, so no scores were written: " + "; ".join(failed) + ". The finished cases are kept: "
+            "run the same command with --resume to run only the failed ones again"
+        )
     ds = collect(parts, n_seeds, conditions)
     for f in ("mu", "M", "k", "motor_gain", "mismatch", "tau_m"):
         vals = [getattr(r, f) for r in test] + [getattr(nominal, f)] * len(bm.CHANGES)

@@ -96,15 +96,20 @@ def run_cases(
     """Run ``todo`` and hand each record to ``on_done`` as it finishes (in completion order).
 
     Serial in this process for one local worker and no executor. A local pool that breaks (a worker killed
-    by the system) is restarted; the cases that were running then run again one at a time, and one that
-    breaks the pool on its own is recorded as failed.
+    by the system) is restarted, this call's own or a caller's :class:`~stickslip.runs.executors.SharedPool`;
+    the cases that were running then run again one at a time, and one that breaks the pool on its own is
+    recorded as failed. Any other executor cannot be restarted: its lost cases are recorded as failed.
     """
     if executor is None and workers == 1:
         for case in todo:
             on_done(case, executors.execute_case(plan.measure, dataclasses.asdict(case.params), case.options))
         return
-    own = executor is None
-    ex, window = (executors.local_pool(workers), 2 * workers) if own else executors.as_executor(executor)
+    shared = isinstance(executor, executors.SharedPool)  # a caller's pool that can be restarted here
+    own = executor is None or shared
+    if executor is None:
+        ex, window = executors.local_pool(workers), 2 * workers
+    else:
+        ex, window = executors.as_executor(executor)
     queue = list(reversed(todo))
     suspects: list[Case] = []  # were running when a local pool broke: rerun alone
     running: dict[cf.Future, Case] = {}
@@ -117,7 +122,7 @@ def run_cases(
         nonlocal pool_broke
         try:
             running[_submit(ex, plan, case)] = case
-        except (cf.process.BrokenProcessPool, RuntimeError) as err:
+        except (*executors.POOL_LOST, RuntimeError) as err:
             if own:  # the case never ran: it goes back in the queue
                 queue.append(case)
                 pool_broke = True
@@ -162,13 +167,16 @@ def run_cases(
                     on_done(broken[0], _lost("the worker process died running this case (BrokenProcessPool)"))
                 else:
                     suspects.extend(broken)
-                executors.stop_executor(ex, kill=True)
-                ex = executors.local_pool(workers)
+                if shared:
+                    ex = executor.restart(ex)
+                else:
+                    executors.stop_executor(ex, kill=True)
+                    ex = executors.local_pool(workers)
                 pool_broke = False
     except BaseException:
-        executors.stop_executor(ex, kill=True) if own else _cancel(running)
+        executors.stop_executor(ex, kill=True) if own and not shared else _cancel(running)
         raise
-    if own:
+    if own and not shared:
         executors.stop_executor(ex, kill=False)
 
 

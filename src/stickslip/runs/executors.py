@@ -27,9 +27,11 @@ from stickslip.common.interrupts import deferring_ctrl_c
 from stickslip.common.validation import ParameterError
 
 if TYPE_CHECKING:
+    from collections.abc import Iterable
+
     from stickslip.runs.experiment import Measure
 
-__all__ = ["connect_scheduler", "execute_case", "local_pool", "stop_executor", "worker_count"]
+__all__ = ["SharedPool", "connect_scheduler", "execute_case", "local_pool", "stop_executor", "worker_count"]
 
 MAX_WORKERS = 256
 """Most local worker processes a sweep starts (it never starts more than it has cases to run)."""
@@ -177,6 +179,53 @@ def local_pool(workers: int, initializer: Any = None, initargs: tuple[Any, ...] 
     return _LocalPool(max_workers=workers, mp_context=ctx, initializer=initializer, initargs=initargs)
 
 
+POOL_LOST = (cf.process.BrokenProcessPool, EOFError, ConnectionError)
+"""What a local pool raises when one of its processes died: a worker (BrokenProcessPool), a worker as it
+started (EOFError), or the forkserver that starts them (ConnectionRefusedError; the next start replaces it)."""
+
+
+class SharedPool:
+    """A local pool that several sweeps and maps of one run share, and that is started again when one of its
+    workers dies (a caller's ``ProcessPoolExecutor`` cannot be: a lost worker breaks it for good).
+
+    :func:`~stickslip.runs.dispatch.run_cases` restarts it as it restarts its own pool; :meth:`map` runs again
+    on a fresh pool what a dead worker cut. ``close`` it when done (``kill`` on an interrupt)."""
+
+    RETRIES = 3
+    """Restarts in a row, with nothing finished in between, after which :meth:`map` gives up."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = int(workers)
+        self.pool: cf.ProcessPoolExecutor = local_pool(self.workers)
+        self.restarts = 0
+        self._lock = threading.Lock()
+
+    def restart(self, broken: cf.Executor | None = None) -> cf.ProcessPoolExecutor:
+        """Stop the current pool's workers and start a new pool; returns it. With ``broken``: only if that is
+        still the current pool (two users of a pool that broke restart it once)."""
+        with self._lock:
+            if broken is None or self.pool is broken:
+                stop_executor(self.pool, kill=True)
+                self.pool = local_pool(self.workers)
+                self.restarts += 1
+            return self.pool
+
+    def map(self, fn: Any, *iterables: Iterable[Any]) -> list[Any]:
+        """``list(pool.map(fn, *iterables))``, run again on a fresh pool if a worker dies (each call of ``fn`` must
+        be pure: its result does not depend on where or how often it runs)."""
+        args = [list(it) for it in iterables]
+        for _ in range(self.RETRIES):
+            pool = self.pool
+            try:
+                return list(pool.map(fn, *args))
+            except POOL_LOST:
+                self.restart(pool)
+        raise RuntimeError(f"the local worker processes died {self.RETRIES} times in a row running one map")
+
+    def close(self, *, kill: bool) -> None:
+        stop_executor(self.pool, kill=kill)
+
+
 def refuse_nested(executor: Any, workers: int | None) -> None:
     """Refuse a sweep on local processes started from inside a worker process: what a script without the
     ``if __name__ == "__main__":`` guard does when its workers import it (else every worker would start a
@@ -286,6 +335,8 @@ def connect_scheduler(address: str, timeout: float = 10.0) -> Any:
 def as_executor(executor: Any) -> tuple[cf.Executor, int]:
     """A ``concurrent.futures.Executor`` for ``executor`` (an Executor, or a Dask Client), and how many cases
     to keep in flight."""
+    if isinstance(executor, SharedPool):
+        return executor.pool, 2 * executor.workers
     if isinstance(executor, cf.Executor):
         width = getattr(executor, "_max_workers", None) or (os.cpu_count() or 1)
         return executor, 2 * int(width)

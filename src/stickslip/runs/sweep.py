@@ -398,6 +398,8 @@ def _run_in_memory(plan: SweepPlan, executor: Any, workers: int, show: bool) -> 
 def _where(executor: Any, workers: int) -> str:
     if executor is None:
         return "this process" if workers == 1 else f"{workers} local worker processes"
+    if isinstance(executor, executors.SharedPool):
+        return f"{executor.workers} local worker processes"
     address = getattr(getattr(executor, "scheduler", None), "address", None)
     return f"the Dask scheduler at {address}" if address else type(executor).__name__
 

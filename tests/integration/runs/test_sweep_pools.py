@@ -93,6 +93,39 @@ def test_a_killed_worker_loses_no_case(tmp_path: Path) -> None:
     _same(res.dataset, sweep("drive", workers=1, **kw).dataset)
 
 
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the workers")
+def test_a_shared_pool_survives_a_killed_worker_from_one_sweep_to_the_next(tmp_path: Path) -> None:
+    """A run of several sweeps on one pool (the benchmark's): a worker killed in the first restarts the shared
+    pool, every case of both sweeps completes (a plain ProcessPoolExecutor would fail every later case)."""
+    from stickslip.runs.executors import SharedPool
+
+    kw = {"grid": {"mu": "0.2:0.45:6"}, "options": {"t_end": 8.0, "t_steady": 0.1}, "show_progress": False}
+    killed: list[int] = []
+
+    def killer() -> None:
+        deadline = time.monotonic() + 60
+        while time.monotonic() < deadline and not killed:
+            done = len(list((tmp_path / "a" / CASES).glob("*.json"))) if (tmp_path / "a" / CASES).is_dir() else 0
+            workers = _grandchildren(os.getpid())
+            if done >= 1 and workers:
+                os.kill(workers[0], signal.SIGKILL)
+                killed.append(workers[0])
+            time.sleep(0.02)
+
+    shared = SharedPool(2)
+    thread = threading.Thread(target=killer, daemon=True)
+    thread.start()
+    try:
+        first = sweep("drive", executor=shared, out=tmp_path / "a", **kw)
+        thread.join()
+        second = sweep("drive", executor=shared, grid={"mu": "0.3,0.4"}, options=DRIVE, show_progress=False)
+    finally:
+        shared.close(kill=False)
+    assert killed and shared.restarts >= 1
+    assert set(first.dataset.status.values) == {"complete"}, first.dataset.error.values
+    assert set(second.dataset.status.values) == {"complete"}
+
+
 @pytest.mark.slow
 def test_fifty_worker_kills_never_leave_the_sweep_waiting(tmp_path: Path) -> None:
     """50 SIGKILLs of a local worker in one 2-worker sweep (each once a case has finished since the last): the

@@ -106,9 +106,11 @@ def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark
     for path in lost:
         path.unlink()
     n_neural = len(list((first / "sweeps" / "neural" / "cases").glob("*.json")))
+    def tuned_again(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+        raise AssertionError("--resume tuned the baselines again: its cases' options could differ")
+
     mp = pytest.MonkeyPatch()
-    mp.setattr(bm, "tune_pid", lambda robots, evaluate, max_evals=40, mapper=map: TuningResult(
-        HAND_T if len(robots) == 1 else tuple(0.5 * v for v in HAND_T), 1.0, HAND_T, 1.0, 1))  # fmt: skip
+    mp.setattr(bm, "tune_pid", tuned_again)
     argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",
             "--opt", "oracle_evals=2", "--opt", "workers=1", "--resume"]
     capsys.readouterr()
@@ -117,6 +119,7 @@ def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark
     finally:
         mp.undo()
     log = "".join(capsys.readouterr())
+    assert "the tuning of the interrupted run, from tuning.json" in log, log
     assert f"3 of {n_neural} cases to run" in log, log
     for key in ("fixed", "oracle", "limit"):
         n = len(list((first / "sweeps" / key / "cases").glob("*.json")))
@@ -124,4 +127,44 @@ def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark
     a = xr.load_dataset(first / "benchmark.nc")
     b = xr.load_dataset(out / "benchmark.nc")
     assert np.array_equal(a.iae.values, b.iae.values, equal_nan=True)
+    assert json.loads((out / "summary.json").read_text()) == json.loads((first / "summary.json").read_text())
+
+
+def test_a_failed_case_fails_the_benchmark_and_resume_runs_only_it(tiny_benchmark, tmp_path, capsys):
+    """Scores with a hole are not the benchmark's: a case that fails (here one raising, as a lost worker's case
+    is recorded) fails the run, with no summary written; --resume then runs that case alone and completes."""
+    import shutil
+
+    from stickslip.runs import executors
+
+    first, _ = tiny_benchmark
+    out = tmp_path / "bm"
+    shutil.copytree(first, out)
+    (out / "run.json").write_text(json.dumps({**json.loads((out / "run.json").read_text()), "status": "running"}))
+    for name in ("benchmark.nc", "summary.json", "benchmark.json"):
+        (out / name).unlink()
+    victim = sorted((out / "sweeps" / "fixed" / "cases").glob("*.json"))[0]
+    victim.unlink()
+    real = executors.execute_case
+
+    def broken(params, o):  # noqa: ANN001, ANN202
+        raise RuntimeError("the case broke")
+
+    argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",
+            "--opt", "oracle_evals=2", "--opt", "workers=1", "--resume"]
+    mp = pytest.MonkeyPatch()
+    mp.setattr(executors, "execute_case", lambda measure, params, options: real(broken, params, options))
+    capsys.readouterr()
+    try:
+        assert main(argv) == 1
+    finally:
+        mp.undo()
+    log = "".join(capsys.readouterr())
+    assert "cases failed, so no scores were written: fixed: 1 of" in log and "--resume" in log, log
+    assert not (out / "summary.json").exists() and not (out / "benchmark.nc").exists()
+    assert json.loads(victim.read_text())["status"] == "failed"
+    assert executors.execute_case is real
+    assert main(argv) == 0
+    log = "".join(capsys.readouterr())
+    assert "1 of" in log and json.loads(victim.read_text())["status"] == "complete"
     assert json.loads((out / "summary.json").read_text()) == json.loads((first / "summary.json").read_text())

@@ -67,3 +67,24 @@ def test_a_real_pool_whose_idle_worker_was_killed_still_shuts_down() -> None:
     os.kill(victim, signal.SIGKILL)
     time.sleep(0.2)
     assert _ends_within(15.0, lambda: executors.stop_executor(pool, kill=False, timeout=3.0)) < 15.0
+
+
+def _die_once(marker: str, x: int) -> int:
+    """Kill this worker the first time it runs (as the system's OOM killer would), else return ``x``."""
+    if not os.path.exists(marker):
+        open(marker, "w").close()
+        os.kill(os.getpid(), signal.SIGKILL)
+    return 2 * x
+
+
+def test_a_shared_pool_whose_worker_died_runs_the_map_again_on_a_fresh_pool(tmp_path) -> None:
+    shared = executors.SharedPool(2)
+    try:
+        first = shared.pool
+        marker = str(tmp_path / "died")
+        assert shared.map(_die_once, [marker] * 4, [1, 2, 3, 4]) == [2, 4, 6, 8]
+        assert os.path.exists(marker) and shared.restarts == 1 and shared.pool is not first
+        assert shared.restart(first) is shared.pool and shared.restarts == 1  # a stale pool: not restarted twice
+        assert shared.map(abs, [-5]) == [5]
+    finally:
+        shared.close(kill=False)

@@ -142,3 +142,25 @@ def test_benchmark_case_samples_at_whole_revolutions_when_asked():
     assert _period(fast) == 1e-2 and _period(slow) == pytest.approx(0.0812, abs=1e-5)
     a, b = measure_case(NOMINAL, fast), measure_case(NOMINAL, slow)
     assert np.isfinite(a["iae"]) and np.isfinite(b["iae"]) and a["iae"] != b["iae"]
+
+
+def test_the_tuning_file_is_reused_only_for_the_same_tuning(tmp_path):
+    """--resume reuses the baselines' tuning (tuning.json) only when it was made with the same options and
+    robot; another value of any of them, or a damaged file, means tune again (None)."""
+    from stickslip.control.tuning import TuningResult
+    from stickslip.experiments import benchmark as bench
+
+    exp = get("benchmark")
+    o = {name: opt.default for name, opt in exp.options.items()}
+    nominal, robust = TuningResult((1.0, 2.0, 3.0), 0.5, HAND_T, 0.7, 9), TuningResult((4.0, 5.0, 6.0), 0.6, HAND_T,
+                                                                                       0.8, 9)  # fmt: skip
+    path = tmp_path / bench.TUNING_FILE
+    bench._write_tuning(path, o, RobotParams(), nominal, robust)
+    assert bench._read_tuning(path, o, RobotParams()) == (nominal, robust)
+    assert bench._read_tuning(path, {**o, "tune_evals": 7}, RobotParams()) is None
+    assert bench._read_tuning(path, {**o, "cycles": 2}, RobotParams()) is None  # another controller period
+    assert bench._read_tuning(path, {**o, "mu_low": 0.2}, RobotParams()) is None  # other training robots
+    assert bench._read_tuning(path, o, RobotParams(mu=0.3)) is None
+    path.write_text('{"options": ')
+    assert bench._read_tuning(path, o, RobotParams()) is None
+    assert bench._read_tuning(tmp_path / "missing.json", o, RobotParams()) is None
