@@ -12,9 +12,7 @@ by itself. Then:
   seen after any earlier event, is still there with the same bytes and the same modification time: a resume
   computes none of them again.
 
-Not in CI (its 5–6 min would take it past its budget) and not yet passing reliably: in 1 of 3 runs of 30 events
-here, a benchmark resumed after a worker kill had computed its 54 finished ``neural`` cases again (see the
-issue). At the end each folder but reproduce's is resumed to completion (reproduce's quick run takes minutes; its
+At the end each folder but reproduce's is resumed to completion (reproduce's quick run takes minutes; its
 resumes are checked event by event). ``STICKSLIP_SOAK_EVENTS`` sets the number of events (default 100); two
 chains of folders run side by side, one per core.
 """
@@ -90,12 +88,15 @@ def _finished(out: Path) -> dict[str, tuple[int, str]]:
                 pass
     for folder in [out, *(p for p in out.rglob("*") if p.is_dir())]:
         if (folder / store.MANIFEST).exists() and store.folder_state(folder).state == "complete":
-            for e in store.read_manifest(folder)["files"]:
-                if (folder / e["path"]).is_file():
-                    note(folder / e["path"])
+            manifest = store.read_manifest(folder)
+            if (manifest.get("cases") or {}).get("failed"):  # a sweep with failed cases: --resume redoes them
+                continue
+            for e in manifest["files"]:
+                path = folder / e["path"]
+                if path.is_file() and path.parent != folder / "cases":  # case records: above, by time and bytes
+                    note(path)
                     if (folder / "cases").is_dir():  # a sweep's own files are rebuilt from its kept cases on
-                        key = str(folder / e["path"])  # a resume: the same bytes, not the same time
-                        seen[key] = (0, seen[key][1])
+                        seen[str(path)] = (0, seen[str(path)][1])  # a resume: the same bytes, not the same time
     return seen
 
 

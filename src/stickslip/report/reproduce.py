@@ -216,10 +216,14 @@ def _progress(done: int, total: int, res: StepResult, t0: float, running: list[s
           f"(elapsed {mins}:{secs:02d}{busy})", flush=True)  # fmt: skip
 
 
+LOST_TRIES = 2
+"""Runs of an experiment during which its worker process died, after which it is recorded as failed."""
+
+
 def _run_all(steps: list[Step], out: Path, quick: bool, workers: int, resume: bool, force: bool,
              results: dict[str, StepResult]) -> bool:  # fmt: skip
     """Run the steps, filling ``results``; True if Ctrl-C stopped the run."""
-    from stickslip.runs.executors import stop_executor
+    from stickslip.runs.executors import POOL_LOST, stop_executor
 
     t0 = time.perf_counter()
     total = len(steps)
@@ -240,8 +244,11 @@ def _run_all(steps: list[Step], out: Path, quick: bool, workers: int, resume: bo
             if res.status == "interrupted":
                 return True
         return False
-    pool = _pool(workers, _nominal_map())
+    nominal_map = _nominal_map()
+    pool = _pool(workers, nominal_map)
     futures: dict[cf.Future, str] = {}
+    by_name = {s.name: s for s in steps}
+    tries: dict[str, int] = {}  # times an experiment was running when a worker died
     try:
         for step in steps:
             futures[pool.submit(run_step, step, out, quick, resume, force)] = step.name
@@ -250,19 +257,50 @@ def _run_all(steps: list[Step], out: Path, quick: bool, workers: int, resume: bo
         print(f"        started: {started_note}", flush=True)
         order = [s.name for s in steps]
         while pending:
+            was_running = {futures[f] for f in pending if f.running()}
             finished, pending = cf.wait(pending, timeout=0.5, return_when=cf.FIRST_COMPLETED)
+            lost: list[str] = []
             for fut in finished:
                 name = futures[fut]
                 try:
                     res = fut.result()
-                except Exception as err:  # the worker process died (killed by the system, say)
-                    res = StepResult(name, "failed", 1, 0.0, "", now_iso(), "", f"worker process lost ({err})")
+                except POOL_LOST:  # a worker died (killed by the system, say): the pool is broken
+                    lost.append(name)
+                    continue
+                except Exception as err:
+                    res = StepResult(name, "failed", 1, 0.0, "", now_iso(), "", f"{type(err).__name__}: {err}")
                 results[name] = res
                 _save_log(out, res)
                 left = [n for n in order if n not in results]
                 _progress(len(results), total, res, t0, left[:workers])
                 if res.status == "interrupted":
                     raise KeyboardInterrupt
+            if lost:  # a broken pool fails every future it holds: a new pool runs them again
+                cf.wait(pending, timeout=5.0)  # they fail at once (one that finished first keeps its result)
+                for fut in [f for f in pending if f.done() and not f.cancelled() and f.exception() is None]:
+                    pending.discard(fut)
+                    results[futures[fut]] = fut.result()
+                    _save_log(out, results[futures[fut]])
+                    _progress(len(results), total, results[futures[fut]], t0, [])
+                everything = set(lost) | {futures[f] for f in pending}
+                charged = (was_running & everything) or set(lost)  # those that were running when it broke
+                stop_executor(pool, kill=True)
+                pool = _pool(workers, nominal_map)
+                pending = set()
+                for name in sorted(everything, key=order.index):
+                    tries[name] = tries.get(name, 0) + (name in charged)
+                    if tries[name] > LOST_TRIES:  # it takes its worker down: not a stray kill
+                        res = StepResult(name, "failed", 1, 0.0, "", now_iso(), "", f"its worker process died "
+                                         f"{tries[name]} times running it (BrokenProcessPool)")  # fmt: skip
+                        results[name] = res
+                        _save_log(out, res)
+                        _progress(len(results), total, res, t0, [])
+                        continue
+                    fut = pool.submit(run_step, by_name[name], out, quick, resume, force)
+                    futures[fut] = name
+                    pending.add(fut)
+                print(f"        a worker process died: {len(pending)} experiment(s) started again on a new pool",
+                      flush=True)  # fmt: skip
     except KeyboardInterrupt:
         stop_executor(pool, kill=True)
         return True

@@ -86,6 +86,11 @@ def _submit(executor: cf.Executor, plan: SweepPlan, case: Case) -> cf.Future:
     return executor.submit(executors.execute_case, plan.measure, dataclasses.asdict(case.params), case.options)
 
 
+LONE_BREAKS = 2
+"""Times a case may break a local pool while it runs alone before it is recorded as failed (the first may be a
+stray kill of its worker; a case that kills its worker every time would otherwise run for ever)."""
+
+
 def run_cases(
     plan: SweepPlan,
     todo: list[Case],
@@ -97,8 +102,9 @@ def run_cases(
 
     Serial in this process for one local worker and no executor. A local pool that breaks (a worker killed
     by the system) is restarted, this call's own or a caller's :class:`~stickslip.runs.executors.SharedPool`;
-    the cases that were running then run again one at a time, and one that breaks the pool on its own is
-    recorded as failed. Any other executor cannot be restarted: its lost cases are recorded as failed.
+    the cases that were running then run again one at a time, and one that breaks the pool on its own
+    :data:`LONE_BREAKS` times is recorded as failed. Any other executor cannot be restarted: its lost cases
+    are recorded as failed.
     """
     if executor is None and workers == 1:
         for case in todo:
@@ -114,6 +120,7 @@ def run_cases(
     suspects: list[Case] = []  # were running when a local pool broke: rerun alone
     running: dict[cf.Future, Case] = {}
     restarts = 0  # pool restarts in a row with no case finished in between
+    lone: dict[str, int] = {}  # times a case broke the pool while it ran alone
     progressed = False
 
     pool_broke = False  # our pool refused a submission: it broke; restart it once its futures have reported
@@ -152,19 +159,22 @@ def run_cases(
                 for case in broken:
                     on_done(case, _lost("the executor's worker process died (BrokenProcessPool)"))
             elif own and (broken or (pool_broke and not running)):
-                restarts = 0 if progressed else restarts + 1
+                alone = len(broken) == 1 and not running and not pool_broke  # it was the only case running
+                restarts = 0 if progressed or alone else restarts + 1  # alone: the culprit is known
                 progressed = False
                 if restarts >= 3:  # the workers die before finishing anything: not one bad case
                     raise RuntimeError(
                         "the local worker processes died 3 times in a row before finishing any case; if a "
                         "script calls stickslip.sweep, it needs  if __name__ == '__main__':  around the call"
                     )
-                alone = len(broken) == 1 and not running and not suspects and not pool_broke
                 for fut, case in list(running.items()):  # a broken pool fails every pending future
                     broken.append(case)
                     running.pop(fut)
-                if alone:
-                    on_done(broken[0], _lost("the worker process died running this case (BrokenProcessPool)"))
+                if alone:  # it ran on its own: once may be a stray kill, twice it takes its worker down
+                    lone[broken[0].case_id] = lone.get(broken[0].case_id, 0) + 1
+                if alone and lone[broken[0].case_id] >= LONE_BREAKS:
+                    on_done(broken[0], _lost(f"the worker process died running this case alone, {LONE_BREAKS} "
+                                             "times (BrokenProcessPool)"))  # fmt: skip
                 else:
                     suspects.extend(broken)
                 if shared:

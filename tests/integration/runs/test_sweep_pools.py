@@ -126,6 +126,43 @@ def test_a_shared_pool_survives_a_killed_worker_from_one_sweep_to_the_next(tmp_p
     assert set(second.dataset.status.values) == {"complete"}
 
 
+def _killing_measure(params, options):  # type: ignore[no-untyped-def]
+    """ve = -1 kills its worker every time; ve = 2 kills it the first time only (a stray kill)."""
+    import tempfile
+
+    ve = float(options["ve"])
+    marker = Path(tempfile.gettempdir()) / f"stickslip-die-once-{int(options['token'])}"
+    if ve == 2.0 and not marker.exists():
+        marker.touch()
+        os.kill(os.getpid(), signal.SIGKILL)
+    if ve == -1.0:
+        os.kill(os.getpid(), signal.SIGKILL)
+    return {"ve_squared": ve**2}
+
+
+def test_a_case_that_kills_its_worker_every_time_fails_and_a_stray_kill_is_survived() -> None:
+    """A case that breaks the pool while it runs alone runs once more (the first death may be a stray kill);
+    the second time it is recorded as failed, with its reason, and every other case completes."""
+    import tempfile
+
+    from stickslip.runs.dispatch import LONE_BREAKS
+    from stickslip.runs.experiment import REGISTRY, Option, register
+
+    register("killer-test", "test only", measure=_killing_measure, ve=Option(0.0, "a number", low=-3.0, high=3.0),
+             token=Option(0, "marker file's number", low=0, high=1e9))(lambda ctx: [])  # fmt: skip
+    token = int.from_bytes(os.urandom(3), "big")
+    try:
+        res = sweep("killer-test", grid={"ve": "-1,0,1,2"}, options={"token": token}, workers=2,
+                    show_progress=False)  # fmt: skip
+    finally:
+        REGISTRY.pop("killer-test")
+        (Path(tempfile.gettempdir()) / f"stickslip-die-once-{token}").unlink(missing_ok=True)
+    ds = res.dataset
+    assert list(ds.status.values) == ["failed", "complete", "complete", "complete"], ds.error.values
+    assert f"died running this case alone, {LONE_BREAKS} times" in str(ds.error.values[0])
+    assert list(ds.ve_squared.values[1:]) == [0.0, 1.0, 4.0]
+
+
 @pytest.mark.slow
 def test_fifty_worker_kills_never_leave_the_sweep_waiting(tmp_path: Path) -> None:
     """50 SIGKILLs of a local worker in one 2-worker sweep (each once a case has finished since the last): the
