@@ -8,7 +8,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 """The repository's root folder."""
-EXAMPLES = ROOT / "examples"
+EXAMPLES = ROOT / "src" / "stickslip" / "examples"
 """The example study files and scripts."""
 DATA = Path(__file__).resolve().parent / "data"
 """Small files the tests read (tests/data)."""

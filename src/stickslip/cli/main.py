@@ -21,6 +21,7 @@
     same
         settings by name; flags given on the command line override the file's (a file with [sweep] is a sweep)
     stickslip sweep --config FILE [flags]          the same for a sweep
+    stickslip example [NAME] [--out FILE]          the example study files installed with the package
 
 Bad input prints one line naming the parameter, the value and the allowed range, and exits with code 2.
 Every experiment folder gets a manifest ``run.json`` (see :mod:`stickslip.runs.store`); DIR is locked while a
@@ -138,10 +139,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--resume", action="store_true", help="keep complete experiments in DIR, run the rest")
     run.add_argument("--force", action="store_true", help="replace complete results of an earlier run in DIR")
     from stickslip.cli.animate import add_parser as add_animate
+    from stickslip.cli.example import add_parser as add_example
     from stickslip.cli.reproduce import add_parser as add_reproduce
 
     add_animate(sub)
     add_reproduce(sub)
+    add_example(sub)
     return parser
 
 
@@ -330,6 +333,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from stickslip.cli.animate import cmd_animate
 
             return cmd_animate(args)
+        if args.command == "example":
+            from stickslip.cli.example import cmd_example
+
+            return cmd_example(args)
         if args.command == "reproduce":
             from stickslip.cli.reproduce import command as reproduce_command
 

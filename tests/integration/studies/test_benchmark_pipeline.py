@@ -106,7 +106,8 @@ def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark
     for path in lost:
         path.unlink()
     n_neural = len(list((first / "sweeps" / "neural" / "cases").glob("*.json")))
-    def tuned_again(*args, **kwargs):  # noqa: ANN002, ANN003, ANN202
+
+    def tuned_again(*args, **kwargs):
         raise AssertionError("--resume tuned the baselines again: its cases' options could differ")
 
     mp = pytest.MonkeyPatch()
@@ -147,7 +148,7 @@ def test_a_failed_case_fails_the_benchmark_and_resume_runs_only_it(tiny_benchmar
     victim.unlink()
     real = executors.execute_case
 
-    def broken(params, o):  # noqa: ANN001, ANN202
+    def broken(params, o):
         raise RuntimeError("the case broke")
 
     argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",

@@ -1,4 +1,5 @@
-"""Every example study file in ``examples/``, run in its quick form as a user would."""
+"""Every example study file installed with the package (``stickslip example``), run in its quick form as a
+user would."""
 
 import json
 from pathlib import Path

@@ -1,5 +1,6 @@
 """Study files (``stickslip run --config FILE``): parsing, precedence of the command line, every refusal, and
-the example files in ``examples/`` (each checked fast; each run in its quick form in the slow test)."""
+the example files installed with the package (``src/stickslip/examples/``: each checked fast here, each run in
+its quick form in the slow test)."""
 
 from pathlib import Path
 
@@ -260,7 +261,8 @@ def test_there_is_one_example_per_closed_loop_scenario_and_more():
     assert {"drive", "friction", "open-loop-figures", "sweep-drive", "sweep-translate"} <= names
     for path in EXAMPLE_FILES:
         text = path.read_text()
-        assert text.startswith("#") and f"--config examples/{path.name} --quick" in text, path.name
+        assert text.startswith("#") and f"--config {path.name} --quick" in text, path.name
+        assert f"stickslip example {path.stem} > {path.name}" in text, path.name
         keys = [ln for ln in text.splitlines() if ln and not ln.startswith(("#", "[")) and "=" in ln]
         assert all("#" in ln for ln in keys), f"{path.name}: every key has a comment"
 

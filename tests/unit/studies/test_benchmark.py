@@ -152,8 +152,8 @@ def test_the_tuning_file_is_reused_only_for_the_same_tuning(tmp_path):
 
     exp = get("benchmark")
     o = {name: opt.default for name, opt in exp.options.items()}
-    nominal, robust = TuningResult((1.0, 2.0, 3.0), 0.5, HAND_T, 0.7, 9), TuningResult((4.0, 5.0, 6.0), 0.6, HAND_T,
-                                                                                       0.8, 9)  # fmt: skip
+    nominal = TuningResult((1.0, 2.0, 3.0), 0.5, HAND_T, 0.7, 9)
+    robust = TuningResult((4.0, 5.0, 6.0), 0.6, HAND_T, 0.8, 9)
     path = tmp_path / bench.TUNING_FILE
     bench._write_tuning(path, o, RobotParams(), nominal, robust)
     assert bench._read_tuning(path, o, RobotParams()) == (nominal, robust)
