@@ -98,19 +98,53 @@ def write_text(path: str | Path, text: str) -> Path:
     return write_bytes(path, text.encode("utf-8"))
 
 
+INFINITIES = {"inf": math.inf, "-inf": -math.inf}
+"""How every JSON file of the project writes the infinities (JSON has none): the strings ``"inf"`` and
+``"-inf"``. NaN is ``null``. One encoding in every file (metrics.json, summary.json, run.json, the sweeps' case
+records), read back by :func:`read_json` and :func:`decode_float`."""
+
+
 def json_safe(obj: Any) -> Any:
-    """``obj`` with non-finite floats replaced by None (JSON has no NaN) and tuples as lists."""
+    """``obj`` for JSON: NaN as None (``null``), ±inf as ``"inf"``/``"-inf"`` (:data:`INFINITIES`), tuples as
+    lists, keys as strings."""
     if isinstance(obj, dict):
         return {str(k): json_safe(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
         return [json_safe(v) for v in obj]
     if isinstance(obj, float) and not math.isfinite(obj):
-        return None
+        return None if obj != obj else ("inf" if obj > 0 else "-inf")
     return obj
 
 
+def decode_float(value: Any) -> float:
+    """A number as :func:`json_safe` wrote it: ``null`` is NaN, ``"inf"``/``"-inf"`` the infinities (``"nan"``,
+    which older case records hold, NaN)."""
+    if value is None or value == "nan":
+        return math.nan
+    if isinstance(value, str) and value in INFINITIES:
+        return INFINITIES[value]
+    return float(value)
+
+
+def _decode(obj: Any) -> Any:
+    if isinstance(obj, dict):
+        return {k: _decode(v) for k, v in obj.items()}
+    if isinstance(obj, list):
+        return [_decode(v) for v in obj]
+    if isinstance(obj, str) and obj in INFINITIES:
+        return INFINITIES[obj]
+    return obj
+
+
+def read_json(path: str | Path) -> Any:
+    """A JSON file as :func:`write_json` wrote it, with ``"inf"``/``"-inf"`` read back as floats (``null`` stays
+    None: the reader decides whether it means NaN)."""
+    return _decode(json.loads(Path(path).read_text(encoding="utf-8")))
+
+
 def write_json(path: str | Path, obj: Any) -> Path:
-    """Write ``obj`` as indented JSON (NaN and inf as ``null``) to ``path`` atomically."""
+    """Write ``obj`` as indented JSON (:func:`json_safe`: NaN as ``null``, ±inf as ``"inf"``/``"-inf"``) to
+    ``path`` atomically."""
     return write_text(path, json.dumps(json_safe(obj), indent=2, allow_nan=False) + "\n")
 
 

@@ -57,7 +57,9 @@ def run_motion_map(ctx: Context) -> list[Path]:
 
 
 PHASE_MAP_MU = (0.1, 0.25, 0.36, 0.5)
-"""Friction coefficients of the phase-map experiment (0.36 is Table 1)."""
+"""Friction coefficients of the phase-map experiment (0.36 is Table 1), increasing."""
+TABLE1_MU = 0.36
+"""Table 1's friction coefficient: the μ of the phase-map figure."""
 _QUICK_VOLTAGES = (2.6, 3.0)
 
 
@@ -83,10 +85,10 @@ def _phase_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estima
     relations=Option(48, "relation grid points on [0, 2 pi)", low=4, high=720, quick=12),
 )
 def run_phase_map(ctx: Context) -> list[Path]:
-    """Compute the phase map at each μ of :data:`PHASE_MAP_MU` (Table 1's first) and plot it."""
+    """Compute the phase map at each μ of :data:`PHASE_MAP_MU` and plot it (the rates at Table 1's μ)."""
     n = int(ctx.options["relations"])
     voltages = _QUICK_VOLTAGES if ctx.quick else PHASE_MAP_VOLTAGES
-    mus = (0.36, 0.1, 0.25, 0.5)[: 2 if ctx.quick else 4]
+    mus = (0.1, 0.36) if ctx.quick else PHASE_MAP_MU  # increasing: a monotonic coordinate (CF)
     maps = [
         phase_map(dataclasses.replace(ctx.params, mu=mu), voltages=voltages, n_relation=n, t_measure=0.5)
         for mu in mus
@@ -102,6 +104,6 @@ def run_phase_map(ctx: Context) -> list[Path]:
     write_netcdf(ds, nc, params=ctx.params)
     return [
         nc,
-        plots.save(plots.phase_map(ds), ctx.out / "phase-map.png"),
+        plots.save(plots.phase_map(ds, mu=TABLE1_MU), ctx.out / "phase-map.png"),
         plots.save(plots.phase_map_friction(ds), ctx.out / "phase-map_friction.png"),
     ]

@@ -170,10 +170,14 @@ def motion_map(ds: xr.Dataset) -> Figure:
     return fig
 
 
-def phase_map(ds: xr.Dataset) -> Figure:
+def phase_map(ds: xr.Dataset, mu: float | None = None) -> Figure:
     """Forward, lateral speed [mm/s] and yaw rate [rad/s] against the phase relation: one column per spin type
-    (equal ``++``, opposite ``+-``), one line per voltage, at the first μ of ``ds`` (dimension ``mu`` optional)."""
-    sel = ds.isel(mu=0) if "mu" in ds.dims else ds
+    (equal ``++``, opposite ``+-``), one line per voltage, at the μ of ``ds`` nearest ``mu`` (default: its first;
+    dimension ``mu`` optional)."""
+    if "mu" in ds.dims:
+        sel = ds.isel(mu=0) if mu is None else ds.sel(mu=mu, method="nearest")
+    else:
+        sel = ds
     spins = [s for s in ("++", "+-") if s in list(ds.spin.values)] or [str(ds.spin.values[0])]
     fig = Figure(figsize=(5.0 * len(spins), 7.5), layout="constrained")
     axes = np.atleast_2d(fig.subplots(3, len(spins), sharex=True).reshape(3, len(spins)))

@@ -9,12 +9,13 @@ where its files allow). :mod:`stickslip.report.html` renders the result.
 from __future__ import annotations
 
 import dataclasses
-import json
 import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
+
+from stickslip.common.atomic import read_json
 
 __all__ = ["ExperimentData", "Figure", "ReportData", "Table", "collect", "markdown_tables", "params_table"]
 
@@ -145,7 +146,7 @@ def markdown_tables(text: str, title: str = "") -> list[Table]:
 
 def _read_json(path: Path) -> Any:
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        return read_json(path)
     except (OSError, ValueError):
         return None
 

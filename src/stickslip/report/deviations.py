@@ -9,12 +9,13 @@ measures it again from a results folder (a ``stickslip reproduce`` or ``sticksli
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from stickslip.common.atomic import read_json
 
 __all__ = ["DEVIATIONS", "Deviation", "deviations_markdown", "measured"]
 
@@ -52,7 +53,7 @@ class Deviation:
 
 def _json(path: Path) -> Any:
     try:
-        return json.loads(path.read_text(encoding="utf-8"))
+        return read_json(path)
     except (OSError, ValueError):
         return None
 

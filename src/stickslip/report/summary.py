@@ -6,6 +6,7 @@ import json
 import math
 from pathlib import Path
 
+from stickslip.common.atomic import read_json
 from stickslip.control.metrics import LOOP_UNITS
 
 __all__ = ["summary_markdown", "sweep_markdown"]
@@ -19,7 +20,7 @@ def _fmt(value: float | None, scale: float = 1.0) -> str:
 
 def _read_json(path: Path) -> dict:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
+        data = read_json(path)
     except FileNotFoundError:
         raise ValueError(f"{path.name} is missing") from None
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:

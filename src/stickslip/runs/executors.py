@@ -39,20 +39,12 @@ _LOCK = threading.Lock()
 """One case at a time per process: Numba's default threading layer must not be entered from two threads."""
 
 
-def _encode(value: float) -> float | str:
-    """A metric for JSON: finite floats as they are, NaN and ±inf as the strings 'nan', 'inf', '-inf'."""
-    if value != value:
-        return "nan"
-    if value in (float("inf"), float("-inf")):
-        return "inf" if value > 0 else "-inf"
-    return value
-
-
 def decode_metric(value: Any) -> float:
-    """The inverse of the JSON encoding of a metric (None, from older files, is NaN)."""
-    if value is None:
-        return float("nan")
-    return float(value)
+    """A metric of a case record as :func:`~stickslip.common.atomic.json_safe` wrote it (``null`` NaN,
+    ``"inf"``/``"-inf"`` the infinities)."""
+    from stickslip.common.atomic import decode_float
+
+    return decode_float(value)
 
 
 def execute_case(measure: Measure, params: dict[str, float], options: dict[str, Any]) -> dict[str, Any]:
@@ -64,7 +56,9 @@ def execute_case(measure: Measure, params: dict[str, float], options: dict[str, 
     Never raises for a failing case: returns a record with ``status`` ``complete`` (``metrics``) or ``failed``
     (``error``: the traceback), the warnings raised, wall time ``elapsed`` [s], host and process id.
     """
+    from stickslip.common.atomic import json_safe
     from stickslip.robot.params import RobotParams
+
     started = time.time()
     t0 = time.perf_counter()
     from stickslip.common.version import __version__
@@ -80,7 +74,7 @@ def execute_case(measure: Measure, params: dict[str, float], options: dict[str, 
             for name, value in metrics.items():
                 if isinstance(value, bool) or not isinstance(value, int | float):
                     raise TypeError(f"metric {name} = {value!r} is not a number")
-                values[str(name)] = _encode(float(value))
+                values[str(name)] = json_safe(float(value))
             record.update(status="complete", metrics=values, error=None)
         except Exception:
             record.update(status="failed", metrics={}, error=traceback.format_exc())

@@ -118,7 +118,7 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
     for d in dims:
         values = plan.coords[d]
         numeric = all(isinstance(v, float | int) and not isinstance(v, bool) for v in values)
-        unit = param_unit(d)
+        unit = param_unit(d) or (_option_unit(plan.experiment, d) if numeric else "")
         coords[d] = (d, np.asarray(values, dtype=float if d not in ("seed", "sample") else np.int32) if numeric
                      else np.asarray(values, dtype=str), {"units": unit} if unit else {})  # fmt: skip
     for name, pop in plan.population.items():
@@ -157,6 +157,21 @@ def _read_records(folder: Path, plan: SweepPlan) -> dict[str, dict[str, Any]]:
         elif rec["status"] == "complete":
             found[path.stem] = rec
     return found
+
+
+def _option_unit(experiment: str, name: str) -> str:
+    """The unit of option ``name`` of ``experiment`` as its help gives it (``"voltage of motor e [V]"`` -> ``V``),
+    or ''."""
+    import re
+
+    from stickslip.runs.experiment import get
+
+    try:
+        opt = get(experiment).options.get(name)
+    except Exception:
+        return ""
+    m = re.search(r"\[([^\]\s]+(?: [^\]\s]+)?)\]", opt.help) if opt is not None else None
+    return m.group(1) if m else ""
 
 
 def record_problem(rec: Any, case_id: str) -> str:

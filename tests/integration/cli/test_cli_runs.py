@@ -67,6 +67,12 @@ def test_two_experiments_nest_outputs(tmp_path):
     assert main(["run", "phase-map", "motion-map", "--out", str(tmp_path), "--quick"]) == 0
     for name in ("phase-map", "motion-map"):
         assert list((tmp_path / name).glob("*.nc")), name
+        for path in (tmp_path / name).glob("*.nc"):  # CF: numeric coordinate variables are monotonic
+            with xr.open_dataset(path, engine="scipy") as ds:
+                for c in ds.coords.values():
+                    if c.ndim == 1 and c.dims == (c.name,) and c.dtype.kind in "fi" and c.size > 1:
+                        d = np.diff(c.values.astype(float))
+                        assert np.all(d > 0) or np.all(d < 0), (path.name, c.name, c.values)
 
 
 def test_path_scenario_writes_the_plane_figure_and_path_metrics(tmp_path):

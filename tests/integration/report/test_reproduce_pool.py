@@ -24,7 +24,8 @@ def _grandchildren(pid: int) -> list[int]:
                 status = (entry / "status").read_text()
             except OSError:
                 continue
-            parents[int(entry.name)] = int(next(ln.split()[1] for ln in status.splitlines() if ln.startswith("PPid:")))
+            ppid = next(ln.split()[1] for ln in status.splitlines() if ln.startswith("PPid:"))
+            parents[int(entry.name)] = int(ppid)
     children = {p for p, pp in parents.items() if pp == pid}
     return [p for p, pp in parents.items() if pp in children]
 

@@ -47,12 +47,30 @@ def test_a_full_disk_mid_file_keeps_the_old_file_and_removes_the_temporary(tmp_p
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bin"]
 
 
-def test_write_json_writes_nan_as_null_and_recording_collects_paths(tmp_path):
+def test_write_json_writes_nan_as_null_and_inf_as_text_and_recording_collects_paths(tmp_path):
     with atomic.recording() as written:
-        atomic.write_json(tmp_path / "m.json", {"a": float("nan"), "b": (1.0, math.inf)})
+        atomic.write_json(tmp_path / "m.json", {"a": float("nan"), "b": (1.0, math.inf, -math.inf)})
         atomic.write_text(tmp_path / "t.txt", "hi")
-    assert json.loads((tmp_path / "m.json").read_text()) == {"a": None, "b": [1.0, None]}
+    assert json.loads((tmp_path / "m.json").read_text()) == {"a": None, "b": [1.0, "inf", "-inf"]}
+    assert atomic.read_json(tmp_path / "m.json") == {"a": None, "b": [1.0, math.inf, -math.inf]}
     assert [p.name for p in written] == ["m.json", "t.txt"]
+
+
+def test_one_encoding_of_nan_and_inf_in_every_json_file_case_records_included(tmp_path):
+    """A sweep's case record writes NaN and the infinities as metrics.json does (null, "inf", "-inf"); its
+    reader gives back the floats, and reads the "nan" of older records as NaN."""
+    from stickslip.runs import executors
+
+    def measure(params, options):
+        return {"a": float("nan"), "b": math.inf, "c": -math.inf, "d": 1.5}
+
+    rec = executors.execute_case(measure, {}, {})
+    atomic.write_json(tmp_path / "case.json", rec)
+    assert json.loads((tmp_path / "case.json").read_text())["metrics"] == {"a": None, "b": "inf", "c": "-inf",
+                                                                           "d": 1.5}  # fmt: skip
+    decoded = [executors.decode_metric(v) for v in rec["metrics"].values()]
+    assert math.isnan(decoded[0]) and decoded[1:] == [math.inf, -math.inf, 1.5]
+    assert math.isnan(executors.decode_metric("nan"))
 
 
 def test_remove_temporaries_only_touches_ours(tmp_path):
