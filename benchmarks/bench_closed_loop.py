@@ -35,8 +35,10 @@ def _bench(sc, params, design, settings, allocation) -> None:  # type: ignore[no
             run_once(sc, params, settings, design, pair, 20.0)
             best = min(best, time.perf_counter() - t0)
         steps = 20.0 / settings.dt
-        print(f"{allocation:>6} allocation, {kind:>6}: 20 s closed loop in {best:.3f} s wall "
-              f"({best / steps * 1e9:.0f} ns per plant step)")
+        print(
+            f"{allocation:>6} allocation, {kind:>6}: 20 s closed loop in {best:.3f} s wall "
+            f"({best / steps * 1e9:.0f} ns per plant step)"
+        )
 
 
 if __name__ == "__main__":

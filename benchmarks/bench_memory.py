@@ -89,15 +89,23 @@ def main() -> None:
     r["first_rss_peak_above_imports_bytes"] = first["hwm_bytes"] - base
     r["numba_init_bytes"] = r["rss_numba_ready_bytes"] - base
     r["second_rss_peak_above_its_start_bytes"] = second["hwm_bytes"] - second["rss_before_bytes"]
-    print(f"translate scenario, {r['t_end_s']:g} s closed loop ({first['samples']} logged samples, "
-          f"{first['signals_bytes'] / mb:.2f} MB of signals), fresh interpreter, RSS {base / mb:.1f} MB "
-          "after imports")
-    print(f"first run : peak RSS {r['first_rss_peak_above_imports_bytes'] / mb:6.2f} MB above the baseline after "
-          f"imports (tracemalloc peak {first['tracemalloc_peak_bytes'] / mb:.2f} MB)")
-    print(f"            of which {r['numba_init_bytes'] / mb:.2f} MB is Numba's initialisation at the first "
-          "compiled call (a 0.1 ms simulate before the run)")
-    print(f"second run: peak RSS {r['second_rss_peak_above_its_start_bytes'] / mb:6.2f} MB above its start "
-          f"(tracemalloc peak {second['tracemalloc_peak_bytes'] / mb:.2f} MB): the run alone")
+    print(
+        f"translate scenario, {r['t_end_s']:g} s closed loop ({first['samples']} logged samples, "
+        f"{first['signals_bytes'] / mb:.2f} MB of signals), fresh interpreter, RSS {base / mb:.1f} MB "
+        "after imports"
+    )
+    print(
+        f"first run : peak RSS {r['first_rss_peak_above_imports_bytes'] / mb:6.2f} MB above the baseline after "
+        f"imports (tracemalloc peak {first['tracemalloc_peak_bytes'] / mb:.2f} MB)"
+    )
+    print(
+        f"            of which {r['numba_init_bytes'] / mb:.2f} MB is Numba's initialisation at the first "
+        "compiled call (a 0.1 ms simulate before the run)"
+    )
+    print(
+        f"second run: peak RSS {r['second_rss_peak_above_its_start_bytes'] / mb:6.2f} MB above its start "
+        f"(tracemalloc peak {second['tracemalloc_peak_bytes'] / mb:.2f} MB): the run alone"
+    )
     if args.json:
         with open(args.json, "w") as fh:
             json.dump(r, fh, indent=2)

@@ -28,12 +28,16 @@ EXE = Path(sys.executable).with_name("stickslip")
 BENCH = ["run", "benchmark", "--opt", "robots=4", "--opt", "seeds=1", "--opt", "tune_evals=4", "--opt",
          "oracle_evals=2", "--opt", "train_t_end=5", "--opt", "t_end=10", "--opt", "oracle_robots=1"]  # fmt: skip
 COMMANDS: dict[str, tuple[list[str], tuple[float, ...]]] = {  # name: (arguments, moments of the SIGINT [s])
-    "run friction (2000 s)": (["run", "friction", "--opt", "duration=2000", "--opt", "record_interval=0.01"],
-                              (1.0, 4.0)),
+    "run friction (2000 s)": (
+        ["run", "friction", "--opt", "duration=2000", "--opt", "record_interval=0.01"],
+        (1.0, 4.0),
+    ),
     "run translate (1e4 s)": (["run", "translate", "--opt", "t_end=10000", "--opt", "tune_evals=1"], (2.0, 8.0)),
     "run all --quick": (["run", "all", "--quick"], (2.0, 6.0, 12.0)),
-    "sweep drive": (["sweep", "drive", "--grid", "mu=0.2:0.45:12", "--opt", "t_end=20", "--workers", "2"],
-                    (1.0, 3.0, 6.0)),
+    "sweep drive": (
+        ["sweep", "drive", "--grid", "mu=0.2:0.45:12", "--opt", "t_end=20", "--workers", "2"],
+        (1.0, 3.0, 6.0),
+    ),
     "run benchmark": (BENCH, (2.0, 6.0, 15.0)),
     "reproduce --quick": (["reproduce", "--quick", "--workers", "2"], (3.0, 10.0, 25.0)),
 }
@@ -84,8 +88,11 @@ def main() -> None:
                 continue
             rows = [(w, *measure(args, w, a.burst)) for w in moments for _ in range(a.repeat)]
             times = [t for _, t, _, _ in rows]
-            print(f"{name:24s} median {statistics.median(times):.2f} s, worst {max(times):.2f} s; "
-                  + ", ".join(f"at {w:g} s: {t:.2f} s (exit {c}, {s})" for w, t, c, s in rows), flush=True)
+            print(
+                f"{name:24s} median {statistics.median(times):.2f} s, worst {max(times):.2f} s; "
+                + ", ".join(f"at {w:g} s: {t:.2f} s (exit {c}, {s})" for w, t, c, s in rows),
+                flush=True,
+            )
     finally:
         for h in hogs:
             h.kill()

@@ -61,12 +61,17 @@ def main() -> None:
     own, nom = cached_phase_map(robot), bm.nominal_map(nominal)
     lim, lim_nom = robot_limits(own), robot_limits(nom)
     bound, _ = bm.limit_score(0, robot, T_END, TS)
-    print(f"robot mu {a.mu:g}, k {a.k:g} N/m, M {a.M:g} kg: top speed forward / backward "
-          f"{lim.forward * 1e3:.1f} / {lim.backward * 1e3:.1f} mm/s (the nominal robot's "
-          f"{lim_nom.forward * 1e3:.1f} / {lim_nom.backward * 1e3:.1f}); limit IAE {bound * 1e3:.2f} mm s")
+    print(
+        f"robot mu {a.mu:g}, k {a.k:g} N/m, M {a.M:g} kg: top speed forward / backward "
+        f"{lim.forward * 1e3:.1f} / {lim.backward * 1e3:.1f} mm/s (the nominal robot's "
+        f"{lim_nom.forward * 1e3:.1f} / {lim_nom.backward * 1e3:.1f}); limit IAE {bound * 1e3:.2f} mm s"
+    )
     instants = (1.0, 2.0, 5.0, 10.0, 15.0, T_END - TS)
-    print(f"{'map':8s} {'design':18s} {'IAE mm s':>9s} {'/ limit':>8s}   x [mm] at "
-          + ", ".join(f"{t:g}" for t in instants) + " s   max|phi| [rad]   mean|u_t| [V]")
+    print(
+        f"{'map':8s} {'design':18s} {'IAE mm s':>9s} {'/ limit':>8s}   x [mm] at "
+        + ", ".join(f"{t:g}" for t in instants)
+        + " s   max|phi| [rad]   mean|u_t| [V]"
+    )
     base = bm.settings_for(nom, nominal, TS)
     own_alloc = dataclasses.replace(base.allocation, phase_map=own)
     f_nom, r_nom = max(lim_nom.forward, lim_nom.backward), max(lim_nom.yaw_ccw, lim_nom.yaw_cw)
@@ -84,8 +89,10 @@ def main() -> None:
             r = _run(robot, settings, name)
             x = r["x"]
             xs = ", ".join(f"{x[min(round(t / TS), x.size - 1)] * 1e3:.2f}" for t in instants)
-            print(f"{map_name:8s} {name:18s} {r['iae'] * 1e3:9.1f} {r['iae'] / bound:8.1f}   {xs}   "
-                  f"{r['phi']:.3f}   {r['u']:.2f} {r['fault']}")
+            print(
+                f"{map_name:8s} {name:18s} {r['iae'] * 1e3:9.1f} {r['iae'] / bound:8.1f}   {xs}   "
+                f"{r['phi']:.3f}   {r['u']:.2f} {r['fault']}"
+            )
 
 
 if __name__ == "__main__":

@@ -44,8 +44,18 @@ N_EVENTS = int(os.environ.get("STICKSLIP_SOAK_EVENTS", "100"))
 BENCH = ["run", "benchmark", "--opt", "robots=2", "--opt", "seeds=1", "--opt", "tune_evals=2", "--opt",
          "oracle_evals=2", "--opt", "train_t_end=2", "--opt", "t_end=2", "--opt", "oracle_robots=0", "--opt",
          "workers=2"]  # fmt: skip
-SWEEP = ["sweep", "drive", "--grid", "mu=0.2:0.45:8", "--opt", "t_end=2", "--opt", "t_steady=0.1", "--workers",
-         "2"]
+SWEEP = [
+    "sweep",
+    "drive",
+    "--grid",
+    "mu=0.2:0.45:8",
+    "--opt",
+    "t_end=2",
+    "--opt",
+    "t_steady=0.1",
+    "--workers",
+    "2",
+]
 COMMANDS = {  # name: (arguments, has worker processes, share of the events)
     "run": (["run", "friction", "--quick"], False, 0.35),
     "sweep": (SWEEP, True, 0.35),

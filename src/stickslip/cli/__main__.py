@@ -1,6 +1,5 @@
 """``python -m stickslip.cli``: the command line."""
 
-
 from stickslip.cli.main import run
 
 if __name__ == "__main__":

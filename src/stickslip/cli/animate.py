@@ -32,8 +32,9 @@ def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-ar
     """Add the ``animate`` subcommand to the CLI's subparsers."""
     an = sub.add_parser("animate", help="draw a closed-loop result's robot from above as a GIF/MP4 (or a PNG)")
     an.add_argument("folder", type=Path, metavar="RESULT_DIR", help="folder of one closed-loop scenario's run")
-    an.add_argument("--out", required=True, type=out_path, metavar="FILE",
-                    help="robot.gif, robot.mp4 or frame.png")
+    an.add_argument(
+        "--out", required=True, type=out_path, metavar="FILE", help="robot.gif, robot.mp4 or frame.png"
+    )
     an.add_argument("--controller", default="neural", help="neural (default) or fixed")
     an.add_argument("--speed", type=float, default=2.0,
                     help="robot seconds per second of playback (1: real time; default 2)")  # fmt: skip

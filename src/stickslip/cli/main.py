@@ -112,10 +112,20 @@ def build_parser() -> argparse.ArgumentParser:
                     "measure)")  # fmt: skip
     sw.add_argument("--out", type=out_path, metavar="DIR", help="output folder (created)")
     sw.add_argument("--config", type=Path, metavar="FILE", help=_CONFIG_HELP)
-    sw.add_argument("--grid", action="append", default=[], metavar="P=SPEC",
-                    help="axis: start:stop:count, start:stop:count:log, a,b,c or one value")
-    sw.add_argument("--sample", action="append", default=[], metavar="P=DIST",
-                    help="random population: uniform:low:high, loguniform:low:high, normal:mean:sd")
+    sw.add_argument(
+        "--grid",
+        action="append",
+        default=[],
+        metavar="P=SPEC",
+        help="axis: start:stop:count, start:stop:count:log, a,b,c or one value",
+    )
+    sw.add_argument(
+        "--sample",
+        action="append",
+        default=[],
+        metavar="P=DIST",
+        help="random population: uniform:low:high, loguniform:low:high, normal:mean:sd",
+    )
     sw.add_argument("--n", type=int, default=None, metavar="N", help="size of the --sample population")
     sw.add_argument("--sample-seed", type=int, default=None, metavar="S", help="seed of the population draws (0)")
     sw.add_argument("--seeds", default=None, metavar="N|a,b,c", help="seeds 0..N-1, or a list")

@@ -11,7 +11,14 @@ import operator
 from numbers import Real
 
 __all__ = [
-    "MAX_T_END", "PHASE_LIMIT", "SEED_MAX", "ParameterError", "check_int", "check_phase", "check_real", "short",
+    "MAX_T_END",
+    "PHASE_LIMIT",
+    "SEED_MAX",
+    "ParameterError",
+    "check_int",
+    "check_phase",
+    "check_real",
+    "short",
     "shown",
 ]
 

@@ -42,6 +42,8 @@ Allocation = Mixer | Primitives | PhaseAllocator
 
 CHUNK_STEPS = 2_000_000
 """Plant steps per call of the compiled loop (≈ 0.12 s of wall time): Ctrl-C is handled between calls."""
+
+
 @dataclass(frozen=True)
 class LoopSettings:
     """Sampled-data settings of the closed loop: the one controller period, the blocks' options.
@@ -232,8 +234,15 @@ class ClosedLoop:
         p0 = plant.pack_params(params)
         p1 = p0 if params_after is None else plant.pack_params(params_after)
         blocks = {
-            "plant": loop.PlantBlock(s, p0, p1, n + 1 if k_change is None else int(k_change), settings.dt,
-                                     settings.steps_per_sample, np.zeros(plant.N_AUX)),
+            "plant": loop.PlantBlock(
+                s,
+                p0,
+                p1,
+                n + 1 if k_change is None else int(k_change),
+                settings.dt,
+                settings.steps_per_sample,
+                np.zeros(plant.N_AUX),
+            ),
             "filter": settings.filter.block(settings.dt),
             "encoder": settings.encoder.block(s),
             "ctl_t": _controller("controller_t", controllers[0], settings).block(settings.ts, "controller_t"),

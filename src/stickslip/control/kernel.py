@@ -231,8 +231,9 @@ def closed_loop_kernel(plant, filt, enc, controllers, identifiers, alloc, guidan
         if not math.isfinite(id_block_jacobian(id_r)) or not math.isfinite(yhat_r):
             return k, 6
         # Allocation to the motors.
-        v_e, v_d = allocate(alloc, u_t, u_r, pid_limit(ctl_t), pid_limit(ctl_r), enc, ts, guidance.mem[2],
-                            abs(e_t))
+        v_e, v_d = allocate(
+            alloc, u_t, u_r, pid_limit(ctl_t), pid_limit(ctl_r), enc, ts, guidance.mem[2], abs(e_t)
+        )
         if not (math.isfinite(v_e) and math.isfinite(v_d)):
             return k, 9
 

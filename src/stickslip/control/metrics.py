@@ -211,7 +211,8 @@ def loop_metrics(
         m["iae_after_arrival"], m["arrival_time"] = _arrival(result.t[sel], result[e][sel], BANDS[loop])
         m["gains_tv"] = float(sum(_total_variation(result[g][sel]) for g in _GAINS[loop]))
         m["gain_jump_after_arrival"], m["gains_tv_after_arrival"] = _gain_change_after(
-            result[e][sel], BANDS[loop], [result[g][sel] for g in _GAINS[loop]])
+            result[e][sel], BANDS[loop], [result[g][sel] for g in _GAINS[loop]]
+        )
         jump, peak = (result[name][sel] for name in _SAFETY[loop])
         m["gain_jump_max"] = float(np.max(jump)) if jump.size else math.nan
         m["output_free_fraction"] = (

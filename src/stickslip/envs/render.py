@@ -33,8 +33,9 @@ def frame(X: float, Y: float, phi: float, goal_x: float, goal_phi: float, t: flo
     ax.fill(pts[:, 0] * mm, pts[:, 1] * mm, color="#4c72b0", alpha=0.8)
     ax.axvline(goal_x * mm, color="#c44e52", ls="--", lw=1, zorder=3)
     tip = ((goal_x + 0.5 * length * math.cos(goal_phi)) * mm, 0.5 * length * math.sin(goal_phi) * mm)
-    ax.annotate("", xy=tip, xytext=(goal_x * mm, 0.0), arrowprops={"arrowstyle": "->", "color": "#c44e52"},
-                zorder=3)
+    ax.annotate(
+        "", xy=tip, xytext=(goal_x * mm, 0.0), arrowprops={"arrowstyle": "->", "color": "#c44e52"}, zorder=3
+    )
     span = max(abs(X - goal_x) + 1.2 * length, 2.5 * length)
     mid = 0.5 * (X + goal_x)
     ax.set_xlim((mid - span / 2 * 1.2) * mm, (mid + span / 2 * 1.2) * mm)

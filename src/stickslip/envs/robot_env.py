@@ -446,4 +446,3 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         if self._plant is None:
             raise RuntimeError("StickSlipEnv.state before reset(); call reset() first")
         return self._plant.s.copy()
-

@@ -9,6 +9,7 @@ its options, its estimate of the work, its figures. The contract they register b
 # Importing a module registers its experiments; this order is the order of ``stickslip list`` and ``run all``.
 from stickslip.experiments import parameter_studies, motion_map, drive, scenario_runs  # noqa: F401
 from stickslip.experiments import identifier_check, siso_suite, benchmark, safe_adaptation  # noqa: F401
+
 # isort: on
 from stickslip.runs.experiment import REGISTRY, get
 

@@ -149,15 +149,28 @@ def _gain_options() -> dict[str, Option]:
     in_all=False,
     measure=measure_case,
     validate=_case_validate,
-    variant=Option("neural", "controller, or 'limit': no controller, the robot's own limit on the condition (its "
-                   "limit IAE and top rates)", choices=(*VARIANTS, LIMIT)),
-    condition=Option(-1, "test robot index, or -1 nominal, -2 mu step, -3 mu drift, -4 payload", low=0,
-                     high=bm.MAX_ROBOTS - 1, special=(-1.0, -2.0, -3.0, -4.0)),
+    variant=Option(
+        "neural",
+        "controller, or 'limit': no controller, the robot's own limit on the condition (its "
+        "limit IAE and top rates)",
+        choices=(*VARIANTS, LIMIT),
+    ),
+    condition=Option(
+        -1,
+        "test robot index, or -1 nominal, -2 mu step, -3 mu drift, -4 payload",
+        low=0,
+        high=bm.MAX_ROBOTS - 1,
+        special=(-1.0, -2.0, -3.0, -4.0),
+    ),
     seed=Option(0, "seed of the neural design's initial weights", low=0, high=SEED_MAX),
     t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
     oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000),
-    phase_map=Option("nominal", "map the allocation uses: the nominal robot's (the benchmark's, fair) or the "
-                     "robot's own (a diagnostic: what knowing its map is worth)", choices=("nominal", "own")),
+    phase_map=Option(
+        "nominal",
+        "map the allocation uses: the nominal robot's (the benchmark's, fair) or the "
+        "robot's own (a diagnostic: what knowing its map is worth)",
+        choices=("nominal", "own"),
+    ),
     cycles=_CYCLES,
     **_population_options(),
     **_gain_options(),
@@ -166,10 +179,14 @@ def run_case(ctx: Context) -> list[Path]:
     """Write one case's metrics as ``benchmark-case.json`` and ``benchmark-case.nc`` (scalars)."""
     metrics = measure_case(ctx.params, dict(ctx.options))
     print("    " + ", ".join(f"{k} {v:.4g}" for k, v in metrics.items()))
-    ds = xr.Dataset({k: ((), v) for k, v in metrics.items()}, attrs={"variant": str(ctx.options["variant"]),
-                                                                       "condition": int(ctx.options["condition"])})
-    return [write_json(ctx.out / "benchmark-case.json", metrics),
-            write_netcdf(ds, ctx.out / "benchmark-case.nc", params=ctx.params)]
+    ds = xr.Dataset(
+        {k: ((), v) for k, v in metrics.items()},
+        attrs={"variant": str(ctx.options["variant"]), "condition": int(ctx.options["condition"])},
+    )
+    return [
+        write_json(ctx.out / "benchmark-case.json", metrics),
+        write_netcdf(ds, ctx.out / "benchmark-case.nc", params=ctx.params),
+    ]
 
 
 def _train_eval(nominal: RobotParams, t_end: float | None, ts: float, gains: tuple[float, float, float],
@@ -204,8 +221,16 @@ def _read_tuning(path: Path, o: dict[str, Any], params: RobotParams) -> tuple[Tu
         record = json.loads(path.read_text())
         if record["options"] != _tuning_key(o, params):
             return None
-        nom, rob = (TuningResult(tuple(r["gains"]), float(r["cost"]), tuple(r["start"]), float(r["start_cost"]),
-                                 int(r["evaluations"])) for r in (record["nominal_pid"], record["robust_pid"]))
+        nom, rob = (
+            TuningResult(
+                tuple(r["gains"]),
+                float(r["cost"]),
+                tuple(r["start"]),
+                float(r["start_cost"]),
+                int(r["evaluations"]),
+            )
+            for r in (record["nominal_pid"], record["robust_pid"])
+        )
         return nom, rob
     except (OSError, ValueError, KeyError, TypeError):
         return None
@@ -237,19 +262,31 @@ def _validate(params: RobotParams, o: dict[str, Any]) -> None:
     quick_in_options=True,
     validate=_validate,
     seeds=Option(3, "seeds of the neural designs' initial weights", low=1, high=100, quick=1),
-    train_seed=Option(1, "seed of the robust PID's training robots (must differ from population_seed)", low=0,
-                      high=SEED_MAX),
+    train_seed=Option(
+        1, "seed of the robust PID's training robots (must differ from population_seed)", low=0, high=SEED_MAX
+    ),
     tune_evals=Option(40, "cost evaluations of the nominal and robust PIDs' tuning", low=1, high=10_000, quick=6),
-    oracle_evals=Option(24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000,
-                        quick=6),
-    oracle_robots=Option(-1, "test robots the oracle is re-tuned on (the first N; -1: all)", low=0,
-                         high=bm.MAX_ROBOTS, special=(-1.0,)),
+    oracle_evals=Option(
+        24, "closed-loop runs of the oracle's re-tuning per condition", low=1, high=10_000, quick=6
+    ),
+    oracle_robots=Option(
+        -1,
+        "test robots the oracle is re-tuned on (the first N; -1: all)",
+        low=0,
+        high=bm.MAX_ROBOTS,
+        special=(-1.0,),
+    ),
     t_end=Option(bm.TEST_T_END, "horizon of the held-out task [s]", low=0.1, high=1e4),
-    train_t_end=Option(0.0, "horizon of the training scenarios [s] (0: their own 20 s)", low=0.0, high=1e4,
-                       quick=10.0),
+    train_t_end=Option(
+        0.0, "horizon of the training scenarios [s] (0: their own 20 s)", low=0.0, high=1e4, quick=10.0
+    ),
     workers=Option(0, "local worker processes (0: every core)", low=0, high=256),
-    phase_map=Option("nominal", "map the test runs allocate from: the nominal robot's (fair), or each robot's own "
-                     "(a diagnostic; tuning stays nominal)", choices=("nominal", "own")),
+    phase_map=Option(
+        "nominal",
+        "map the test runs allocate from: the nominal robot's (fair), or each robot's own "
+        "(a diagnostic; tuning stays nominal)",
+        choices=("nominal", "own"),
+    ),
     cycles=_CYCLES,
     **_population_options(quick_robots=4),
 )
@@ -338,8 +375,17 @@ def run_benchmark(ctx: Context) -> list[Path]:
         vals = [getattr(r, f) for r in test] + [getattr(nominal, f)] * len(bm.CHANGES)
         ds = ds.assign_coords({f: ("condition", np.asarray(vals, dtype=float))})
     tables = benchmark_tables(ds)
-    for stat in ("iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio", "limit_ratio_median",
-                 "limit_ratio_mean", "limit_ratio_worst", "robots_over_2x", "limit_ratio_nominal"):
+    for stat in (
+        "iae_ratio_mean",
+        "iae_ratio_worst",
+        "divergences",
+        "nominal_ratio",
+        "limit_ratio_median",
+        "limit_ratio_mean",
+        "limit_ratio_worst",
+        "robots_over_2x",
+        "limit_ratio_nominal",
+    ):
         col = [tables["summary"].get(v, {}).get(stat, np.nan) for v in VARIANTS]
         ds[f"table_{stat}"] = ("variant", np.asarray(col, dtype=float), {"long_name": f"summary.json {stat}"})
     elapsed = time.perf_counter() - t0

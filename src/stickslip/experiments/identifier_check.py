@@ -117,8 +117,13 @@ def _check_fixes(options: dict) -> dict[str, str]:
     scenario_index=Option(0, "0: translate, 1: track-ramp, 2: track-sine, 3: rotate-low-friction", 0, 3),
     checks=Option(20, "checkpoints along the run", low=2, high=10_000, quick=3),
     allocation=Option("phase", "allocation of the replayed run", choices=("phase", "mixer", "primitives")),
-    premise=Option(1, "1: also check the premise of eq 16, the plant's one-sample sign over V 2.1-2.95 V and mu "
-                   "0.15-0.45 at 10 ms and at whole motor revolutions (0: skip)", low=0, high=1),
+    premise=Option(
+        1,
+        "1: also check the premise of eq 16, the plant's one-sample sign over V 2.1-2.95 V and mu "
+        "0.15-0.45 at 10 ms and at whole motor revolutions (0: skip)",
+        low=0,
+        high=1,
+    ),
     premise_phases=Option(6, "motor phases per (V, mu) cell of the premise check", low=1, high=360, quick=2),
 )
 def run_identifier_check(ctx: Context) -> list[Path]:

@@ -41,7 +41,10 @@ def _estimate(options: dict[str, Any]) -> Estimate:
     grid=Option(31, "grid points per axis (up to 501: 251 001 cases)", low=2, high=501, quick=7),
     t_measure=Option(1.0, "shortest averaging window of each case [s]", low=0.05, high=3600.0, quick=0.2),
     t_max=Option(
-        20.0, "longest averaging window (slow beats of near-equal motor speeds) [s]", low=0.05, high=3600.0,
+        20.0,
+        "longest averaging window (slow beats of near-equal motor speeds) [s]",
+        low=0.05,
+        high=3600.0,
         quick=1.0,
     ),
 )

@@ -128,26 +128,53 @@ _PATH_OPTIONS: dict[str, dict[str, Option]] = {
 def scenario_options(scenario: Scenario) -> dict[str, Option]:
     """The ``--opt`` options of ``scenario``'s command."""
     opts = {
-        "t_end": Option(0.0, f"horizon [s] (0: the scenario's {scenario.t_end:g} s)", low=0.0, high=MAX_T_END,
-                        quick=min(3.0, scenario.t_end)),
-        **({"tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, high=10_000, quick=4)}
-           if scenario.tune_loop else {}),
-        "seed": Option(0, "seed of the neural controllers' and identifiers' initial weights", low=0,
-                       high=SEED_MAX),
-        "design": Option("neural", "named design of the neural controllers (stickslip.control.design.DESIGNS)",
-                         choices=tuple(DESIGNS)),
-        "estimator": Option("design", "plant-gain estimator of both loops instead of the design's (design: keep)",
-                            choices=("design", *ESTIMATORS)),
-        "ts": Option(0.0, f"controller period T_c [s] (a whole multiple of {short(PLANT_DT)} s; 0: {TS:g} s, or "
-                     "--opt cycles)", low=1e-4, high=1.0, special=(0.0,)),
-        "cycles": Option(0, "sample every N motor revolutions at 3 V, T_c = N 2pi/Omega(3 V) = N x 40.6 ms "
-                         "(eq 20); 0: T_c = ts", low=0, high=20),
-        "allocation": Option(scenario.allocation, "allocation to the motors",
-                             choices=("phase", "mixer", "primitives")),
-        "deadzone": Option(scenario.deadzone, "mixer dead-zone inverse V_min [V], 0 = off (mixer only)",
-                           low=0.0, high=2.99),
-        "encoder": Option("angles", "how the phase allocation knows the motor angles",
-                          choices=("angles", "commanded")),
+        "t_end": Option(
+            0.0,
+            f"horizon [s] (0: the scenario's {scenario.t_end:g} s)",
+            low=0.0,
+            high=MAX_T_END,
+            quick=min(3.0, scenario.t_end),
+        ),
+        **(
+            {"tune_evals": Option(40, "closed-loop runs for tuning the fixed PID", low=1, high=10_000, quick=4)}
+            if scenario.tune_loop
+            else {}
+        ),
+        "seed": Option(
+            0, "seed of the neural controllers' and identifiers' initial weights", low=0, high=SEED_MAX
+        ),
+        "design": Option(
+            "neural",
+            "named design of the neural controllers (stickslip.control.design.DESIGNS)",
+            choices=tuple(DESIGNS),
+        ),
+        "estimator": Option(
+            "design",
+            "plant-gain estimator of both loops instead of the design's (design: keep)",
+            choices=("design", *ESTIMATORS),
+        ),
+        "ts": Option(
+            0.0,
+            f"controller period T_c [s] (a whole multiple of {short(PLANT_DT)} s; 0: {TS:g} s, or --opt cycles)",
+            low=1e-4,
+            high=1.0,
+            special=(0.0,),
+        ),
+        "cycles": Option(
+            0,
+            "sample every N motor revolutions at 3 V, T_c = N 2pi/Omega(3 V) = N x 40.6 ms (eq 20); 0: T_c = ts",
+            low=0,
+            high=20,
+        ),
+        "allocation": Option(
+            scenario.allocation, "allocation to the motors", choices=("phase", "mixer", "primitives")
+        ),
+        "deadzone": Option(
+            scenario.deadzone, "mixer dead-zone inverse V_min [V], 0 = off (mixer only)", low=0.0, high=2.99
+        ),
+        "encoder": Option(
+            "angles", "how the phase allocation knows the motor angles", choices=("angles", "commanded")
+        ),
     }
     if scenario.path is not None:
         opts.update(_PATH_OPTIONS.get(scenario.name, {}))
@@ -357,8 +384,9 @@ def run_design_study(ctx: Context) -> list[Path]:
     estimate=_seed_estimate,
     seeds=Option(5, "seeds", low=1, high=100, quick=2),
     jacobian_sign=Option(1, "known plant-gain sign given to both neural PIDs (0: none, the ablation)", -1, 1),
-    allocation=Option("", "allocation of every scenario ('': each scenario's own)",
-                      choices=("", "phase", "mixer", "primitives")),
+    allocation=Option(
+        "", "allocation of every scenario ('': each scenario's own)", choices=("", "phase", "mixer", "primitives")
+    ),
 )
 def run_seed_study(ctx: Context) -> list[Path]:
     """Write the seed study as NetCDF and JSON (mean, min, max per scenario)."""

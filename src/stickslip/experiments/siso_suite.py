@@ -35,8 +35,12 @@ _NO_ROBOT = {f.name: "runs SISO benchmark plants, not the robot" for f in datacl
     eta=Option(PID_CONFIG.eta, "learning rate of the learning network", low=0.0, high=10.0),
     gain_scale=Option(1.0, "multiplier on the network's K_max (README design: 1)", low=0.01, high=1000.0),
     jacobian_sign=Option(0, "known sign of dy/du the learning may use (0: unknown, as designed)", low=0, high=1),
-    estimator=Option("neural", "the identifier's estimator of the plant gain (neural: the README's network; mfac, "
-                     "rls: start phi0 = 1, sign +1)", choices=ESTIMATORS),
+    estimator=Option(
+        "neural",
+        "the identifier's estimator of the plant gain (neural: the README's network; mfac, "
+        "rls: start phi0 = 1, sign +1)",
+        choices=ESTIMATORS,
+    ),
     tune_evals=Option(80, "closed-loop runs of the offline PID tuning per plant", low=1, high=10_000, quick=15),
 )
 def run_siso_suite(ctx: Context) -> list[Path]:

@@ -75,8 +75,14 @@ def _lines(ds: xr.Dataset, metrics: list[str], axis: str, reduce: list[str], tit
     for i, name in enumerate(metrics):
         da = ds[name]
         mean = da.mean(reduce).values if reduce else da.values
-        ax.plot(x, mean, "o-", color=f"C{i}", label=name + (f" (mean of {ds.sizes['seed']} seeds)"
-                                                             if "seed" in reduce and ds.sizes["seed"] > 1 else ""))
+        ax.plot(
+            x,
+            mean,
+            "o-",
+            color=f"C{i}",
+            label=name
+            + (f" (mean of {ds.sizes['seed']} seeds)" if "seed" in reduce and ds.sizes["seed"] > 1 else ""),
+        )
         if reduce and any(ds.sizes[d] > 1 for d in reduce):
             ax.fill_between(x, da.min(reduce).values, da.max(reduce).values, color=f"C{i}", alpha=0.2, lw=0)
     if np.issubdtype(np.asarray(x).dtype, np.number) and _is_log(x):

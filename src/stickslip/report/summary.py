@@ -97,8 +97,14 @@ def _path_row(folder: Path) -> str | None:
     if "path" not in metrics.get("neural", {}):
         return None
     cells = []
-    keys = (("progress", 100.0), ("cross_track_rms", 1e3), ("cross_track_max", 1e3), ("final_distance", 1e3),
-            ("time_within_0.5mm", 1.0), ("final_heading_error", 1.0))
+    keys = (
+        ("progress", 100.0),
+        ("cross_track_rms", 1e3),
+        ("cross_track_max", 1e3),
+        ("final_distance", 1e3),
+        ("time_within_0.5mm", 1.0),
+        ("final_heading_error", 1.0),
+    )
     for key, scale in keys:
         n = metrics["neural"]["path"].get(key)
         f = metrics.get("fixed", {}).get("path", {}).get(key)

@@ -82,7 +82,11 @@ class RobotParams:
         for f in fields(self):
             low, low_open, high, high_open = _BOUNDS[f.name]
             value = check_real(
-                f"RobotParams.{f.name}", getattr(self, f.name), low=low, low_open=low_open, high=high,
+                f"RobotParams.{f.name}",
+                getattr(self, f.name),
+                low=low,
+                low_open=low_open,
+                high=high,
                 high_open=high_open,
             )
             object.__setattr__(self, f.name, value)
@@ -129,4 +133,3 @@ def param_unit(name: str) -> str:
         if m:
             return "1" if m.group(1) == "-" else m.group(1)
     return ""
-

@@ -254,7 +254,7 @@ def complete_state(state: NDArray[np.float64]) -> NDArray[np.float64]:
         s[S_OMEGA_E : S_OMEGA_D + 1] = a[S_OMEGA_E : S_OMEGA_D + 1]
     if a.size == N_STATE and _trig_in_sync(a):
         s[S_COS_PHI : S_SIN_PHI + 1] = a[S_COS_PHI : S_SIN_PHI + 1]
-        s[S_COS_E :] = a[S_COS_E :]
+        s[S_COS_E:] = a[S_COS_E:]
     else:
         sync_trig(s)
     return s
@@ -306,9 +306,7 @@ def _normal(mg, nb_coef, diff_coef, d1, h, fze, fzd, ffx, ffy):  # type: ignore[
 def normal_forces(p, fze, fzd, ffx, ffy, aux):  # type: ignore[no-untyped-def]
     """:func:`_normal`'s N_a, N_b, N_c [N] for parameters ``p`` into ``aux[0:3]``, and ``ffx``, ``ffy`` [N]
     into ``aux[3:5]``."""
-    aux[0], aux[1], aux[2] = _normal(
-        p[_M] * p[_G], p[_NB_COEF], p[_DIFF_COEF], p[_D1], p[_H], fze, fzd, ffx, ffy
-    )
+    aux[0], aux[1], aux[2] = _normal(p[_M] * p[_G], p[_NB_COEF], p[_DIFF_COEF], p[_D1], p[_H], fze, fzd, ffx, ffy)
     aux[3] = ffx
     aux[4] = ffy
 

@@ -19,7 +19,7 @@ __all__ = ["Progress", "cases_word", "run_cases"]
 
 
 def cases_word(n: int) -> str:
-    """"case" or "cases", for ``n`` of them."""
+    """ "case" or "cases", for ``n`` of them."""
     return "case" if n == 1 else "cases"
 
 

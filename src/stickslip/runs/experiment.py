@@ -70,8 +70,7 @@ class Option:
             except ValueError:
                 kind = "an integer" if isinstance(self.default, int) else "a number"
                 raise ParameterError(
-                    f"option {name} = {value!r} is not {kind}; allowed: {kind}"
-                    + _range_note(self.low, self.high)
+                    f"option {name} = {value!r} is not {kind}; allowed: {kind}" + _range_note(self.low, self.high)
                 ) from None
         if self.special and not isinstance(value, bool) and value in self.special:
             return type(self.default)(value)

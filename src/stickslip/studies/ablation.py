@@ -59,9 +59,13 @@ CONDITIONS: dict[str, Condition] = {
     "translate": Condition("translate", note="design scenario, nominal robot"),
     "track-staircase": Condition("track-staircase", note="design scenario, nominal robot"),
     "robust-friction": Condition("robust-friction", note="mu 0.36 -> 0.25 at half-time (not designed on)"),
-    "translate-mu0.1-mixer": Condition("translate", (("mu", 0.1),), "mixer", 0.0,
-                                       note="mu = 0.1 through the plain mixer, no dead-zone inverse (not designed "
-                                       "on)"),
+    "translate-mu0.1-mixer": Condition(
+        "translate",
+        (("mu", 0.1),),
+        "mixer",
+        0.0,
+        note="mu = 0.1 through the plain mixer, no dead-zone inverse (not designed on)",
+    ),
 }
 """The conditions of the ablation."""
 

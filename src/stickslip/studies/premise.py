@@ -173,6 +173,9 @@ def premise_study(params: RobotParams, phases: int = 12, **kw: object) -> xr.Dat
                              positive_fraction=("sampling", [attrs["positive_fraction"]])))  # fmt: skip
     out = xr.concat(parts, "sampling")
     out["period"].attrs = {"units": "s", "long_name": "sample period (mean over the voltages)"}
-    out.attrs = {"allocation": "mixer", "delta": float(kw.get("delta", 0.01)),  # type: ignore[arg-type]
-                 "criterion": "J has the sign of the steady gain d(speed)/dV at the same (mu, V)"}
+    out.attrs = {
+        "allocation": "mixer",
+        "delta": float(kw.get("delta", 0.01)),  # type: ignore[arg-type]
+        "criterion": "J has the sign of the steady gain d(speed)/dV at the same (mu, V)",
+    }
     return out

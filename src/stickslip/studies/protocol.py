@@ -199,8 +199,13 @@ class Population:
         draws = draw_population(self.distributions(), n, seed)
         return [
             dataclasses.replace(
-                nominal, mu=draws["mu"][i], M=nominal.M * draws["mass"][i], k=draws["k"][i],
-                motor_gain=draws["motor_gain"][i], mismatch=draws["mismatch"][i], tau_m=draws["tau_m"][i],
+                nominal,
+                mu=draws["mu"][i],
+                M=nominal.M * draws["mass"][i],
+                k=draws["k"][i],
+                motor_gain=draws["motor_gain"][i],
+                mismatch=draws["mismatch"][i],
+                tau_m=draws["tau_m"][i],
             )
             for i in range(n)
         ]

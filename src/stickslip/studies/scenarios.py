@@ -334,6 +334,7 @@ def run_scenario(
     if loop_name is None:
         tuning = TuningRecord(None, fixed_t, float("nan"), fixed_t, float("nan"), 0, fixed_t, fixed_r)
     else:
+
         def cost(gains: tuple[float, float, float]) -> float:
             g_t, g_r = (gains, fixed_r) if loop_name == "translation" else (fixed_t, gains)
             return loop_metrics(run_fixed(g_t, g_r, False))[loop_name]["iae"]

@@ -127,11 +127,17 @@ def collect(parts: dict[str, xr.Dataset], n_seeds: int, conditions: list[int]) -
     out = xr.Dataset(
         {
             "iae": (("variant", "condition", "seed"), data["iae"], {"units": "m s", "long_name": "IAE of x"}),
-            "iae_after_change": (("variant", "condition", "seed"), data["iae_after_change"],
-                                 {"units": "m s", "long_name": "IAE of x from the change on"}),
+            "iae_after_change": (
+                ("variant", "condition", "seed"),
+                data["iae_after_change"],
+                {"units": "m s", "long_name": "IAE of x from the change on"},
+            ),
             "max_error": (("variant", "condition", "seed"), data["max_error"], {"units": "m"}),
-            "diverged": (("variant", "condition", "seed"), data["diverged"],
-                         {"long_name": f"NaN/inf, or |e| > {bm.DIVERGENCE_ERROR:g} m"}),
+            "diverged": (
+                ("variant", "condition", "seed"),
+                data["diverged"],
+                {"long_name": f"NaN/inf, or |e| > {bm.DIVERGENCE_ERROR:g} m"},
+            ),
         },
         coords={"variant": list(VARIANTS), "condition": names, "seed": list(range(n_seeds))},
     )
@@ -145,7 +151,10 @@ def collect(parts: dict[str, xr.Dataset], n_seeds: int, conditions: list[int]) -
             vals = [float(np.ravel(lim[src].sel(condition=by[str(c)]).values)[0]) if str(c) in by and src in lim
                     else np.nan
                     for c in conditions]  # fmt: skip
-            attrs = ({"units": "m s", "long_name": "limit IAE: the robot's limit response to the held-out task"}
-                     if src == "iae" else {"units": units[src], "long_name": f"top {src} rate over the phase map"})
+            attrs = (
+                {"units": "m s", "long_name": "limit IAE: the robot's limit response to the held-out task"}
+                if src == "iae"
+                else {"units": units[src], "long_name": f"top {src} rate over the phase map"}
+            )
             out[dst] = ("condition", np.asarray(vals, dtype=float), attrs)
     return out

@@ -69,6 +69,8 @@ def with_estimator(id_config: NeuralIdentifierConfig, estimator: str) -> NeuralI
         return id_config
     gain = GainEstimatorConfig(phi0=1.0, mu=0.01, sign=1, floor=0.01, eps_phi=0.01, eps_du=1e-5)
     return dataclasses.replace(id_config, estimator=estimator, gain=gain)
+
+
 TARGET_REDUCTION = 0.30
 """Target: 1 − late RMSE(learning) / late RMSE(frozen) ≥ 0.30."""
 TARGET_WITHIN_TUNED = 0.10

@@ -120,5 +120,3 @@ def test_the_default_coarse_map_finds_the_full_maps_extremes_at_table1():
     # the README's figures of the full map at Table 1
     assert full["forward"][0] == pytest.approx(6.98e-3, abs=5e-6)
     assert full["yaw"][0] == pytest.approx(0.146, abs=5e-4)
-
-

@@ -34,8 +34,22 @@ def tiny_benchmark(tmp_path_factory):
 
     mp = pytest.MonkeyPatch()
     mp.setattr(bm, "tune_pid", fake_tune)
-    argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",
-            "--opt", "oracle_evals=2", "--opt", "workers=1"]
+    argv = [
+        "run",
+        "benchmark",
+        "--out",
+        str(out),
+        "--opt",
+        "robots=2",
+        "--opt",
+        "seeds=1",
+        "--opt",
+        "t_end=1",
+        "--opt",
+        "oracle_evals=2",
+        "--opt",
+        "workers=1",
+    ]
     try:
         assert main(argv) == 0
     finally:
@@ -71,7 +85,8 @@ def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     assert ds.iae.attrs["units"] == "m s" and np.all(np.isfinite(ds.iae.values))
     # the ratios in summary.json are those of the runs in the NetCDF
     r = ds.iae.sel(variant="neural", condition=["robot-0", "robot-1"]) / ds.iae.sel(
-        variant="robust_pid", condition=["robot-0", "robot-1"])
+        variant="robust_pid", condition=["robot-0", "robot-1"]
+    )
     assert float(r.mean()) == pytest.approx(summary["neural"]["iae_ratio_mean"])
     assert float(ds.mu[0]) == bm.Population().draw(2, 0, NOMINAL)[0].mu
     # the oracle is at least as good as both baselines on every condition it was tuned on
@@ -112,8 +127,23 @@ def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark
 
     mp = pytest.MonkeyPatch()
     mp.setattr(bm, "tune_pid", tuned_again)
-    argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",
-            "--opt", "oracle_evals=2", "--opt", "workers=1", "--resume"]
+    argv = [
+        "run",
+        "benchmark",
+        "--out",
+        str(out),
+        "--opt",
+        "robots=2",
+        "--opt",
+        "seeds=1",
+        "--opt",
+        "t_end=1",
+        "--opt",
+        "oracle_evals=2",
+        "--opt",
+        "workers=1",
+        "--resume",
+    ]
     capsys.readouterr()
     try:
         assert main(argv) == 0
@@ -151,8 +181,23 @@ def test_a_failed_case_fails_the_benchmark_and_resume_runs_only_it(tiny_benchmar
     def broken(params, o):
         raise RuntimeError("the case broke")
 
-    argv = ["run", "benchmark", "--out", str(out), "--opt", "robots=2", "--opt", "seeds=1", "--opt", "t_end=1",
-            "--opt", "oracle_evals=2", "--opt", "workers=1", "--resume"]
+    argv = [
+        "run",
+        "benchmark",
+        "--out",
+        str(out),
+        "--opt",
+        "robots=2",
+        "--opt",
+        "seeds=1",
+        "--opt",
+        "t_end=1",
+        "--opt",
+        "oracle_evals=2",
+        "--opt",
+        "workers=1",
+        "--resume",
+    ]
     mp = pytest.MonkeyPatch()
     mp.setattr(executors, "execute_case", lambda measure, params, options: real(broken, params, options))
     capsys.readouterr()

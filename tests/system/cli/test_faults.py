@@ -350,5 +350,3 @@ def test_read_only_out_is_one_line(tmp_path, capsys):
             subprocess.run(["umount", "-l", str(mnt)], check=False)
         else:
             mnt.chmod(0o700)
-
-

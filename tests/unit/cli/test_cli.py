@@ -1,6 +1,5 @@
 """The stickslip command line: listing, running, and clear errors (exit 2, no traceback)."""
 
-
 import pytest
 
 import stickslip.experiments  # noqa: F401  (registers every experiment)
@@ -145,11 +144,10 @@ def test_an_empty_out_is_refused_not_read_as_the_current_folder(tmp_path, monkey
         run_experiments(["drive"], out, quick=True)
 
 
-
-
 @pytest.mark.parametrize("name", list(experiments.REGISTRY))
-def test_every_experiment_passes_its_checks_in_its_quick_form_and_refuses_an_unknown_option(tmp_path, capsys,
-                                                                                          no_work, name):
+def test_every_experiment_passes_its_checks_in_its_quick_form_and_refuses_an_unknown_option(
+    tmp_path, capsys, no_work, name
+):
     """Each experiment of the catalogue, through every check of ``run`` (the work itself stubbed): its quick
     options are valid for it and recorded as quick, and an option it does not have is refused by name."""
     out = tmp_path / "o"

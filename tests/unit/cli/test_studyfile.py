@@ -150,68 +150,118 @@ def test_seeds_and_scheduler_precedence(tmp_path, no_work, monkeypatch):
 @pytest.mark.parametrize(
     ("text", "message"),
     [
-        ('experiment = "translate"\n[robot\nmu = 1\n',
-         "study.toml:2:7: malformed TOML: Expected ']' at the end of a table declaration"),
+        (
+            'experiment = "translate"\n[robot\nmu = 1\n',
+            "study.toml:2:7: malformed TOML: Expected ']' at the end of a table declaration",
+        ),
         ('experiment = "translate"\nmu = 1 2\n', "study.toml:2:8: malformed TOML:"),
         ('experimnt = "translate"\n', "study.toml:1: unknown key 'experimnt' (did you mean 'experiment'?)"),
         ('experiment = "translate"\n[robo]\nmu = 1\n', "study.toml:2: unknown key 'robo' (did you mean 'robot'?)"),
-        ('experiment = "translate"\n\n[robot]\nmuu = 0.3\n',
-         "study.toml:4: unknown key 'robot.muu' (did you mean 'robot.mu'?)"),
-        ('experiment = "translate"\nrobot.muu = 0.3\n',
-         "study.toml:2: unknown key 'robot.muu' (did you mean 'robot.mu'?)"),
-        ('experiment = "translate"\n[robot]\nzzz = 1\n',
-         "study.toml:3: unknown key 'robot.zzz'; valid RobotParams keys: M, I, l, d1, h, m_e"),
-        ('experiment = "translate"\n[options]\nsede = 1\n',
-         "study.toml:3: unknown key 'options.sede' (did you mean 'options.seed'?)"),
-        ('experiment = "translate"\n[sweep]\nseed = 1\n',
-         "study.toml:3: unknown key 'sweep.seed' (did you mean 'sweep.seeds'?)"),
-        ('experiment = "translate"\n[sweep.grid]\nmuu = [1, 2]\n',
-         "study.toml:3: unknown key 'sweep.grid.muu' (did you mean 'sweep.grid.mu'?)"),
-        ('experiment = "translat"\n', "study.toml:1: experiment: unknown experiment 'translat' (did you mean "
-                                      "'translate'?)"),
+        (
+            'experiment = "translate"\n\n[robot]\nmuu = 0.3\n',
+            "study.toml:4: unknown key 'robot.muu' (did you mean 'robot.mu'?)",
+        ),
+        (
+            'experiment = "translate"\nrobot.muu = 0.3\n',
+            "study.toml:2: unknown key 'robot.muu' (did you mean 'robot.mu'?)",
+        ),
+        (
+            'experiment = "translate"\n[robot]\nzzz = 1\n',
+            "study.toml:3: unknown key 'robot.zzz'; valid RobotParams keys: M, I, l, d1, h, m_e",
+        ),
+        (
+            'experiment = "translate"\n[options]\nsede = 1\n',
+            "study.toml:3: unknown key 'options.sede' (did you mean 'options.seed'?)",
+        ),
+        (
+            'experiment = "translate"\n[sweep]\nseed = 1\n',
+            "study.toml:3: unknown key 'sweep.seed' (did you mean 'sweep.seeds'?)",
+        ),
+        (
+            'experiment = "translate"\n[sweep.grid]\nmuu = [1, 2]\n',
+            "study.toml:3: unknown key 'sweep.grid.muu' (did you mean 'sweep.grid.mu'?)",
+        ),
+        (
+            'experiment = "translat"\n',
+            "study.toml:1: experiment: unknown experiment 'translat' (did you mean 'translate'?)",
+        ),
         ("experiment = 3\n", "study.toml:1: experiment: = 3; allowed: a name"),
         ('experiment = ["all", "friction"]\n', "'all' runs every experiment; allowed: 'all' alone"),
-        ('experiment = "translate"\n[robot]\nmu = -0.3\n',
-         "study.toml:3: robot.mu: RobotParams.mu = -0.3 is out of range; allowed: a finite number >= 0"),
-        ('experiment = "translate"\n[robot]\nmu = "0.3"\n',
-         "study.toml:3: robot.mu: RobotParams.mu = '0.3' is not a number; allowed: a finite number >= 0"),
-        ('experiment = "translate"\n[robot]\nmismatch = true\n',
-         "study.toml:3: robot.mismatch: RobotParams.mismatch = True is not a number; allowed: a finite number "
-         "> -0.5 and < 0.5"),
+        (
+            'experiment = "translate"\n[robot]\nmu = -0.3\n',
+            "study.toml:3: robot.mu: RobotParams.mu = -0.3 is out of range; allowed: a finite number >= 0",
+        ),
+        (
+            'experiment = "translate"\n[robot]\nmu = "0.3"\n',
+            "study.toml:3: robot.mu: RobotParams.mu = '0.3' is not a number; allowed: a finite number >= 0",
+        ),
+        (
+            'experiment = "translate"\n[robot]\nmismatch = true\n',
+            "study.toml:3: robot.mismatch: RobotParams.mismatch = True is not a number; allowed: a finite number "
+            "> -0.5 and < 0.5",
+        ),
         ('experiment = "translate"\nrobot = 3\n', "study.toml:2: robot: = 3: expected a table ([robot])"),
-        ('experiment = "translate"\n[options]\ntune_evals = 4.0\n',
-         "study.toml:3: options.tune_evals: option tune_evals = 4.0 is not an integer; allowed: an integer >= 1"),
-        ('experiment = "translate"\n[options]\nt_end = "3"\n',
-         "study.toml:3: options.t_end: option t_end = '3' is not a number; allowed: a number (unquoted)"),
-        ('experiment = "translate"\n[options]\nts = 2.0\n',
-         "study.toml:3: options.ts: option ts = 2.0 is out of range; allowed: a finite number >= 0.0001 and <= 1"),
-        ('experiment = "translate"\n[options]\nallocation = "phases"\n',
-         "study.toml:3: options.allocation: option allocation = 'phases'; allowed: phase, mixer, primitives"),
-        ('experiment = ["friction", "mass"]\n[options]\nduration = 1.0\n',
-         "study.toml:2: options: options apply to one experiment at a time; allowed: one experiment"),
-        ('experiment = "translate"\nquick = "yes"\n',
-         "study.toml:2: quick: = 'yes' is not true or false; allowed: true, false"),
+        (
+            'experiment = "translate"\n[options]\ntune_evals = 4.0\n',
+            "study.toml:3: options.tune_evals: option tune_evals = 4.0 is not an integer; "
+            "allowed: an integer >= 1",
+        ),
+        (
+            'experiment = "translate"\n[options]\nt_end = "3"\n',
+            "study.toml:3: options.t_end: option t_end = '3' is not a number; allowed: a number (unquoted)",
+        ),
+        (
+            'experiment = "translate"\n[options]\nts = 2.0\n',
+            "study.toml:3: options.ts: option ts = 2.0 is out of range; "
+            "allowed: a finite number >= 0.0001 and <= 1",
+        ),
+        (
+            'experiment = "translate"\n[options]\nallocation = "phases"\n',
+            "study.toml:3: options.allocation: option allocation = 'phases'; allowed: phase, mixer, primitives",
+        ),
+        (
+            'experiment = ["friction", "mass"]\n[options]\nduration = 1.0\n',
+            "study.toml:2: options: options apply to one experiment at a time; allowed: one experiment",
+        ),
+        (
+            'experiment = "translate"\nquick = "yes"\n',
+            "study.toml:2: quick: = 'yes' is not true or false; allowed: true, false",
+        ),
         ('experiment = "translate"\nout = 3\n', "study.toml:2: out: = 3 is not a non-empty string"),
-        ('experiment = "friction"\nphase_mismatch = "x"\n',
-         "study.toml:2: phase_mismatch: --phase-mismatch = 'x' is not a number; allowed: a finite number"),
-        ('out = "o"\n', "study.toml: no experiment; allowed: experiment = \"NAME\" in the file"),
-        ('experiment = "drive"\n[sweep]\nworkers = 0\n',
-         "study.toml:3: sweep.workers: = 0; allowed: a whole number 1 ... 256"),
+        (
+            'experiment = "friction"\nphase_mismatch = "x"\n',
+            "study.toml:2: phase_mismatch: --phase-mismatch = 'x' is not a number; allowed: a finite number",
+        ),
+        ('out = "o"\n', 'study.toml: no experiment; allowed: experiment = "NAME" in the file'),
+        (
+            'experiment = "drive"\n[sweep]\nworkers = 0\n',
+            "study.toml:3: sweep.workers: = 0; allowed: a whole number 1 ... 256",
+        ),
         ('experiment = "drive"\n[sweep]\nn = 2.5\n', "study.toml:3: sweep.n: = 2.5 is not an integer"),
-        ('experiment = "translate"\n[sweep]\nseeds = [1, 1]\n',
-         "study.toml:3: sweep.seeds: --seeds [1, 1]: a seed is listed twice; allowed: each seed once"),
-        ('experiment = "drive"\n[sweep.sample]\nmu = "uniform:0.5:0.1"\n',
-         "study.toml:3: sweep.sample.mu: --sample mu=uniform:0.5:0.1: low = 0.5 is not below high = 0.1"),
+        (
+            'experiment = "translate"\n[sweep]\nseeds = [1, 1]\n',
+            "study.toml:3: sweep.seeds: --seeds [1, 1]: a seed is listed twice; allowed: each seed once",
+        ),
+        (
+            'experiment = "drive"\n[sweep.sample]\nmu = "uniform:0.5:0.1"\n',
+            "study.toml:3: sweep.sample.mu: --sample mu=uniform:0.5:0.1: low = 0.5 is not below high = 0.1",
+        ),
         ('experiment = "drive"\n[sweep.grid]\nmu = "0.1:0.5"\n', "study.toml:3: sweep.grid.mu: "),
-        ('experiment = "drive"\n[sweep.grid]\nve = [1.0, 9.0]\n',
-         "study.toml:3: sweep.grid.ve: option ve = 9.0 is out of range; allowed: a finite number >= -3 and <= 3"),
-        ('experiment = "drive"\nphase_mismatch = 0.1\n[sweep]\n',
-         "study.toml:2: phase_mismatch: a sweep has no phase mismatch"),
+        (
+            'experiment = "drive"\n[sweep.grid]\nve = [1.0, 9.0]\n',
+            "study.toml:3: sweep.grid.ve: option ve = 9.0 is out of range; "
+            "allowed: a finite number >= -3 and <= 3",
+        ),
+        (
+            'experiment = "drive"\nphase_mismatch = 0.1\n[sweep]\n',
+            "study.toml:2: phase_mismatch: a sweep has no phase mismatch",
+        ),
         ('experiment = ["drive", "translate"]\n[sweep]\n', "study.toml:1: experiment: a sweep sweeps one"),
     ],
 )
-def test_bad_study_files_exit_2_with_one_line_before_any_work(tmp_path, capsys, monkeypatch, no_work, text,
-                                                            message):
+def test_bad_study_files_exit_2_with_one_line_before_any_work(
+    tmp_path, capsys, monkeypatch, no_work, text, message
+):
     monkeypatch.chdir(tmp_path)
     Path("study.toml").write_text(text)
     assert main(["run", "--config", "study.toml", "--out", "o"]) == 2
@@ -227,7 +277,7 @@ def test_missing_pieces_and_unreadable_files_are_refused(tmp_path, capsys):
     assert f"--config {tmp_path / 'nope.toml'}: cannot read it (No such file or directory)" in err
     path = _write(tmp_path, 'experiment = "translate"\n')
     assert main(["run", "--config", str(path)]) == 2
-    assert "no output folder; allowed: out = \"DIR\" in the file, or --out DIR" in capsys.readouterr().err
+    assert 'no output folder; allowed: out = "DIR" in the file, or --out DIR' in capsys.readouterr().err
     bad = tmp_path / "latin1.toml"
     bad.write_bytes('experiment = "caf\xe9"\n'.encode("latin-1"))
     assert main(["run", "--config", str(bad), "--out", str(tmp_path / "o")]) == 2
@@ -275,5 +325,3 @@ def test_every_example_is_valid_in_full_and_quick_form(tmp_path, no_work, path):
         no_work.clear()
         assert main([command, "--config", str(path), "--out", str(tmp_path / "o"), *extra]) == 0
         assert no_work and all(c[0] == command for c in no_work)
-
-

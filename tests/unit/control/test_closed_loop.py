@@ -193,8 +193,10 @@ def test_a_run_too_long_for_memory_is_refused_before_anything_is_allocated(monke
     design = default_design()
     pair, ids = make_controllers(design, "neural"), make_identifiers(design)
     monkeypatch.delenv("STICKSLIP_MEMORY_LIMIT", raising=False)
-    words = (r"t_end = 1e\+06 s \(1e\+08 samples of 0.01 s\) would log about .* GiB \(limit 4 GiB, "
-             r"STICKSLIP_MEMORY_LIMIT\); allowed: t_end <= 6.71")
+    words = (
+        r"t_end = 1e\+06 s \(1e\+08 samples of 0.01 s\) would log about .* GiB \(limit 4 GiB, "
+        r"STICKSLIP_MEMORY_LIMIT\); allowed: t_end <= 6.71"
+    )
     with pytest.raises(ParameterError, match=words):
         run_closed_loop(RobotParams(), 0.01, 0.0, *pair, *ids, t_end=1e6)
     too_long = r"t_end = 1000000000.0 is out of range; allowed: a finite number >= 0.01 and <= 1e\+06"
@@ -243,8 +245,19 @@ def test_the_compiled_loop_releases_the_gil_so_other_threads_run_meanwhile():
     counter = threading.Thread(target=count, daemon=True)
     counter.start()
     t0 = time.perf_counter()
-    closed_loop_kernel(b["plant"], b["filter"], b["encoder"], (b["ctl_t"], b["ctl_r"]), (b["id_t"], b["id_r"]),
-                       b["alloc"], b["guidance"], b["ref"], 10, 4000, run.log)  # one call: 40 s of robot, ~0.3 s
+    closed_loop_kernel(
+        b["plant"],
+        b["filter"],
+        b["encoder"],
+        (b["ctl_t"], b["ctl_r"]),
+        (b["id_t"], b["id_r"]),
+        b["alloc"],
+        b["guidance"],
+        b["ref"],
+        10,
+        4000,
+        run.log,
+    )  # one call: 40 s of robot, ~0.3 s
     t1 = time.perf_counter()
     done.set()
     counter.join()

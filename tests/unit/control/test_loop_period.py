@@ -18,8 +18,10 @@ P = ss.RobotParams()
 
 def _fixed(ts=None):
     """The hand-designed fixed PIDs of both loops, built for ``ts`` (None: the loop's period)."""
-    return (ss.FixedPID(ss.FixedPIDConfig(*design.HAND_T, ts=ts)), ss.FixedPID(ss.FixedPIDConfig(*design.HAND_R,
-                                                                                                ts=ts)))
+    return (
+        ss.FixedPID(ss.FixedPIDConfig(*design.HAND_T, ts=ts)),
+        ss.FixedPID(ss.FixedPIDConfig(*design.HAND_R, ts=ts)),
+    )
 
 
 def test_one_default_period_and_one_plant_step():
@@ -34,8 +36,10 @@ def test_one_default_period_and_one_plant_step():
 
 def test_a_contradicting_controller_is_refused_naming_both_periods():
     ct, cr = _fixed(ts=0.01)
-    msg = (r"controller_r was built for ts = 0.01 s but the loop runs at LoopSettings.ts = 0.02 s; allowed: a "
-           r"controller built for ts = 0.02 s, or with ts = None \(it then takes the loop's\)")
+    msg = (
+        r"controller_r was built for ts = 0.01 s but the loop runs at LoopSettings.ts = 0.02 s; allowed: a "
+        r"controller built for ts = 0.02 s, or with ts = None \(it then takes the loop's\)"
+    )
     with pytest.raises(ParameterError, match=msg):
         ss.run_closed_loop(P, 0.01, 0.0, _fixed(ts=0.02)[0], cr, *make_identifiers(default_design()),
                            ss.LoopSettings(ts=0.02), t_end=1.0)  # fmt: skip

@@ -118,7 +118,7 @@ def test_action_is_clipped_to_the_unit_box():
     e1.reset(seed=5)
     e2.reset(seed=5)
     for _ in range(10):
-        o1, r1, *_ , i1 = e1.step([7.0, -2.5])
+        o1, r1, *_, i1 = e1.step([7.0, -2.5])
         o2, r2, *_ = e2.step([1.0, -1.0])
     assert np.array_equal(o1, o2) and r1 == r2
     assert (i1["V_e"], i1["V_d"]) == (3.0, -3.0)

@@ -18,8 +18,31 @@ from stickslip.common.validation import ParameterError
 WILD = st.one_of(
     st.floats(allow_nan=True, allow_infinity=True),
     st.integers(min_value=-(2**64), max_value=2**64),
-    st.sampled_from([0, 1, -1, 0.5, 1e-300, 1e300, "1", "", "nan", None, True, False, [], [1.0, 2.0], (1, 2, 3),
-                     np.nan, np.float32(2.0), np.int64(3), np.array([1.0]), np.zeros((2, 2)), 1j]),
+    st.sampled_from(
+        [
+            0,
+            1,
+            -1,
+            0.5,
+            1e-300,
+            1e300,
+            "1",
+            "",
+            "nan",
+            None,
+            True,
+            False,
+            [],
+            [1.0, 2.0],
+            (1, 2, 3),
+            np.nan,
+            np.float32(2.0),
+            np.int64(3),
+            np.array([1.0]),
+            np.zeros((2, 2)),
+            1j,
+        ]
+    ),
     st.text(max_size=6),
 )
 pytestmark = pytest.mark.filterwarnings("error::RuntimeWarning")  # an overflow or invalid cast is a failure too
@@ -59,8 +82,9 @@ REQUIRED = {ss.NeuralPIDConfig: {"kp_max": 600.0, "ki_max": 300.0, "kd_max": 50.
             ss.FixedPIDConfig: {"kp": 600.0, "ki": 300.0, "kd": 50.0}, ss.NeuralIdentifierConfig: {}}  # fmt: skip
 
 
-CONFIGS = dict(cls=st.sampled_from([ss.NeuralPIDConfig, ss.FixedPIDConfig, ss.NeuralIdentifierConfig]),
-               data=st.data())
+CONFIGS = dict(
+    cls=st.sampled_from([ss.NeuralPIDConfig, ss.FixedPIDConfig, ss.NeuralIdentifierConfig]), data=st.data()
+)
 
 
 def _configs(cls, data) -> None:
@@ -77,9 +101,11 @@ def _configs(cls, data) -> None:
         assert math.isfinite(got), (field, got)
 
 
-SIMULATE = dict(t_end=st.one_of(WILD, st.floats(min_value=1e-5, max_value=2e-3)),
-       voltages=st.one_of(WILD, st.tuples(WILD, WILD), st.just((3.0, -3.0))),
-       phases=st.one_of(st.just((0.0, 0.0)), st.tuples(WILD, WILD)))
+SIMULATE = dict(
+    t_end=st.one_of(WILD, st.floats(min_value=1e-5, max_value=2e-3)),
+    voltages=st.one_of(WILD, st.tuples(WILD, WILD), st.just((3.0, -3.0))),
+    phases=st.one_of(st.just((0.0, 0.0)), st.tuples(WILD, WILD)),
+)
 
 
 def _simulate(t_end, voltages, phases) -> None:
@@ -93,8 +119,23 @@ def _simulate(t_end, voltages, phases) -> None:
 
 
 ENVIRONMENT = dict(
-    field=st.sampled_from(["ts", "horizon", "v_limit", "x_tol", "phi_tol", "x_scale", "effort_weight", "pos_limit",
-                           "goal_x", "goal_phi", "randomize", "render_mode", "random_phases"]),
+    field=st.sampled_from(
+        [
+            "ts",
+            "horizon",
+            "v_limit",
+            "x_tol",
+            "phi_tol",
+            "x_scale",
+            "effort_weight",
+            "pos_limit",
+            "goal_x",
+            "goal_phi",
+            "randomize",
+            "render_mode",
+            "random_phases",
+        ]
+    ),
     value=WILD,
 )
 
@@ -113,8 +154,6 @@ def _environment(field, value) -> None:
         return
     obs, _ = env.reset(seed=0)
     assert np.all(np.isfinite(obs)) and env.observation_space.contains(obs)
-
-
 
 
 SPEC_TEXT = st.one_of(st.text(max_size=16), st.sampled_from(

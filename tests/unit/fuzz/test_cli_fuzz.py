@@ -18,8 +18,20 @@ ODD = st.one_of(st.sampled_from(["", " ", "nan", "inf", "-1", "0", "1e309", "1e6
 EXPERIMENTS = ["drive", "friction", "translate", "motion-map", "benchmark", "goto", "nope"]
 FIELDS = ["mu", "k", "M", "h", "tau_m", "nope"]
 OPTIONS = ["t_end", "seed", "grid", "robots", "ts", "nope"]
-FLAGS = ["--set", "--opt", "--grid", "--seeds", "--phase-mismatch", "--workers", "--sample", "--n", "--quick",
-         "--resume", "--force", "--config"]
+FLAGS = [
+    "--set",
+    "--opt",
+    "--grid",
+    "--seeds",
+    "--phase-mismatch",
+    "--workers",
+    "--sample",
+    "--n",
+    "--quick",
+    "--resume",
+    "--force",
+    "--config",
+]
 
 
 @st.composite
@@ -77,5 +89,3 @@ def test_the_command_line_exits_0_or_2_and_never_with_a_traceback(argv, no_work,
         if code == 2:
             assert not out.exists() or not any(out.iterdir()), (full, sorted(out.iterdir()))
             assert sorted(os.listdir(tmp)) in ([], ["out"]), (full, os.listdir(tmp))
-
-

@@ -125,5 +125,3 @@ def test_bad_operating_points_are_refused_in_one_line(kwargs, match):
     with pytest.raises(ParameterError, match=match) as err:
         operating_point(P, **kwargs)
     assert "\n" not in str(err.value)
-
-

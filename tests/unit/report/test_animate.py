@@ -210,8 +210,9 @@ def _rewrite_with_manifest(folder: Path, name: str, edit) -> None:  # type: igno
     (lambda ds: ds.drop_vars("V_e"), ("incomplete", "neural.nc: no V_e")),
     (lambda ds: ds.drop_attrs(), ("incomplete", "neural.nc: no ts, dt, param_M")),
 ])  # fmt: skip
-def test_a_log_without_what_the_replay_reads_is_refused_in_one_line(result_dir: Path, tmp_path: Path, edit, words,
-                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+def test_a_log_without_what_the_replay_reads_is_refused_in_one_line(
+    result_dir: Path, tmp_path: Path, edit, words, capsys: pytest.CaptureFixture[str]
+) -> None:
     broken = tmp_path / "broken"
     shutil.copytree(result_dir, broken)
     _rewrite_with_manifest(broken, "neural.nc", edit)

@@ -243,5 +243,3 @@ def test_resume_keeps_a_complete_benchmark_run_with_another_worker_count(tmp_pat
     assert not _already_complete(step, tmp_path, False)  # the full version is another run
     other = type(step)("benchmark", {**step.options, "robots": "5"})
     assert not _already_complete(other, tmp_path, True)
-
-

@@ -329,8 +329,6 @@ def test_warnings_are_printed_once_and_recorded(tmp_path: Path, capsys: pytest.C
     assert list(res.dataset.n_warnings.values) == [0, 1, 1]
 
 
-
-
 def test_every_numeric_axis_has_its_unit_parameters_and_options_alike() -> None:
     ds = sweep("drive", grid={"mu": "0.2,0.3", "ve": "2.5,3"}, options=DRIVE, workers=1,
                show_progress=False).dataset  # fmt: skip

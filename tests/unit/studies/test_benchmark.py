@@ -46,7 +46,12 @@ def test_training_and_test_robots_are_disjoint():
     assert (opts["population_seed"], opts["train_seed"]) == (0, 1) and opts["robots"] == 64 and opts["seeds"] == 3
     quick = get("benchmark").parse_options({}, quick=True)
     assert (quick["robots"], quick["seeds"], quick["tune_evals"], quick["oracle_evals"], quick["train_t_end"]) == (
-        4, 1, 6, 6, 10.0)  # --quick: the small protocol reproduce --quick runs
+        4,
+        1,
+        6,
+        6,
+        10.0,
+    )  # --quick: the small protocol reproduce --quick runs
 
 
 def test_tuning_on_the_nominal_robot_runs_only_nominal_cases():
@@ -68,8 +73,17 @@ def test_mu_step_as_a_schedule_is_bit_for_bit_the_loops_own_change():
     t_end = 1.0
     s = bm.run_condition(-2, NOMINAL, bm.fixed_pair(HAND_T), design, settings, t_end)
     x_d = bm._reference(t_end, settings.ts)
-    res = run_closed_loop(NOMINAL, x_d, np.zeros_like(x_d), *bm.fixed_pair(HAND_T), *exp_ids(design), settings,
-                          t_end=t_end, params_after=dataclasses.replace(NOMINAL, mu=0.25), t_change=0.5)
+    res = run_closed_loop(
+        NOMINAL,
+        x_d,
+        np.zeros_like(x_d),
+        *bm.fixed_pair(HAND_T),
+        *exp_ids(design),
+        settings,
+        t_end=t_end,
+        params_after=dataclasses.replace(NOMINAL, mu=0.25),
+        t_change=0.5,
+    )
     assert s.iae == loop_metrics(res)["translation"]["iae"]
     assert not s.diverged and s.max_error < bm.DIVERGENCE_ERROR
 
@@ -112,11 +126,15 @@ def test_paper_design_is_the_papers_learning_rate_without_a_sign():
 @pytest.mark.parametrize(
     ("argv", "message"),
     [
-        (["benchmark", "--opt", "mu_low=0.5", "--opt", "mu_high=0.2"],
-         "option mu_low = 0.5, mu_high = 0.2: an empty or inverted population range; allowed: mu_low < mu_high"),
+        (
+            ["benchmark", "--opt", "mu_low=0.5", "--opt", "mu_high=0.2"],
+            "option mu_low = 0.5, mu_high = 0.2: an empty or inverted population range; allowed: mu_low < mu_high",
+        ),
         (["benchmark", "--opt", "tau_m_low=0.02", "--opt", "tau_m_high=0.02"], "an empty or inverted population"),
-        (["benchmark", "--opt", "mismatch_high=0.7"],
-         "option mismatch_high = 0.7 is out of range; allowed: a finite number >= -0.5 and <= 0.5"),
+        (
+            ["benchmark", "--opt", "mismatch_high=0.7"],
+            "option mismatch_high = 0.7 is out of range; allowed: a finite number >= -0.5 and <= 0.5",
+        ),
         (["benchmark", "--opt", "mismatch_high=0.5"], "outside the population's limits; allowed: mismatch_low <"),
         (["benchmark", "--opt", "train_seed=0"], "option train_seed = 0 equals population_seed"),
         (["benchmark", "--opt", "oracle_robots=100"], "option oracle_robots = 100; allowed: -1 (all) or 0"),
