@@ -84,3 +84,15 @@ def assert_whole_quick_report(out) -> None:  # type: ignore[no-untyped-def]
     assert 'id="quick-banner"' in page
     record = json.loads((out / RECORD).read_text())
     assert record["status"] == "complete" and record["settings"]["quick"] is True
+    # every manifest (experiments, the benchmark's sweeps) and scenario's metrics hold their schema
+    import jsonschema
+
+    from stickslip.common.schemas import load_schema
+
+    manifests = sorted(out.rglob("run.json"))
+    metrics = sorted(out.rglob("metrics.json"))
+    assert len(manifests) > 25 and len(metrics) > 10
+    for path in manifests:
+        jsonschema.validate(json.loads(path.read_text()), load_schema("run"))
+    for path in metrics:
+        jsonschema.validate(json.loads(path.read_text()), load_schema("metrics"))
