@@ -25,12 +25,35 @@ th{background:#f3f5f7}caption{text-align:left;font-weight:600;padding:.3em 0}
 .note{font-size:.85em;color:#57606a;margin-top:-.6em}
 .banner{background:#fff3cd;border:2px solid #e0a800;padding:.8em 1em;font-weight:600;margin:1em 0}
 .ok{color:#1a7f37;font-weight:600}.bad{color:#cf222e;font-weight:600}
-figure{display:inline-block;margin:.4em;vertical-align:top;max-width:48%}
+figure{display:inline-block;margin:.4em;vertical-align:top;max-width:48%;cursor:zoom-in}
+figure:focus{display:block;max-width:100%;cursor:zoom-out;outline:none}
 figure img{max-width:100%;height:auto;border:1px solid #d0d7de}
 figcaption{font-size:.8em;color:#57606a}
 pre{background:#f6f8fa;padding:.6em;overflow-x:auto;font-size:.8em;white-space:pre-wrap}
 nav ul{columns:3;font-size:.9em}code{background:#f6f8fa;padding:0 .2em}
 """
+
+
+def compact_png(png: bytes) -> bytes:
+    """``png`` as a 256-colour palette PNG on white (no dithering: the lines stay crisp): about a third of the
+    bytes of matplotlib's full-colour RGBA PNG, so the page of every figure stays small. The figure files on disk
+    keep their full colour. A PNG that cannot be read is returned unchanged."""
+    import io
+
+    from PIL import Image
+
+    try:
+        with Image.open(io.BytesIO(png)) as im:
+            rgba = im.convert("RGBA")
+            flat = Image.new("RGB", rgba.size, (255, 255, 255))
+            flat.paste(rgba, mask=rgba.getchannel("A"))
+            palette = flat.quantize(colors=256, method=Image.Quantize.FASTOCTREE, dither=Image.Dither.NONE)
+            out = io.BytesIO()
+            palette.save(out, format="PNG", compress_level=9)
+    except (OSError, ValueError):
+        return png
+    small = out.getvalue()
+    return small if len(small) < len(png) else png
 
 
 def _e(text: Any) -> str:
@@ -61,8 +84,9 @@ def _experiment(e: ExperimentData) -> str:
         if e.error:
             parts.append(f"<pre>{_e(e.error[-4000:])}</pre>")
     for f in e.figures:
-        data = base64.b64encode(f.png).decode("ascii")
-        parts.append(f'<figure><img src="data:image/png;base64,{data}" alt="{_e(f.name)}">'
+        data = base64.b64encode(compact_png(f.png)).decode("ascii")
+        parts.append(f'<figure tabindex="0" title="click to enlarge, click elsewhere to shrink">'
+                     f'<img src="data:image/png;base64,{data}" alt="{_e(f.name)}">'
                      f"<figcaption>{_e(f.name)}</figcaption></figure>")  # fmt: skip
     parts += [table_html(t) for t in e.tables]
     if e.log.strip():

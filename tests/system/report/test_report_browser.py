@@ -138,3 +138,13 @@ def test_quick_report_in_a_browser(browser, quick_report):
     assert "Nothing: every experiment completed" in js("return document.body.innerText;")
     record = json.loads((quick_report / "reproduce.json").read_text())
     assert record["status"] == "complete" and record["settings"]["quick"] is True
+    # a click shows a figure at the page's full width (no script: a focused figure), a click elsewhere shrinks it
+    from selenium.webdriver.common.by import By
+
+    width = "return document.querySelector('figure').getBoundingClientRect().width;"
+    small, page_width = js(width), js("return document.body.clientWidth;")
+    browser.find_element(By.CSS_SELECTOR, "figure img").click()
+    large = js(width)
+    assert small < 0.5 * page_width and large > 0.9 * (page_width - 50), (small, large, page_width)
+    browser.find_element(By.TAG_NAME, "h1").click()
+    assert js(width) == pytest.approx(small)
