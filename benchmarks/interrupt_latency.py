@@ -38,8 +38,8 @@ COMMANDS: dict[str, tuple[list[str], tuple[float, ...]]] = {  # name: (arguments
         ["sweep", "drive", "--grid", "mu=0.2:0.45:12", "--opt", "t_end=20", "--workers", "2"],
         (1.0, 3.0, 6.0),
     ),
-    "run benchmark": (BENCH, (2.0, 6.0, 15.0)),
-    "reproduce --quick": (["reproduce", "--quick", "--workers", "2"], (3.0, 10.0, 25.0)),
+    "run benchmark": (BENCH, (2.0, 4.0, 6.0, 8.0, 15.0)),
+    "reproduce --quick": (["reproduce", "--quick", "--workers", "2"], (3.0, 6.0, 10.0, 15.0, 25.0)),
 }
 HANG = 30.0  # [s]
 

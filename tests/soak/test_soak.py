@@ -39,7 +39,7 @@ from stickslip.runs import store
 pytestmark = pytest.mark.soak  # its own layer: python -m pytest -m soak -n 0 (about 6 min on 2 cores)
 
 EXE = str(Path(sys.executable).with_name("stickslip"))
-ENV = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+ENV = {**os.environ, "NUMBA_NUM_THREADS": "1", "PYTHONFAULTHANDLER": "1"}  # a crash prints its stacks
 N_EVENTS = int(os.environ.get("STICKSLIP_SOAK_EVENTS", "100"))
 BENCH = ["run", "benchmark", "--opt", "robots=2", "--opt", "seeds=1", "--opt", "tune_evals=2", "--opt",
          "oracle_evals=2", "--opt", "train_t_end=2", "--opt", "t_end=2", "--opt", "oracle_robots=0", "--opt",

@@ -317,10 +317,13 @@ def run_benchmark(ctx: Context) -> list[Path]:
         else:
             print(f"    tuning the nominal PID (nominal robot) and the robust PID ({bm.N_TRAIN} training robots) "
                   "...", flush=True)  # fmt: skip
-            with cf.ThreadPoolExecutor(2) as threads:
+            threads = cf.ThreadPoolExecutor(2)
+            try:
                 f_nom = threads.submit(bm.tune_pid, [nominal], evaluate, int(o["tune_evals"]), mapper)
                 f_rob = threads.submit(bm.tune_pid, train, evaluate, int(o["tune_evals"]), mapper)
                 tuned_nominal, tuned_robust = f_nom.result(), f_rob.result()
+            finally:  # on Ctrl-C not waiting for the tunings: the pool's kill below ends their maps
+                threads.shutdown(wait=False, cancel_futures=True)
             _write_tuning(ctx.out / TUNING_FILE, o, nominal, tuned_nominal, tuned_robust)
         t_train = time.perf_counter() - t0
         g_nom = tuple(round(g, 4) for g in tuned_nominal.gains)

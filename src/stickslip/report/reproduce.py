@@ -410,16 +410,16 @@ def reproduce(
                       missing=missing)  # fmt: skip
         with contextlib.suppress(OSError):
             atomic.write_json(out / RECORD, record)
+        if interrupted:  # Ctrl-C ends the process at once: the report (seconds of reading) waits for --resume
+            print(f"stickslip reproduce: interrupted; finished experiments are kept ({len(missing)} not run or "
+                  f"not finished: --resume runs only those and writes {REPORT})", file=sys.stderr)  # fmt: skip
+            return 130
         try:
             report = write_report(out, record, steps)
             print(f"report: {report} ({wall:.0f} s wall, load {record['machine']['load_end'][0]:.2f})", flush=True)
         except OSError as err:
             print(f"stickslip reproduce: the report could not be written ({err.strerror or err})", file=sys.stderr)
             return 130 if interrupted else 1
-    if interrupted:
-        print(f"stickslip reproduce: interrupted; finished experiments are kept ({len(missing)} not run or not "
-              "finished: --resume runs only those)", file=sys.stderr)  # fmt: skip
-        return 130
     if failed:
         print(f"stickslip reproduce: failed: {', '.join(failed)} (see {out / REPORT})", file=sys.stderr)
         return 1

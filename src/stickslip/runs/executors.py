@@ -192,12 +192,16 @@ class SharedPool:
         self.workers = int(workers)
         self.pool: cf.ProcessPoolExecutor = local_pool(self.workers)
         self.restarts = 0
+        self.closed = False
         self._lock = threading.Lock()
 
     def restart(self, broken: cf.Executor | None = None) -> cf.ProcessPoolExecutor:
         """Stop the current pool's workers and start a new pool; returns it. With ``broken``: only if that is
-        still the current pool (two users of a pool that broke restart it once)."""
+        still the current pool (two users of a pool that broke restart it once). A closed pool is not started
+        again (its users are being stopped, e.g. by Ctrl-C): ``RuntimeError``."""
         with self._lock:
+            if self.closed:
+                raise RuntimeError("the shared pool was closed")
             if broken is None or self.pool is broken:
                 stop_executor(self.pool, kill=True)
                 self.pool = local_pool(self.workers)
@@ -217,6 +221,9 @@ class SharedPool:
         raise RuntimeError(f"the local worker processes died {self.RETRIES} times in a row running one map")
 
     def close(self, *, kill: bool) -> None:
+        """Stop the pool (``kill``: at once, for an interrupt); it is not started again after this."""
+        with self._lock:
+            self.closed = True
         stop_executor(self.pool, kill=kill)
 
 
