@@ -244,6 +244,9 @@ def refuse_nested(executor: Any, workers: int | None) -> None:
         )
 
 
+TERMINATE_GRACE = 0.3
+"""Time [s] the terminated workers get, together, to run their SIGTERM handler and exit; then they are killed
+(a worker inside compiled code cannot run it: it would hold Ctrl-C up for as long as its case runs)."""
 SHUTDOWN_TIMEOUT = 5.0
 """Longest wait [s] for a pool's orderly shutdown once its work is done; then its workers are terminated."""
 
@@ -254,7 +257,7 @@ def stop_executor(executor: cf.Executor, *, kill: bool, timeout: float = SHUTDOW
     Without ``kill`` the orderly shutdown gets ``timeout`` [s]: a pool whose worker was killed can leave
     ``shutdown(wait=True)`` waiting for ever (seen once in 12 kills at high load), so the wait runs in a daemon
     thread and, past the timeout, the workers are terminated as with ``kill``. Never blocks for longer than
-    about ``timeout`` + 2 s per worker."""
+    about ``timeout`` + :data:`TERMINATE_GRACE` + 1 s."""
     procs = list((getattr(executor, "_processes", None) or {}).values())
     if not kill:
         waiter = threading.Thread(target=_shutdown, args=(executor, False, True), daemon=True)
@@ -271,12 +274,17 @@ def stop_executor(executor: cf.Executor, *, kill: bool, timeout: float = SHUTDOW
     for proc in procs:
         with contextlib.suppress(Exception):
             proc.terminate()
+    deadline = time.monotonic() + TERMINATE_GRACE
     for proc in procs:
         with contextlib.suppress(Exception):
-            proc.join(timeout=2.0)
-            if proc.is_alive():  # busy in compiled code, where its SIGTERM handler cannot run: kill it
+            proc.join(timeout=max(0.0, deadline - time.monotonic()))
+    for proc in procs:  # busy in compiled code, where their SIGTERM handler cannot run: kill them
+        with contextlib.suppress(Exception):
+            if proc.is_alive():
                 proc.kill()
-                proc.join(timeout=1.0)
+    for proc in procs:
+        with contextlib.suppress(Exception):
+            proc.join(timeout=1.0)
 
 
 def _shutdown(executor: cf.Executor, kill: bool, quiet: bool = False) -> None:
