@@ -188,7 +188,7 @@ def recording() -> Iterator[list[Path]]:
 
 def remove_temporaries(folder: str | Path) -> list[Path]:
     """Delete leftover temporary files (from a killed writer) in ``folder``; returns what was removed."""
-    removed = []
+    removed: list[Path] = []
     folder = Path(folder)
     if not folder.is_dir():
         return removed

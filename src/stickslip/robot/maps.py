@@ -134,7 +134,7 @@ def map_steps(n: int, t_settle: float, t_measure: float, t_max: float, v_max: fl
     """Plant steps of an ``n`` × ``n`` motion map (summed over cases)."""
     v = np.linspace(-v_max, v_max, n)
     ve, vd = np.meshgrid(v, v, indexing="ij")
-    omegas = motor_speed(np.column_stack([ve.ravel(), vd.ravel()]))
+    omegas = np.asarray(motor_speed(np.column_stack([ve.ravel(), vd.ravel()])))
     return float(np.sum(t_settle + measuring_windows(omegas, t_measure, t_max)) / PLANT_DT)
 
 

@@ -294,7 +294,7 @@ def simulate(
     )
     check_unloaded(out[:, 8:11])
 
-    t = np.arange(n_rec) * (record_every * dt)
+    t = np.arange(n_rec, dtype=np.float64) * (record_every * dt)
     X, Y, phi = out[:, 0], out[:, 1], out[:, 2]
     return SimulationResult(
         t=t,
