@@ -466,9 +466,8 @@ class PhaseAllocator:
         keep = volts <= v_limit + 1e-12
         if not keep.any():
             raise ParameterError(f"the phase map has no voltage within v_limit = {v_limit!r} V")
-        S, V, R = np.meshgrid(np.arange(spins.shape[0]), np.flatnonzero(keep), np.arange(ds.relation.size),
-                              indexing="ij")  # fmt: skip
-        S, V, R = S.ravel(), V.ravel(), R.ravel()
+        S, V, R = (g.ravel() for g in np.meshgrid(np.arange(spins.shape[0]), np.flatnonzero(keep),
+                                                   np.arange(ds.relation.size), indexing="ij"))  # fmt: skip
         table = np.column_stack([
             spins[S, 0], spins[S, 1], ds.omega.values[V], volts[V], ds.relation.values[R] % (2 * math.pi),
             fwd[S, V, R] / f_top, yaw[S, V, R] / r_top, lat[S, V, R] / f_top,
@@ -489,7 +488,11 @@ class PhaseAllocator:
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg, prior_sd=prior)
 
 
-ALLOCATIONS = {"mixer": Mixer, "primitives": Primitives, "phase": PhaseAllocator}
+ALLOCATIONS: dict[str, type[Mixer | Primitives | PhaseAllocator]] = {
+    "mixer": Mixer,
+    "primitives": Primitives,
+    "phase": PhaseAllocator,
+}
 """The allocations by name (``--opt allocation=...``)."""
 
 

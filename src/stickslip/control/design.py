@@ -123,10 +123,22 @@ def paper_design(seed: int = 0, ts: float = TS) -> ControlDesign:
     )
 
 
-SAFE_T = {"normalised": True, "leakage": 0.1, "dead_band": 2e-5, "gain_rate": 0.05, "kp_min": 0.1 * HAND_T[0]}
+SAFE_T: dict[str, Any] = {
+    "normalised": True,
+    "leakage": 0.1,
+    "dead_band": 2e-5,
+    "gain_rate": 0.05,
+    "kp_min": 0.1 * HAND_T[0],
+}
 """The safe-adaptation settings of the translation loop (:func:`safe_design`; units: dead band [m], Kp_min
 [V/m], leakage and gain rate [1])."""
-SAFE_R = {"normalised": True, "leakage": 0.1, "dead_band": 1e-3, "gain_rate": 0.05, "kp_min": 0.1 * HAND_R[0]}
+SAFE_R: dict[str, Any] = {
+    "normalised": True,
+    "leakage": 0.1,
+    "dead_band": 1e-3,
+    "gain_rate": 0.05,
+    "kp_min": 0.1 * HAND_R[0],
+}
 """The same for the rotation loop (dead band [rad], Kp_min [V/rad])."""
 
 

@@ -283,7 +283,9 @@ def basis(psi, v):  # type: ignore[no-untyped-def]
     return out
 
 
-def model_arrays(table: np.ndarray, prior_sd: np.ndarray | None) -> tuple[np.ndarray, ...]:
+def model_arrays(
+    table: np.ndarray, prior_sd: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """The map model's arrays of an allocation block with phase entries ``table``: the regressors per entry
     (|V| 2.2–3 V onto v ∈ [−1, 1]), the coefficients (0: the nominal map), their prior covariance (standard
     deviations ``prior_sd``), scratch and the mirror entries (:func:`mirror_table`). ``prior_sd`` None: the model

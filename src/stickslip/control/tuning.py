@@ -43,7 +43,7 @@ def tune_gains(
         key = tuple(np.round(z, 12))
         if key not in seen:
             try:
-                seen[key] = float(cost(tuple(10.0**z)))  # type: ignore[arg-type]
+                seen[key] = float(cost(tuple(10.0**z)))
             except (ArithmeticError, RuntimeError):
                 seen[key] = float("inf")
         return seen[key]
