@@ -13,6 +13,7 @@ from typing import Any
 
 from stickslip.common.budget import format_seconds
 from stickslip.runs import executors
+from stickslip.runs.experiment import Measure
 from stickslip.runs.sweep_plan import Case, SweepPlan
 
 __all__ = ["Progress", "cases_word", "run_cases"]
@@ -82,8 +83,8 @@ class Progress:
                 sys.stderr.flush()
 
 
-def _submit(executor: cf.Executor, plan: SweepPlan, case: Case) -> cf.Future:
-    return executor.submit(executors.execute_case, plan.measure, dataclasses.asdict(case.params), case.options)
+def _submit(executor: cf.Executor, measure: Measure, case: Case) -> cf.Future:
+    return executor.submit(executors.execute_case, measure, dataclasses.asdict(case.params), case.options)
 
 
 LONE_BREAKS = 2
@@ -106,12 +107,15 @@ def run_cases(
     :data:`LONE_BREAKS` times is recorded as failed. Any other executor cannot be restarted: its lost cases
     are recorded as failed.
     """
+    measure = plan.measure
+    assert measure is not None, "a plan of plan_sweep carries its experiment's measure"
     if executor is None and workers == 1:
         for case in todo:
-            on_done(case, executors.execute_case(plan.measure, dataclasses.asdict(case.params), case.options))
+            on_done(case, executors.execute_case(measure, dataclasses.asdict(case.params), case.options))
         return
     shared = isinstance(executor, executors.SharedPool)  # a caller's pool that can be restarted here
     own = executor is None or shared
+    ex: cf.Executor
     if executor is None:
         ex, window = executors.local_pool(workers), 2 * workers
     else:
@@ -128,7 +132,7 @@ def run_cases(
     def submit(case: Case) -> None:
         nonlocal pool_broke
         try:
-            running[_submit(ex, plan, case)] = case
+            running[_submit(ex, measure, case)] = case
         except (*executors.POOL_LOST, RuntimeError) as err:
             if own:  # the case never ran: it goes back in the queue
                 queue.append(case)

@@ -21,6 +21,7 @@ import threading
 import time
 import traceback
 import warnings
+from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 from stickslip.common.interrupts import deferring_ctrl_c
@@ -156,7 +157,7 @@ class _LocalPool(cf.ProcessPoolExecutor):
     the pool, reading its semaphores after this process had unlinked them (a traceback after every other
     interrupted sweep)."""
 
-    def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> cf.Future:  # type: ignore[override]
+    def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> cf.Future:
         with deferring_ctrl_c():
             return super().submit(fn, *args, **kwargs)
 
@@ -224,7 +225,7 @@ def refuse_nested(executor: Any, workers: int | None) -> None:
     """Refuse a sweep on local processes started from inside a worker process: what a script without the
     ``if __name__ == "__main__":`` guard does when its workers import it (else every worker would start a
     sweep of its own)."""
-    frame = sys._getframe(1)
+    frame: FrameType | None = sys._getframe(1)
     importing_main = False  # a worker runs the main script under the name "__mp_main__" while it starts
     while frame is not None and not importing_main:
         importing_main = frame.f_globals.get("__name__") == "__mp_main__"

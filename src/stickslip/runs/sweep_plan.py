@@ -153,24 +153,25 @@ def plan_sweep(
     for name, spec in grid.items():
         kinds[name] = kind_of(name, "--grid")
         opt = exp.options.get(name) if kinds[name] == "option" else None
+        axis_values: list[Any]
         if opt is not None and opt.choices and isinstance(spec, str) and ":" not in spec:
-            values = [p.strip() for p in spec.split(",")]  # names, as written (not read as numbers)
+            axis_values = [p.strip() for p in spec.split(",")]  # names, as written (not read as numbers)
         else:
-            values = parse_axis(name, spec)
+            axis_values = parse_axis(name, spec)
         if opt is not None and isinstance(opt.default, int):  # 2.0 from "2" or "1:4:4" is the integer 2
-            values = [int(v) if isinstance(v, float) and v.is_integer() else v for v in values]
+            axis_values = [int(v) if isinstance(v, float) and v.is_integer() else v for v in axis_values]
         if kinds[name] == "param":
-            bad = [v for v in values if not isinstance(v, float)]
+            bad = [v for v in axis_values if not isinstance(v, float)]
             if bad:
                 raise ParameterError(f"--grid {name}={bad[0]!r}: not a number")
         else:
             try:
-                values = [exp.options[name].parse(name, v) for v in values]
+                axis_values = [exp.options[name].parse(name, v) for v in axis_values]
             except ParameterError as err:
                 raise ParameterError(f"--grid {name}: {err}") from None
-        if len({json.dumps(_json_value(v)) for v in values}) != len(values):
+        if len({json.dumps(_json_value(v)) for v in axis_values}) != len(axis_values):
             raise ParameterError(f"--grid {name}: a value occurs twice; allowed: each value once")
-        axes[name] = [_json_value(v) for v in values]
+        axes[name] = [_json_value(v) for v in axis_values]
     dists: dict[str, Distribution] = {}
     for name, spec in sample.items():
         if name in axes:
@@ -198,7 +199,7 @@ def plan_sweep(
 
     dims: list[str] = list(axes)
     coords: dict[str, Any] = dict(axes)
-    population = draw_population(dists, n, sample_seed) if dists else {}
+    population = draw_population(dists, n, sample_seed) if dists and n is not None else {}  # n: checked above
     if dists:
         dims.append("sample")
         coords["sample"] = list(range(n or 0))
