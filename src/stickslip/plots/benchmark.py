@@ -27,7 +27,9 @@ def benchmark_figure(ds: xr.Dataset) -> Figure:
     ceiling = float(max(4.0, np.nanmax(finite) * 1.3)) if finite.size else 4.0
     fig = Figure(figsize=(11.0, 4.6), layout="constrained")
     left, right = fig.subplots(1, 2, width_ratios=(1.5, 1.0))
-    colours = colormaps["tab20"].colors[::2] + colormaps["tab20"].colors[1::2]  # 20 distinct colours
+    # 20 distinct colours. matplotlib's stubs: the registry gives a Colormap (tab20 is a ListedColormap, whose
+    # colors are a tuple of RGB tuples, typed there as any array-like)
+    colours = colormaps["tab20"].colors[::2] + colormaps["tab20"].colors[1::2]  # type: ignore[attr-defined]
     rng = np.random.default_rng(0)  # jitter only
     for i, v in enumerate(variants):
         y = ratio.sel(variant=v).values

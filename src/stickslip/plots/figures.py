@@ -7,6 +7,7 @@ writes one to PNG.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TypedDict
 
 import numpy as np
 import xarray as xr
@@ -220,10 +221,17 @@ def phase_map_friction(ds: xr.Dataset) -> Figure:
     return fig
 
 
-_STYLE = {"neural": {"color": "C0", "ls": "-"}, "fixed": {"color": "C3", "ls": "--"}}
+class _Style(TypedDict):
+    """Line style of a controller's curves (keywords of ``Axes.plot``)."""
+
+    color: str
+    ls: str
 
 
-def _style(name: str) -> dict[str, str]:
+_STYLE: dict[str, _Style] = {"neural": {"color": "C0", "ls": "-"}, "fixed": {"color": "C3", "ls": "--"}}
+
+
+def _style(name: str) -> _Style:
     return _STYLE.get(name, {"color": "C2", "ls": ":"})
 
 

@@ -40,7 +40,7 @@ def _is_log(values: np.ndarray) -> bool:
 
 
 def _swept_axes(ds: xr.Dataset) -> list[str]:
-    return [d for d in ds[next(iter(ds.data_vars))].dims if d not in ("seed", "sample") and ds.sizes[d] > 1]
+    return [str(d) for d in ds[next(iter(ds.data_vars))].dims if d not in ("seed", "sample") and ds.sizes[d] > 1]
 
 
 def sweep_figure(ds: xr.Dataset, metrics: list[str]) -> Figure | None:
@@ -131,7 +131,7 @@ def _heatmaps(ds: xr.Dataset, metrics: list[str], names: list[str], reduce: list
 
 def _population(ds: xr.Dataset, metrics: list[str], title: str) -> Figure:
     """Each metric (a row, sharing a unit) against each sampled parameter (a column)."""
-    sampled = [c for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"] or ["sample"]
+    sampled = [str(c) for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"] or ["sample"]
     groups: dict[str, list[str]] = {}
     for name in metrics:
         groups.setdefault(unit_of(name) or name, []).append(name)
