@@ -70,9 +70,9 @@ def _advance(plant, p, filt, enc, v_e, v_d, out):  # type: ignore[no-untyped-def
     out[3] = filter_output(filt, Y_WORLD)
 
 
-def _pair(name: str, value: object, what: str) -> tuple[object, object]:
+def _pair(name: str, value: Any, what: str) -> tuple[object, object]:
     try:
-        a, b = value  # type: ignore[misc]
+        a, b = value
     except (TypeError, ValueError):
         raise ParameterError(f"StickSlipEnv {name} = {value!r}; allowed: a pair {what} of numbers") from None
     return a, b
@@ -302,10 +302,10 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
                         raise ParameterError(msg) from None
             corners = new
         for c in corners:
-            msg = stability_error(c, self.dt, tuple(self.randomize))
-            if msg:
+            unstable = stability_error(c, self.dt, tuple(self.randomize))
+            if unstable:
                 where = "randomize corner" if self.randomize else "params"
-                raise ParameterError(f"StickSlipEnv {where}: {msg}")
+                raise ParameterError(f"StickSlipEnv {where}: {unstable}")
         return corners
 
     # -- Gymnasium API ------------------------------------------------------------------------------------------
