@@ -346,13 +346,13 @@ def limit_score(code: int, robot: RobotParams, t_end: float = TEST_T_END, ts: fl
     return limit_iae(x_d, np.arange(x_d.size) * ts, lim.forward, lim.backward, start=0.0), lim
 
 
-def fixed_pair(gains: Sequence[float], ts: float = TS) -> tuple[FixedPID, FixedPID]:
+def fixed_pair(gains: tuple[float, float, float], ts: float = TS) -> tuple[FixedPID, FixedPID]:
     """The fixed PIDs of a baseline: translation ``gains`` (Kp [V/m], Ki [V/(m s)], Kd [V s/m]); rotation the
     hand design :data:`HAND_R`."""
     return FixedPID(FixedPIDConfig(*gains, ts=ts)), FixedPID(FixedPIDConfig(*HAND_R, ts=ts))
 
 
-def training_iae(gains: Sequence[float], robot: RobotParams, scenario: str, settings: LoopSettings,
+def training_iae(gains: tuple[float, float, float], robot: RobotParams, scenario: str, settings: LoopSettings,
                  t_end: float | None = None) -> float:  # fmt: skip
     """Translation IAE [m s] of the fixed PID ``gains`` on training ``scenario`` and ``robot`` (inf if it
     diverged)."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, TypedDict
 
 import numpy as np
 
@@ -58,7 +58,14 @@ def _staircase(levels: tuple[float, ...], period: float) -> Reference:
     return lambda t: lv[np.minimum((t // period).astype(int), lv.size - 1)]
 
 
-def _guidance_options(opts: dict[str, Any]) -> dict[str, float]:
+class _Guidance(TypedDict):
+    """The guidance settings of a :class:`Path` (keywords of its constructors)."""
+
+    lookahead: float
+    lateral_scale: float
+
+
+def _guidance_options(opts: dict[str, Any]) -> _Guidance:
     """The guidance settings among a path scenario's options (defaults: those of :class:`Path`)."""
     return {
         "lookahead": float(opts.get("lookahead", 1e-3)),

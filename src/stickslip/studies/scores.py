@@ -148,13 +148,13 @@ def collect(parts: dict[str, xr.Dataset], n_seeds: int, conditions: list[int]) -
                  "forward_straight": "m/s", "backward_straight": "m/s"}  # fmt: skip
         cols = {"iae": "limit_iae", **{f: f"top_{f}" for f in LIMIT_FIELDS}}
         for src, dst in cols.items():
-            vals = [float(np.ravel(lim[src].sel(condition=by[str(c)]).values)[0]) if str(c) in by and src in lim
-                    else np.nan
-                    for c in conditions]  # fmt: skip
+            limits = [float(np.ravel(lim[src].sel(condition=by[str(c)]).values)[0]) if str(c) in by and src in lim
+                      else np.nan
+                      for c in conditions]  # fmt: skip
             attrs = (
                 {"units": "m s", "long_name": "limit IAE: the robot's limit response to the held-out task"}
                 if src == "iae"
                 else {"units": units[src], "long_name": f"top {src} rate over the phase map"}
             )
-            out[dst] = ("condition", np.asarray(vals, dtype=float), attrs)
+            out[dst] = ("condition", np.asarray(limits, dtype=float), attrs)
     return out

@@ -231,7 +231,9 @@ def _run(fn: Callable[..., SISOResult], *args: Any) -> SISOResult:
     try:
         return fn(*args)
     except LoopDivergedError as err:
-        return err.partial  # type: ignore[no-any-return]
+        partial = err.partial
+        assert isinstance(partial, SISOResult)  # run_siso's error keeps the log up to the divergence
+        return partial
 
 
 def suite_table(ds: xr.Dataset) -> dict[str, Any]:
