@@ -50,7 +50,9 @@ _MAP_NOTE = {
 }
 
 
-def _population_options(quick_robots: int | None = None) -> dict[str, Option]:
+# The option sets below go into register(**...): typed dict[str, Any] (their values are Options), as mypy
+# matches the values of a ** dict against every keyword parameter of register, not only its **options.
+def _population_options(quick_robots: int | None = None) -> dict[str, Any]:
     d = bm.Population()
     opts = {
         "robots": Option(64, "test robots in the population", low=1, high=bm.MAX_ROBOTS, quick=quick_robots),
@@ -133,7 +135,7 @@ def _case_validate(params: RobotParams, o: dict[str, Any]) -> None:
     bm.condition_robot(int(o["condition"]), params, pop, int(o["robots"]), int(o["population_seed"]))
 
 
-def _gain_options() -> dict[str, Option]:
+def _gain_options() -> dict[str, Any]:
     out = {}
     for which in ("nominal", "robust"):
         for name, g, unit in zip(("kp", "ki", "kd"), HAND_T, ("V/m", "V/(m s)", "V s/m"), strict=True):
@@ -330,8 +332,8 @@ def run_benchmark(ctx: Context) -> list[Path]:
         common: dict[str, Any] = {**pop.options(), "robots": n, "population_seed": int(o["population_seed"]),
                                   "t_end": float(o["t_end"]), "phase_map": str(o["phase_map"]),
                                   "cycles": int(o["cycles"])}  # fmt: skip
-        for which, res in (("nominal", tuned_nominal), ("robust", tuned_robust)):
-            for name, g in zip(("kp", "ki", "kd"), res.gains, strict=True):
+        for which, tuning in (("nominal", tuned_nominal), ("robust", tuned_robust)):
+            for name, g in zip(("kp", "ki", "kd"), tuning.gains, strict=True):
                 common[f"{which}_{name}"] = g
         conditions = list(range(n)) + sorted(bm.CHANGES, reverse=True)
         k_oracle = n if int(o["oracle_robots"]) < 0 else int(o["oracle_robots"])
@@ -340,7 +342,8 @@ def run_benchmark(ctx: Context) -> list[Path]:
         resume = ctx.resume  # --resume: each sweep keeps its finished cases
         parts: dict[str, xr.Dataset] = {}
         failed: list[str] = []
-        specs = {
+        # sweep -> (its grid, its seeds, the options it sets)
+        specs: dict[str, tuple[dict[str, list[str]], int | None, dict[str, Any]]] = {
             "neural": ({"condition": [str(c) for c in conditions], "variant": list(DESIGNS)}, n_seeds, {}),
             "fixed": ({"condition": [str(c) for c in conditions], "variant": [*FIXED, MIN_TIME]}, None, {}),
             "oracle": ({"condition": [str(c) for c in oracle_conditions]}, None,
