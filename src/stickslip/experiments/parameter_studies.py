@@ -45,7 +45,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, TypedDict
 
 import numba
 import numpy as np
@@ -69,13 +69,23 @@ __all__ = [
     "MAP_VOLTAGES",
     "MU_VALUES",
     "STUDIES",
+    "Drive",
     "Study",
     "best_rates",
     "phase_map_sweep",
     "sweep",
 ]
 
-DRIVES: dict[str, dict[str, tuple[float, float]]] = {
+
+class Drive(TypedDict, total=False):
+    """An operating point: the keyword argument of :func:`~stickslip.simulate` that sets the drive (one of the
+    two)."""
+
+    voltages: tuple[float, float]
+    omegas: tuple[float, float]
+
+
+DRIVES: dict[str, Drive] = {
     "455.6 rad/s": {"omegas": (455.6, -455.6)},
     "3 V": {"voltages": (3.0, -3.0)},
 }
@@ -185,7 +195,7 @@ def sweep(
     duration: float = 2.0,
     record_interval: float = 2e-4,
     phases: tuple[float, float] = (0.0, 0.0),
-    drives: dict[str, dict[str, tuple[float, float]]] = DRIVES,
+    drives: dict[str, Drive] = DRIVES,
     t_steady: float = 0.3,
     max_memory: float | None = None,
 ) -> xr.Dataset:

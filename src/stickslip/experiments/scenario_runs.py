@@ -17,6 +17,7 @@ from typing import Any
 from stickslip.common import progress
 from stickslip.common.atomic import write_json, write_netcdf
 from stickslip.common.validation import MAX_T_END, SEED_MAX, ParameterError, short
+from stickslip.control.allocation import PhaseAllocator
 from stickslip.control.closed_loop import LoopSettings
 from stickslip.control.design import DESIGNS, TS, design_named, with_estimator
 from stickslip.control.estimators import ESTIMATORS
@@ -291,7 +292,7 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
                 f"--set k={pp.k:g} (M = {pp.M:g} kg) makes the plant step dt = {settings.dt:g} s unstable; "
                 f"allowed: a robot whose stability limit {pp.max_stable_dt:.3g} s is >= dt (plant.md §4)"
             )
-        if settings.allocation_name == "phase":
+        if isinstance(settings.allocation, PhaseAllocator):  # allocation_name "phase"
             settings.allocation.reach(pp)
 
     return validate
@@ -330,12 +331,14 @@ def _resolver(scenario: Scenario):  # type: ignore[no-untyped-def]
 
 
 for _scenario in SCENARIOS.values():
+    # Options, typed Any for register(**...): mypy matches a ** dict's values against all of its keywords.
+    _options: dict[str, Any] = scenario_options(_scenario)
     register(
         _scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
         resolve=_resolver(_scenario),
         fixes={f: _FIX_REASONS.get(f, "fixes it") for f in _scenario.fixes}, quick_in_options=True,
         estimate=_scenario_estimate(_scenario), measure=functools.partial(measure_scenario, _scenario.name),
-        sweep_metrics=_sweep_metrics(_scenario), **scenario_options(_scenario),
+        sweep_metrics=_sweep_metrics(_scenario), **_options,
     )(_make_runner(_scenario))  # fmt: skip
 
 
