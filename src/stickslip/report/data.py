@@ -226,7 +226,7 @@ def netcdf_tables(path: Path) -> list[Table]:
             if set(var.dims) & _SERIES_DIMS or not 1 <= var.ndim <= 2 or var.size > _MAX_CELLS:
                 continue
             if var.ndim == 1:
-                one_d.setdefault(var.dims[0], []).append(str(name))
+                one_d.setdefault(str(var.dims[0]), []).append(str(name))
             else:
                 two_d.append(str(name))
 
@@ -246,7 +246,7 @@ def netcdf_tables(path: Path) -> list[Table]:
             tables.append(Table(path.name, header, rows))
         for name in two_d:
             var = ds[name]
-            d0, d1 = var.dims
+            d0, d1 = (str(d) for d in var.dims)
             header = [f"{label(name)}: {d0} \\ {d1}", *coord(d1)]
             vals = np.asarray(var.values)
             rows = [[c, *[fmt(_item(vals[i, j])) for j in range(vals.shape[1])]] for i, c in enumerate(coord(d0))]

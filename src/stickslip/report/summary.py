@@ -222,9 +222,9 @@ def sweep_markdown(folder: str | Path, metrics: list[str] | None = None) -> str:
                              "'stickslip sweep ... --resume' completes it")  # fmt: skip
     ds = load_sweep(folder)
     names = metrics or _default_metrics(str(ds.attrs["experiment"]), ds) or [
-        v for v in ds.data_vars if v not in ("status", "error", "case_id", "elapsed")][:3]  # fmt: skip
-    point_dims = [d for d in ds.status.dims if d != "seed"]
-    sampled = [c for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"]
+        str(v) for v in ds.data_vars if v not in ("status", "error", "case_id", "elapsed")][:3]  # fmt: skip
+    point_dims = [str(d) for d in ds.status.dims if d != "seed"]
+    sampled = [str(c) for c in ds.coords if ds[c].dims == ("sample",) and c != "sample"]
     header = [*point_dims, *sampled, *names, "failed"]
     rows = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     seeds = ds.sizes.get("seed", 1)

@@ -224,8 +224,8 @@ def load_run(folder: str | Path, controller: str = "neural") -> RecordedRun:
         inside = find_closed_loop_results(folder)
         hint = ""
         if inside:
-            names = ", ".join(str(p) for p in inside[:3]) + (", ..." if len(inside) > 3 else "")
-            hint = f" (closed-loop results inside it: {names})"
+            listed = ", ".join(str(p) for p in inside[:3]) + (", ..." if len(inside) > 3 else "")
+            hint = f" (closed-loop results inside it: {listed})"
         raise ParameterError(f"animate: {folder} holds no closed-loop result: {why}{hint}; {needs}")
     nc = folder / f"{controller}.nc"
     if not nc.is_file():
