@@ -28,7 +28,7 @@ DEVIATION_WARN = 1e-9
 """Re-play deviation from the log [m] above which a warning is printed."""
 
 
-def add_parser(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+def add_parser(sub: argparse._SubParsersAction) -> None:
     """Add the ``animate`` subcommand to the CLI's subparsers."""
     an = sub.add_parser("animate", help="draw a closed-loop result's robot from above as a GIF/MP4 (or a PNG)")
     an.add_argument("folder", type=Path, metavar="RESULT_DIR", help="folder of one closed-loop scenario's run")
