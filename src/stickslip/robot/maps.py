@@ -134,8 +134,12 @@ def map_steps(n: int, t_settle: float, t_measure: float, t_max: float, v_max: fl
     """Plant steps of an ``n`` × ``n`` motion map (summed over cases)."""
     v = np.linspace(-v_max, v_max, n)
     ve, vd = np.meshgrid(v, v, indexing="ij")
-    omegas = np.asarray(motor_speed(np.column_stack([ve.ravel(), vd.ravel()])))
-    return float(np.sum(t_settle + measuring_windows(omegas, t_measure, t_max)) / PLANT_DT)
+    omegas = motor_speed(np.column_stack([ve.ravel(), vd.ravel()]))
+    # motor_speed of an array is an array (its type says float | array). No cast: this module's code keys the map
+    # cache (map_cache._SOURCES), and a change to it would make every cached and seeded map stale.
+    return float(
+        np.sum(t_settle + measuring_windows(omegas, t_measure, t_max)) / PLANT_DT  # type: ignore[arg-type]
+    )
 
 
 def measuring_windows(omegas: NDArray[np.float64], t_measure: float, t_max: float) -> NDArray[np.float64]:
