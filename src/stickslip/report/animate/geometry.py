@@ -96,7 +96,7 @@ def frame_times(start: float, end: float, speed: float, fps: float) -> NDArray[n
     n = int(math.floor((end - start) / spacing * (1.0 + 1e-12))) + 1
     if n < 1:  # pragma: no cover - end > start and spacing > 0
         raise ParameterError("no frames")
-    return start + spacing * np.arange(n)
+    return start + spacing * np.arange(n, dtype=np.float64)
 
 
 def view_limits(points: ArrayLike, margin: float, aspect: float = 1.0) -> tuple[float, float, float, float]:

@@ -324,5 +324,5 @@ def replay(run: RecordedRun, times: NDArray[np.float64] | list[float], window: f
     logged = np.column_stack([run.signals["X"], run.signals["Y"], run.signals["phi_raw"]])[:upto]
     dev = np.abs(samples[:upto] - logged)
     fractions = counts / counts.sum(axis=2, keepdims=True)
-    return Replay(steps * run.dt, frames, fractions, w * run.dt, float(np.max(dev[:, :2])),
+    return Replay(steps.astype(np.float64) * run.dt, frames, fractions, w * run.dt, float(np.max(dev[:, :2])),
                   float(np.max(dev[:, 2])))  # fmt: skip
