@@ -224,8 +224,8 @@ def load_run(folder: str | Path, controller: str = "neural") -> RecordedRun:
         inside = find_closed_loop_results(folder)
         hint = ""
         if inside:
-            names = ", ".join(str(p) for p in inside[:3]) + (", ..." if len(inside) > 3 else "")
-            hint = f" (closed-loop results inside it: {names})"
+            listed = ", ".join(str(p) for p in inside[:3]) + (", ..." if len(inside) > 3 else "")
+            hint = f" (closed-loop results inside it: {listed})"
         raise ParameterError(f"animate: {folder} holds no closed-loop result: {why}{hint}; {needs}")
     nc = folder / f"{controller}.nc"
     if not nc.is_file():
@@ -324,5 +324,5 @@ def replay(run: RecordedRun, times: NDArray[np.float64] | list[float], window: f
     logged = np.column_stack([run.signals["X"], run.signals["Y"], run.signals["phi_raw"]])[:upto]
     dev = np.abs(samples[:upto] - logged)
     fractions = counts / counts.sum(axis=2, keepdims=True)
-    return Replay(steps * run.dt, frames, fractions, w * run.dt, float(np.max(dev[:, :2])),
+    return Replay(steps.astype(np.float64) * run.dt, frames, fractions, w * run.dt, float(np.max(dev[:, :2])),
                   float(np.max(dev[:, 2])))  # fmt: skip
