@@ -488,11 +488,8 @@ class PhaseAllocator:
         return _block(PHASE, v_limit, table=np.ascontiguousarray(table, dtype=np.float64), cfg=cfg, prior_sd=prior)
 
 
-ALLOCATIONS: dict[str, type[Mixer | Primitives | PhaseAllocator]] = {
-    "mixer": Mixer,
-    "primitives": Primitives,
-    "phase": PhaseAllocator,
-}
+_Allocation = Mixer | Primitives | PhaseAllocator
+ALLOCATIONS: dict[str, type[_Allocation]] = {"mixer": Mixer, "primitives": Primitives, "phase": PhaseAllocator}
 """The allocations by name (``--opt allocation=...``)."""
 
 
