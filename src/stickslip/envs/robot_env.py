@@ -36,7 +36,7 @@ from stickslip.robot.params import RobotParams
 from stickslip.robot.plant import N_AUX, PLANT_DT, S_PHI, S_X, S_Y, initial_state, pack_params
 from stickslip.robot.simulation import stability_error
 
-__all__ = ["OBSERVATION", "StickSlipEnv"]
+__all__ = ["OBSERVATION", "OBSERVATION_UNITS", "StickSlipEnv"]
 
 OBSERVATION: tuple[tuple[str, str, str], ...] = (
     ("x", "m", "x of eq 21 (X cos φ + Y sin φ), filtered over the last motor period"),
@@ -56,6 +56,15 @@ OBSERVATION: tuple[tuple[str, str, str], ...] = (
 )
 """The observation vector: (name, unit, meaning) by index."""
 N_OBS = len(OBSERVATION)
+OBSERVATION_UNITS = ("si", "task")
+"""``observation=``: ``"si"``, the units of :data:`OBSERVATION`; ``"task"``, each entry over the task's scale
+(positions over the goal range's largest |x_d|, angles over its largest |φ_d|, x_rate over :data:`TASK_SPEED`,
+phi_rate over :data:`TASK_YAW_RATE`, motor speeds over Ω(3 V); cos/sin as they are), so that every entry of a
+task's episode is of order one: what a learning algorithm's default network expects."""
+TASK_SPEED = 0.01
+"""Speed scale [m/s] of the ``task`` observation: about the fastest the robot drives at Table 1 (7 mm/s)."""
+TASK_YAW_RATE = 0.2
+"""Yaw-rate scale [rad/s] of the ``task`` observation: about the fastest it turns at Table 1 (0.15 rad/s)."""
 _OMEGA_3V = motor_speed_scalar(3.0)
 
 
@@ -147,6 +156,9 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
     13     phi_d             rad      goal yaw                                     ``goal_phi``
     =====  ================  =======  ===========================================  =====================
 
+    With ``observation="task"`` every entry is divided by the task's scale (:data:`OBSERVATION_UNITS`: x, X, Y
+    and x_d over 20 mm, φ and φ_d over 0.1 rad at the default goal ranges, x_rate over 10 mm/s, phi_rate over
+    0.2 rad/s, motor speeds over Ω(3 V)), and so are the bounds; :meth:`to_si` converts back.
     (Ω(3 V) = 154.76 rad/s; the motor bounds take the largest ``motor_gain`` and ``mismatch`` ε of the
     randomised range. Defaults: ``pos_limit`` 1 m, ``phi_limit`` 100 rad, ``speed_limit`` 1 m/s,
     ``yaw_rate_limit`` 100 rad/s — far beyond what the robot reaches at ±3 V: 7 mm/s, 0.15 rad/s at Table 1.)
@@ -208,6 +220,7 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         speed_limit: float = 1.0,
         yaw_rate_limit: float = 100.0,
         render_mode: str | None = None,
+        observation: str = "si",
     ) -> None:
         params = RobotParams() if params is None else params
         if not isinstance(params, RobotParams):
@@ -257,6 +270,17 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
         low = -high
         low[12], low[13] = self.goal_x[0], self.goal_phi[0]
         self._low, self._high = low, high
+        if observation not in OBSERVATION_UNITS:
+            raise ParameterError(f"StickSlipEnv observation = {shown(observation)}; allowed: 'si' (SI units) or "
+                                 "'task' (each entry over the task's own scale)")  # fmt: skip
+        self.observation = observation
+        g_x = max(abs(self.goal_x[0]), abs(self.goal_x[1]), self.x_tol)
+        g_p = max(abs(self.goal_phi[0]), abs(self.goal_phi[1]), self.phi_tol)
+        task = np.array(
+            [g_x, g_p, g_x, g_x, TASK_SPEED, TASK_YAW_RATE, _OMEGA_3V, _OMEGA_3V, 1, 1, 1, 1, g_x, g_p]
+        )
+        self.obs_scale = task if observation == "task" else np.ones(N_OBS)
+        low, high = low / self.obs_scale, high / self.obs_scale
         self.observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self.render_mode = render_mode
@@ -402,7 +426,12 @@ class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
             self._goal[0], self._goal[1],
         ], dtype=np.float64)  # fmt: skip
         obs = np.clip(raw, self._low, self._high)
-        return obs.astype(np.float32), bool(np.any(obs != raw))
+        return (obs / self.obs_scale).astype(np.float32), bool(np.any(obs != raw))
+
+    def to_si(self, obs: Any) -> NDArray[np.float64]:
+        """An observation of this environment in SI units (the :data:`OBSERVATION` table's), whichever
+        ``observation`` it was built with."""
+        return np.asarray(obs, dtype=np.float64) * self.obs_scale
 
     def _info(self, clipped: bool) -> dict[str, Any]:
         e_x, e_phi = self._errors()
