@@ -159,17 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _cmd_list() -> int:
-    from stickslip.runs.experiment import load_catalogues
+    from stickslip.cli.listing import listing_text
 
-    REGISTRY = load_catalogues()
-
-    width = max(len(n) for n in REGISTRY)
-    for exp in REGISTRY.values():
-        fig = f" [{exp.figures}]" if exp.figures else ""
-        mark = (" (sweepable)" if exp.measure is not None else "") + ("" if exp.in_all else " (not in 'run all')")
-        print(f"{exp.name:<{width}}  {exp.summary}{fig}{mark}")
-        for opt_name, opt in exp.options.items():
-            print(f"{'':<{width}}    --opt {opt_name}={opt.default}: {opt.help}")
+    sys.stdout.write(listing_text())
     return 0
 
 
