@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import base64
 import html
+import re
 from typing import Any
 
 from stickslip.report.data import ExperimentData, ReportData, Table
@@ -30,7 +31,10 @@ figure:focus{display:block;max-width:100%;cursor:zoom-out;outline:none}
 figure img{max-width:100%;height:auto;border:1px solid #d0d7de}
 figcaption{font-size:.8em;color:#57606a}
 pre{background:#f6f8fa;padding:.6em;overflow-x:auto;font-size:.8em;white-space:pre-wrap}
-nav ul{columns:3;font-size:.9em}code{background:#f6f8fa;padding:0 .2em}
+nav{font-size:.9em;border:1px solid #d0d7de;padding:.6em 1em;margin:1em 0}nav ul{margin:.2em 0}
+nav .groups{columns:2}nav .groups ul{break-inside:avoid-column}nav small{color:#57606a}
+a.top{position:fixed;right:1em;bottom:1em;background:#f3f5f7;border:1px solid #d0d7de;padding:.3em .6em;
+font-size:.85em;text-decoration:none}code{background:#f6f8fa;padding:0 .2em}
 """
 
 
@@ -54,6 +58,48 @@ def compact_png(png: bytes) -> bytes:
         return png
     small = out.getvalue()
     return small if len(small) < len(png) else png
+
+
+def _first_figure(e: ExperimentData) -> int | None:
+    m = re.search(r"Figs?\.?\s*(\d+)", e.paper)
+    return int(m.group(1)) if m else None
+
+
+def paper_order(experiments: list[ExperimentData]) -> list[ExperimentData]:
+    """The experiments in the paper's order: those that reproduce a figure by its first figure's number, then
+    the others (ours) in the order given."""
+    order = {id(e): i for i, e in enumerate(experiments)}
+
+    def key(e: ExperimentData) -> tuple[int, int]:
+        fig = _first_figure(e)
+        return (0, fig) if fig is not None else (1, order[id(e)])
+
+    return sorted(experiments, key=key)
+
+
+def _contents(experiments: list[ExperimentData]) -> str:
+    """The nested table of contents: the sections, and under "Every experiment" the paper's figures, then the
+    experiments beyond the paper, each with what it reproduces."""
+
+    def item(e: ExperimentData) -> str:
+        what = f" <small>({_e(e.paper)})</small>" if e.paper else ""
+        return f'<li><a href="#exp-{_e(e.name)}">{_e(e.name)}</a>{what}</li>'
+
+    paper = [item(e) for e in experiments if _first_figure(e) is not None]
+    ours = [item(e) for e in experiments if _first_figure(e) is None]
+    groups = ""
+    if paper:
+        groups += f"<li>The paper's figures<ul>{''.join(paper)}</ul></li>"
+    if ours:
+        groups += f"<li>Beyond the paper<ul>{''.join(ours)}</ul></li>"
+    top = [("run", "The run"), ("params", "Parameter set"), ("closed-loop", "Closed-loop results"),
+           ("benchmark", "Benchmark")]  # fmt: skip
+    rest = [("deviations", "Deviations from the paper"), ("failed", "What failed")]
+    links = "".join(f'<li><a href="#{k}">{v}</a></li>' for k, v in top)
+    links += f'<li><a href="#experiments">Every experiment</a><ul class="groups">{groups}</ul></li>'
+    links += "".join(f'<li><a href="#{k}">{v}</a></li>' for k, v in rest)
+    nav = f'<nav id="contents"><strong>Contents</strong><ul>{links}</ul></nav>'
+    return nav + '<a class="top" href="#contents">↑ contents</a>'
 
 
 def _e(text: Any) -> str:
@@ -139,14 +185,8 @@ def render(data: ReportData) -> str:
     if data.failures:
         out.append(f'<div class="banner bad">{len(data.failures)} experiment(s) did not complete: '
                    f"{_e(', '.join(n for n, _ in data.failures))} (see “What failed”).</div>")  # fmt: skip
-    toc = ["run", "params", "closed-loop", "benchmark", "experiments", "deviations", "failed"]
-    names = {"run": "The run", "params": "Parameter set", "closed-loop": "Closed-loop results",
-             "benchmark": "Benchmark", "experiments": "Every experiment",
-             "deviations": "Deviations from the paper",
-             "failed": "What failed"}  # fmt: skip
-    out.append("<nav><ul>" + "".join(f'<li><a href="#{k}">{names[k]}</a></li>' for k in toc)
-               + "".join(f'<li><a href="#exp-{_e(e.name)}">{_e(e.name)}</a></li>' for e in data.experiments)
-               + "</ul></nav>")  # fmt: skip
+    experiments = paper_order(data.experiments)
+    out.append(_contents(experiments))
     out.append(f'<h2 id="run">The run</h2>{_meta(m)}')
     out.append(f'<h2 id="params">Parameter set</h2>{table_html(data.params)}')
     out.append('<h2 id="closed-loop">Closed-loop results: every controller</h2>')
@@ -158,7 +198,7 @@ def render(data: ReportData) -> str:
                "robots</h2>")  # fmt: skip
     out += [table_html(t) for t in data.benchmark] or ['<p class="bad">The benchmark did not complete.</p>']
     out.append('<h2 id="experiments">Every experiment</h2>')
-    out += [_experiment(e) for e in data.experiments]
+    out += [_experiment(e) for e in experiments]
     out.append('<h2 id="deviations">Deviations from the paper</h2>')
     out.append("<p>Each with its reason and the measurement behind it: <em>this run</em> is measured from this "
                "folder's own files; <em>recorded</em> is the README's value (full run). Kinds: model (how the "

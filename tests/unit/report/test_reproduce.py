@@ -266,3 +266,18 @@ def test_the_report_embeds_figures_as_small_palette_pngs_that_look_the_same(tran
             diff = np.abs(np.asarray(a.convert("RGB"), float) - np.asarray(b.convert("RGB"), float))
         assert diff.mean() <= 0.02 * 255, (path.name, diff.mean())
     assert compact_png(b"not a png") == b"not a png"
+
+
+def test_experiments_come_in_the_papers_order_under_a_nested_table_of_contents():
+    from stickslip.report.data import ExperimentData
+    from stickslip.report.html import _contents, paper_order
+
+    exps = [ExperimentData("benchmark", "", "(issue 9)"), ExperimentData("rotate", "", "Figs 16-19"),
+            ExperimentData("friction", "", "paper Figs 8-10"), ExperimentData("phase-map", "", "(new)"),
+            ExperimentData("translate", "", "Figs 12-15")]  # fmt: skip
+    assert [e.name for e in paper_order(exps)] == ["friction", "translate", "rotate", "benchmark", "phase-map"]
+    toc = _contents(paper_order(exps))
+    paper, ours = toc.split("Beyond the paper")
+    assert paper.index("#exp-friction") < paper.index("#exp-translate") < paper.index("#exp-rotate")
+    assert "#exp-benchmark" in ours and "#exp-phase-map" in ours and "#exp-friction" not in ours
+    assert 'href="#contents"' in toc and toc.count("<ul") == 4
