@@ -57,3 +57,18 @@ def constant_run(params, v_e: float, v_d: float, t_end: float = 0.3):  # type: i
     sig = {"t": np.arange(n) * 0.01, "V_e": np.full(n, v_e), "V_d": np.full(n, v_d), "theta_e": np.zeros(n),
            "theta_d": np.zeros(n), "X": nan, "Y": nan, "phi_raw": nan}  # fmt: skip
     return RecordedRun(Path("."), "translate", "neural", sig, params, None, n + 1, 0.01, 1e-5, None, "")
+
+
+def pool_workers(pid: int) -> list[int]:
+    """Processes whose parent's parent is ``pid``: the local pool's workers under its fork server (Linux /proc)."""
+    parents = {}
+    for entry in Path("/proc").iterdir():
+        if entry.name.isdigit():
+            try:
+                status = (entry / "status").read_text()
+            except OSError:
+                continue
+            ppid = next(ln.split()[1] for ln in status.splitlines() if ln.startswith("PPid:"))
+            parents[int(entry.name)] = int(ppid)
+    children = {p for p, pp in parents.items() if pp == pid}
+    return [p for p, pp in parents.items() if pp in children]

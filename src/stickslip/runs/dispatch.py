@@ -125,6 +125,7 @@ def run_cases(
     running: dict[cf.Future, Case] = {}
     restarts = 0  # pool restarts in a row with no case finished in between
     lone: dict[str, int] = {}  # times a case broke the pool while it ran alone
+    finished_any = False  # a case of this call finished (its workers can run cases at all)
     progressed = False
 
     pool_broke = False  # our pool refused a submission: it broke; restart it once its futures have reported
@@ -157,16 +158,16 @@ def run_cases(
                     continue
                 except Exception as err:  # e.g. Dask's KilledWorker: this case is lost, the sweep goes on
                     record = _lost(f"{type(err).__name__}: {err}")
-                progressed = True
+                progressed = finished_any = True
                 on_done(case, record)
             if broken and not own:  # a caller's pool: it cannot be restarted here
                 for case in broken:
                     on_done(case, _lost("the executor's worker process died (BrokenProcessPool)"))
             elif own and (broken or (pool_broke and not running)):
                 alone = len(broken) == 1 and not running and not pool_broke  # it was the only case running
-                restarts = 0 if progressed or alone else restarts + 1  # alone: the culprit is known
+                restarts = 0 if progressed else restarts + 1
                 progressed = False
-                if restarts >= 3:  # the workers die before finishing anything: not one bad case
+                if restarts >= 3 and not finished_any:  # the workers die before finishing anything: not one case
                     raise RuntimeError(
                         "the local worker processes died 3 times in a row before finishing any case; if a "
                         "script calls stickslip.sweep, it needs  if __name__ == '__main__':  around the call"

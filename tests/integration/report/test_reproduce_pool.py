@@ -12,22 +12,9 @@ from pathlib import Path
 import pytest
 
 from stickslip.report import reproduce as rp
+from tests import helpers
 
 pytestmark = [pytest.mark.integration, pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc")]
-
-
-def _grandchildren(pid: int) -> list[int]:
-    parents = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                status = (entry / "status").read_text()
-            except OSError:
-                continue
-            ppid = next(ln.split()[1] for ln in status.splitlines() if ln.startswith("PPid:"))
-            parents[int(entry.name)] = int(ppid)
-    children = {p for p, pp in parents.items() if pp == pid}
-    return [p for p, pp in parents.items() if pp in children]
 
 
 def test_a_killed_worker_of_reproduce_loses_no_experiment(tmp_path: Path, capsys: pytest.CaptureFixture) -> None:
@@ -38,7 +25,7 @@ def test_a_killed_worker_of_reproduce_loses_no_experiment(tmp_path: Path, capsys
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and not killed:
             running = [p for p in tmp_path.glob("*/run.json") if '"running"' in p.read_text(errors="replace")]
-            workers = _grandchildren(os.getpid())
+            workers = helpers.pool_workers(os.getpid())
             if running and workers:
                 time.sleep(0.3)
                 os.kill(workers[0], signal.SIGKILL)

@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 
 from stickslip.runs.sweep import CASES, DATASET, load_sweep, sweep
+from tests import helpers
 
 DRIVE = {"t_end": 0.3, "t_steady": 0.1}
 
@@ -26,21 +27,6 @@ def _same(a, b) -> None:  # type: ignore[no-untyped-def]
     assert metrics == [v for v in b.data_vars if v not in ("elapsed", "case_id", "status", "error")]
     for v in metrics:
         np.testing.assert_array_equal(a[v].values, b[v].values, err_msg=v)  # NaN == NaN, else bit equal
-
-
-def _grandchildren(pid: int) -> list[int]:
-    """Processes whose parent's parent is ``pid`` (the local pool's workers under the fork server)."""
-    parents = {}
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                status = (entry / "status").read_text()
-            except OSError:
-                continue
-            ppid = int(next(ln.split()[1] for ln in status.splitlines() if ln.startswith("PPid:")))
-            parents[int(entry.name)] = ppid
-    children = {p for p, pp in parents.items() if pp == pid}
-    return [p for p, pp in parents.items() if pp in children]
 
 
 def test_closed_loop_sweep_is_bit_identical_serial_and_on_two_processes() -> None:
@@ -67,18 +53,15 @@ def test_dask_local_cluster_gives_the_same_numbers() -> None:
     _same(serial, on_dask)
 
 
-@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the workers")
-def test_a_killed_worker_loses_no_case(tmp_path: Path) -> None:
-    """SIGKILL one local worker mid-sweep (as the system's OOM killer would): the pool is restarted, the cases
-    that were running run again, and every case completes with the numbers of a serial run."""
-    kw = {"grid": {"mu": "0.2:0.45:6"}, "options": {"t_end": 8.0, "t_steady": 0.1}, "show_progress": False}
-    killed: list[int] = []
+def _kill_one_worker_after_a_case(out: Path, killed: list[int]) -> threading.Thread:
+    """A started thread that SIGKILLs one local worker of this process (as the system's OOM killer would) once
+    the sweep into ``out`` has written its first case, and notes its pid in ``killed``."""
 
     def killer() -> None:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline and not killed:
-            done = len(list((tmp_path / "o" / CASES).glob("*.json"))) if (tmp_path / "o" / CASES).is_dir() else 0
-            workers = _grandchildren(os.getpid())
+            done = len(list((out / CASES).glob("*.json"))) if (out / CASES).is_dir() else 0
+            workers = helpers.pool_workers(os.getpid())
             if done >= 1 and workers:
                 os.kill(workers[0], signal.SIGKILL)
                 killed.append(workers[0])
@@ -86,6 +69,16 @@ def test_a_killed_worker_loses_no_case(tmp_path: Path) -> None:
 
     thread = threading.Thread(target=killer, daemon=True)
     thread.start()
+    return thread
+
+
+@pytest.mark.skipif(not Path("/proc").is_dir(), reason="needs /proc to find the workers")
+def test_a_killed_worker_loses_no_case(tmp_path: Path) -> None:
+    """SIGKILL one local worker mid-sweep (as the system's OOM killer would): the pool is restarted, the cases
+    that were running run again, and every case completes with the numbers of a serial run."""
+    kw = {"grid": {"mu": "0.2:0.45:6"}, "options": {"t_end": 8.0, "t_steady": 0.1}, "show_progress": False}
+    killed: list[int] = []
+    thread = _kill_one_worker_after_a_case(tmp_path / "o", killed)
     res = sweep("drive", workers=2, out=tmp_path / "o", **kw)
     thread.join()
     assert killed, "no worker was found to kill"
@@ -101,20 +94,8 @@ def test_a_shared_pool_survives_a_killed_worker_from_one_sweep_to_the_next(tmp_p
 
     kw = {"grid": {"mu": "0.2:0.45:6"}, "options": {"t_end": 8.0, "t_steady": 0.1}, "show_progress": False}
     killed: list[int] = []
-
-    def killer() -> None:
-        deadline = time.monotonic() + 60
-        while time.monotonic() < deadline and not killed:
-            done = len(list((tmp_path / "a" / CASES).glob("*.json"))) if (tmp_path / "a" / CASES).is_dir() else 0
-            workers = _grandchildren(os.getpid())
-            if done >= 1 and workers:
-                os.kill(workers[0], signal.SIGKILL)
-                killed.append(workers[0])
-            time.sleep(0.02)
-
     shared = SharedPool(2)
-    thread = threading.Thread(target=killer, daemon=True)
-    thread.start()
+    thread = _kill_one_worker_after_a_case(tmp_path / "a", killed)
     try:
         first = sweep("drive", executor=shared, out=tmp_path / "a", **kw)
         thread.join()
@@ -181,7 +162,7 @@ def test_fifty_worker_kills_never_leave_the_sweep_waiting(tmp_path: Path) -> Non
     def killer() -> None:
         last = -1
         while not stop.is_set() and len(kills) < 50:
-            workers = _grandchildren(os.getpid())
+            workers = helpers.pool_workers(os.getpid())
             if workers and done() > last:
                 last = done()
                 with contextlib.suppress(ProcessLookupError):
@@ -259,7 +240,7 @@ def test_workers_exit_when_the_sweep_is_killed(tmp_path: Path) -> None:
     workers: list[int] = []
     while time.monotonic() < deadline and not (workers and list((out / CASES).glob("*.json"))
                                                 if (out / CASES).is_dir() else False):  # fmt: skip
-        workers = _grandchildren(proc.pid)
+        workers = helpers.pool_workers(proc.pid)
         time.sleep(0.05)
     assert workers
     proc.kill()

@@ -21,6 +21,21 @@ NOMINAL = RobotParams()
 pytestmark = pytest.mark.xdist_group("phase-maps")
 
 
+TINY = [
+    "--opt",
+    "robots=2",
+    "--opt",
+    "seeds=1",
+    "--opt",
+    "t_end=1",
+    "--opt",
+    "oracle_evals=2",
+    "--opt",
+    "workers=1",
+]
+"""The tiny benchmark's options (2 robots, 1 seed, 1 s horizons, the oracle's 2 runs, in this process)."""
+
+
 @pytest.fixture(scope="module")
 def tiny_benchmark(tmp_path_factory):
     """The whole pipeline on 2 robots, 1 seed, 1 s horizons, with the tuning recorded (not run)."""
@@ -34,22 +49,7 @@ def tiny_benchmark(tmp_path_factory):
 
     mp = pytest.MonkeyPatch()
     mp.setattr(bm, "tune_pid", fake_tune)
-    argv = [
-        "run",
-        "benchmark",
-        "--out",
-        str(out),
-        "--opt",
-        "robots=2",
-        "--opt",
-        "seeds=1",
-        "--opt",
-        "t_end=1",
-        "--opt",
-        "oracle_evals=2",
-        "--opt",
-        "workers=1",
-    ]
+    argv = ["run", "benchmark", "--out", str(out), *TINY]
     try:
         assert main(argv) == 0
     finally:
@@ -106,16 +106,22 @@ def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     assert float(lim.sel(condition="robot-0")) == own
 
 
-def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark, tmp_path, capsys):
-    """--resume, as on every command: an interrupted benchmark (its manifest says running, as a kill leaves it)
-    computes only the cases it had not finished, and gives the same results."""
+def _interrupted_copy(first, out):  # type: ignore[no-untyped-def]
+    """A copy of the tiny benchmark's folder ``first`` at ``out`` whose manifest says running, as a kill
+    leaves it."""
     import shutil
 
-    first, _ = tiny_benchmark
-    out = tmp_path / "bm"
     shutil.copytree(first, out)
     manifest = json.loads((out / "run.json").read_text())
     (out / "run.json").write_text(json.dumps({**manifest, "status": "running"}))
+    return out
+
+
+def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark, tmp_path, capsys):
+    """--resume, as on every command: an interrupted benchmark (its manifest says running, as a kill leaves it)
+    computes only the cases it had not finished, and gives the same results."""
+    first, _ = tiny_benchmark
+    out = _interrupted_copy(first, tmp_path / "bm")
     (out / "benchmark.nc").unlink()
     lost = sorted((out / "sweeps" / "neural" / "cases").glob("*.json"))[:3]
     for path in lost:
@@ -127,23 +133,7 @@ def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark
 
     mp = pytest.MonkeyPatch()
     mp.setattr(bm, "tune_pid", tuned_again)
-    argv = [
-        "run",
-        "benchmark",
-        "--out",
-        str(out),
-        "--opt",
-        "robots=2",
-        "--opt",
-        "seeds=1",
-        "--opt",
-        "t_end=1",
-        "--opt",
-        "oracle_evals=2",
-        "--opt",
-        "workers=1",
-        "--resume",
-    ]
+    argv = ["run", "benchmark", "--out", str(out), *TINY, "--resume"]
     capsys.readouterr()
     try:
         assert main(argv) == 0
@@ -164,14 +154,10 @@ def test_an_interrupted_benchmark_resumes_with_its_finished_cases(tiny_benchmark
 def test_a_failed_case_fails_the_benchmark_and_resume_runs_only_it(tiny_benchmark, tmp_path, capsys):
     """Scores with a hole are not the benchmark's: a case that fails (here one raising, as a lost worker's case
     is recorded) fails the run, with no summary written; --resume then runs that case alone and completes."""
-    import shutil
-
     from stickslip.runs import executors
 
     first, _ = tiny_benchmark
-    out = tmp_path / "bm"
-    shutil.copytree(first, out)
-    (out / "run.json").write_text(json.dumps({**json.loads((out / "run.json").read_text()), "status": "running"}))
+    out = _interrupted_copy(first, tmp_path / "bm")
     for name in ("benchmark.nc", "summary.json", "benchmark.json"):
         (out / name).unlink()
     victim = sorted((out / "sweeps" / "fixed" / "cases").glob("*.json"))[0]
@@ -181,23 +167,7 @@ def test_a_failed_case_fails_the_benchmark_and_resume_runs_only_it(tiny_benchmar
     def broken(params, o):
         raise RuntimeError("the case broke")
 
-    argv = [
-        "run",
-        "benchmark",
-        "--out",
-        str(out),
-        "--opt",
-        "robots=2",
-        "--opt",
-        "seeds=1",
-        "--opt",
-        "t_end=1",
-        "--opt",
-        "oracle_evals=2",
-        "--opt",
-        "workers=1",
-        "--resume",
-    ]
+    argv = ["run", "benchmark", "--out", str(out), *TINY, "--resume"]
     mp = pytest.MonkeyPatch()
     mp.setattr(executors, "execute_case", lambda measure, params, options: real(broken, params, options))
     capsys.readouterr()
