@@ -36,7 +36,7 @@ COMMANDS: dict[str, tuple[list[str], tuple[float, ...]]] = {  # name: (arguments
     "run all --quick": (["run", "all", "--quick"], (2.0, 6.0, 12.0)),
     "sweep drive": (
         ["sweep", "drive", "--grid", "mu=0.2:0.45:12", "--opt", "t_end=20", "--workers", "2"],
-        (1.0, 3.0, 6.0),
+        (1.0, 2.0, 2.5, 3.0, 3.5, 4.0, 6.0),
     ),
     "run benchmark": (BENCH, (2.0, 4.0, 6.0, 8.0, 15.0)),
     "reproduce --quick": (["reproduce", "--quick", "--workers", "2"], (3.0, 6.0, 10.0, 15.0, 25.0)),

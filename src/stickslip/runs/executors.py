@@ -162,13 +162,25 @@ class _LocalPool(cf.ProcessPoolExecutor):
             return super().submit(fn, *args, **kwargs)
 
 
+def _probe() -> None:
+    """The fork server's first process (:func:`local_pool`): it does nothing."""
+
+
 def local_pool(workers: int, initializer: Any = None, initargs: tuple[Any, ...] = ()) -> cf.ProcessPoolExecutor:
     """A pool of ``workers`` local processes (forkserver start method) set up by :func:`_worker_init`, or by
     ``initializer(*initargs)``, which must call it."""
-    methods = multiprocessing.get_all_start_methods()
-    ctx = multiprocessing.get_context("forkserver" if "forkserver" in methods else "spawn")
-    if "forkserver" in methods:
+    ctx: Any
+    if "forkserver" in multiprocessing.get_all_start_methods():
+        ctx = multiprocessing.get_context("forkserver")
         ctx.set_forkserver_preload(["stickslip.runs.warm"])
+        # The first start through the fork server waits for it to import the preloaded modules (seconds under
+        # load). A trivial process takes that wait here, where Ctrl-C may cut it (the pool's submissions hold
+        # Ctrl-C until they return): cut, it leaves at most a process that ends at once.
+        probe = ctx.Process(target=_probe, daemon=True)
+        probe.start()
+        probe.join()
+    else:
+        ctx = multiprocessing.get_context("spawn")
     if initializer is None:
         initializer, initargs = _worker_init, (os.getpid(),)
     return _LocalPool(max_workers=workers, mp_context=ctx, initializer=initializer, initargs=initargs)
