@@ -9,7 +9,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 """The repository's root folder."""
 EXAMPLES = ROOT / "src" / "stickslip" / "examples"
-"""The example study files and scripts."""
+"""The example study files (installed with the package)."""
+SCRIPTS = ROOT / "examples"
+"""The example scripts (of the repository, not installed)."""
 DATA = Path(__file__).resolve().parent / "data"
 """Small files the tests read (tests/data)."""
 

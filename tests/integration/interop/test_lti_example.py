@@ -10,7 +10,7 @@ pytest.importorskip("control")
 
 from tests import helpers
 
-EXAMPLE = helpers.EXAMPLES / "python_control_pid.py"
+EXAMPLE = helpers.SCRIPTS / "python_control_pid.py"
 
 
 def test_example_runs_in_short_form_and_its_design_does_what_it_says():

@@ -40,7 +40,8 @@ def test_a_closed_loop_run_and_a_sweep_write_files_that_hold(translate_run: Path
         ("run", lambda d: d.update(status="done")),
         ("run", lambda d: d["files"].append({"path": "x", "size": -1, "sha256": "0" * 64})),
         ("metrics", lambda d: d["neural"]["translation"].update(iae="nan")),
-        ("metrics", lambda d: d["neural"]["translation"].pop("limit_ratio")),
+        ("metrics", lambda d: d["neural"]["translation"].pop("iae")),
+        ("metrics", lambda d: d["fixed"]["rotation"].update(saturated_fraction=1.5)),
         ("metrics", lambda d: d.update(other={"translation": {}, "rotation": {}})),
     ],
 )
