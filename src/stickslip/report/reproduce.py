@@ -256,6 +256,12 @@ def _run_all(steps: list[Step], out: Path, quick: bool, workers: int, resume: bo
         started_note = ", ".join(s.name for s in steps[:workers])
         print(f"        started: {started_note}", flush=True)
         order = [s.name for s in steps]
+
+        def record(res: StepResult) -> None:
+            results[res.name] = res
+            _save_log(out, res)
+            _progress(len(results), total, res, t0, [n for n in order if n not in results][:workers])
+
         while pending:
             was_running = {futures[f] for f in pending if f.running()}
             finished, pending = cf.wait(pending, timeout=0.5, return_when=cf.FIRST_COMPLETED)
@@ -269,19 +275,14 @@ def _run_all(steps: list[Step], out: Path, quick: bool, workers: int, resume: bo
                     continue
                 except Exception as err:
                     res = StepResult(name, "failed", 1, 0.0, "", now_iso(), "", f"{type(err).__name__}: {err}")
-                results[name] = res
-                _save_log(out, res)
-                left = [n for n in order if n not in results]
-                _progress(len(results), total, res, t0, left[:workers])
+                record(res)
                 if res.status == "interrupted":
                     raise KeyboardInterrupt
             if lost:  # a broken pool fails every future it holds: a new pool runs them again
                 cf.wait(pending, timeout=5.0)  # they fail at once (one that finished first keeps its result)
                 for fut in [f for f in pending if f.done() and not f.cancelled() and f.exception() is None]:
                     pending.discard(fut)
-                    results[futures[fut]] = fut.result()
-                    _save_log(out, results[futures[fut]])
-                    _progress(len(results), total, results[futures[fut]], t0, [])
+                    record(fut.result())
                 everything = set(lost) | {futures[f] for f in pending}
                 charged = (was_running & everything) or set(lost)  # those that were running when it broke
                 stop_executor(pool, kill=True)
@@ -290,11 +291,8 @@ def _run_all(steps: list[Step], out: Path, quick: bool, workers: int, resume: bo
                 for name in sorted(everything, key=order.index):
                     tries[name] = tries.get(name, 0) + (name in charged)
                     if tries[name] > LOST_TRIES:  # it takes its worker down: not a stray kill
-                        res = StepResult(name, "failed", 1, 0.0, "", now_iso(), "", f"its worker process died "
-                                         f"{tries[name]} times running it (BrokenProcessPool)")  # fmt: skip
-                        results[name] = res
-                        _save_log(out, res)
-                        _progress(len(results), total, res, t0, [])
+                        record(StepResult(name, "failed", 1, 0.0, "", now_iso(), "", f"its worker process died "
+                                          f"{tries[name]} times running it (BrokenProcessPool)"))  # fmt: skip
                         continue
                     fut = pool.submit(run_step, by_name[name], out, quick, resume, force)
                     futures[fut] = name
@@ -419,7 +417,7 @@ def reproduce(
             print(f"report: {report} ({wall:.0f} s wall, load {record['machine']['load_end'][0]:.2f})", flush=True)
         except OSError as err:
             print(f"stickslip reproduce: the report could not be written ({err.strerror or err})", file=sys.stderr)
-            return 130 if interrupted else 1
+            return 1
     if failed:
         print(f"stickslip reproduce: failed: {', '.join(failed)} (see {out / REPORT})", file=sys.stderr)
         return 1

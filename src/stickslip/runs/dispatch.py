@@ -113,13 +113,11 @@ def run_cases(
         for case in todo:
             on_done(case, executors.execute_case(measure, dataclasses.asdict(case.params), case.options))
         return
-    shared = isinstance(executor, executors.SharedPool)  # a caller's pool that can be restarted here
-    own = executor is None or shared
-    ex: cf.Executor
-    if executor is None:
-        ex, window = executors.local_pool(workers), 2 * workers
-    else:
-        ex, window = executors.as_executor(executor)
+    made = executor is None  # this call's own pool: a SharedPool it closes at the end
+    if made:
+        executor = executors.SharedPool(workers)
+    restartable = isinstance(executor, executors.SharedPool)
+    ex, window = executors.as_executor(executor)
     queue = list(reversed(todo))
     suspects: list[Case] = []  # were running when a local pool broke: rerun alone
     running: dict[cf.Future, Case] = {}
@@ -135,7 +133,7 @@ def run_cases(
         try:
             running[_submit(ex, measure, case)] = case
         except (*executors.POOL_LOST, RuntimeError) as err:
-            if own:  # the case never ran: it goes back in the queue
+            if restartable:  # the case never ran: it goes back in the queue
                 queue.append(case)
                 pool_broke = True
             else:  # a caller's executor that broke or was shut down
@@ -160,10 +158,10 @@ def run_cases(
                     record = _lost(f"{type(err).__name__}: {err}")
                 progressed = finished_any = True
                 on_done(case, record)
-            if broken and not own:  # a caller's pool: it cannot be restarted here
+            if broken and not restartable:  # a caller's executor: it cannot be restarted here
                 for case in broken:
                     on_done(case, _lost("the executor's worker process died (BrokenProcessPool)"))
-            elif own and (broken or (pool_broke and not running)):
+            elif restartable and (broken or (pool_broke and not running)):
                 alone = len(broken) == 1 and not running and not pool_broke  # it was the only case running
                 restarts = 0 if progressed else restarts + 1
                 progressed = False
@@ -182,17 +180,13 @@ def run_cases(
                                              "times (BrokenProcessPool)"))  # fmt: skip
                 else:
                     suspects.extend(broken)
-                if shared:
-                    ex = executor.restart(ex)
-                else:
-                    executors.stop_executor(ex, kill=True)
-                    ex = executors.local_pool(workers)
+                ex = executor.restart(ex)
                 pool_broke = False
     except BaseException:
-        executors.stop_executor(ex, kill=True) if own and not shared else _cancel(running)
+        executor.close(kill=True) if made else _cancel(running)
         raise
-    if own and not shared:
-        executors.stop_executor(ex, kill=False)
+    if made:
+        executor.close(kill=False)
 
 
 def _lost(why: str) -> dict[str, Any]:

@@ -40,14 +40,6 @@ _LOCK = threading.Lock()
 """One case at a time per process: Numba's default threading layer must not be entered from two threads."""
 
 
-def decode_metric(value: Any) -> float:
-    """A metric of a case record as :func:`~stickslip.common.atomic.json_safe` wrote it (``null`` NaN,
-    ``"inf"``/``"-inf"`` the infinities)."""
-    from stickslip.common.atomic import decode_float
-
-    return decode_float(value)
-
-
 def execute_case(measure: Measure, params: dict[str, float], options: dict[str, Any]) -> dict[str, Any]:
     """Run one sweep case: an experiment's ``measure`` on robot ``params`` with parsed ``options``.
 
@@ -199,7 +191,7 @@ class SharedPool:
     on a fresh pool what a dead worker cut. ``close`` it when done (``kill`` on an interrupt)."""
 
     RETRIES = 3
-    """Restarts in a row, with nothing finished in between, after which :meth:`map` gives up."""
+    """Attempts of one :meth:`map` call, each on a fresh pool after a worker died, before it gives up."""
 
     def __init__(self, workers: int) -> None:
         self.workers = int(workers)

@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from stickslip.common.atomic import remove_temporaries, write_json, write_netcdf
+from stickslip.common.atomic import decode_float, remove_temporaries, write_json, write_netcdf
 from stickslip.common.validation import ParameterError
 from stickslip.robot.params import RobotParams
 from stickslip.runs import executors
@@ -97,7 +97,7 @@ def _collect(plan: SweepPlan, records: dict[str, dict[str, Any]]) -> xr.Dataset:
         rec = records[case.case_id]
         n_warn[case.index] = len(rec.get("warnings", []))
         for name, value in rec.get("metrics", {}).items():
-            data[name][case.index] = executors.decode_metric(value)
+            data[name][case.index] = decode_float(value)
         status[case.index] = rec["status"]
         err = (rec.get("error") or "").strip()
         error[case.index] = err.splitlines()[-1] if err else ""
@@ -164,11 +164,9 @@ def _option_unit(experiment: str, name: str) -> str:
     or ''."""
     import re
 
-    from stickslip.runs.experiment import get
-
     try:
         opt = get(experiment).options.get(name)
-    except Exception:
+    except ParameterError:  # not a registered experiment
         return ""
     m = re.search(r"\[([^\]\s]+(?: [^\]\s]+)?)\]", opt.help) if opt is not None else None
     return m.group(1) if m else ""
@@ -189,7 +187,7 @@ def record_problem(rec: Any, case_id: str) -> str:
             return "no metrics"
         for name, value in metrics.items():
             try:
-                executors.decode_metric(value)
+                decode_float(value)
             except (TypeError, ValueError):
                 return f"metric {name} = {value!r} is not a number"
     return ""

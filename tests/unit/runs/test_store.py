@@ -68,9 +68,9 @@ def test_one_encoding_of_nan_and_inf_in_every_json_file_case_records_included(tm
     atomic.write_json(tmp_path / "case.json", rec)
     assert json.loads((tmp_path / "case.json").read_text())["metrics"] == {"a": None, "b": "inf", "c": "-inf",
                                                                            "d": 1.5}  # fmt: skip
-    decoded = [executors.decode_metric(v) for v in rec["metrics"].values()]
+    decoded = [atomic.decode_float(v) for v in rec["metrics"].values()]
     assert math.isnan(decoded[0]) and decoded[1:] == [math.inf, -math.inf, 1.5]
-    assert math.isnan(executors.decode_metric("nan"))
+    assert math.isnan(atomic.decode_float("nan"))
 
 
 def test_remove_temporaries_only_touches_ours(tmp_path):
