@@ -163,21 +163,25 @@ def run_cases(
                     on_done(case, _lost("the executor's worker process died (BrokenProcessPool)"))
             elif restartable and (broken or (pool_broke and not running)):
                 alone = len(broken) == 1 and not running and not pool_broke  # it was the only case running
-                restarts = 0 if progressed else restarts + 1
+                # breaks with several cases running (or none) count in a row; a case alone counts its own
+                restarts = 0 if progressed else restarts + (not alone)
                 progressed = False
-                if restarts >= 3 and not finished_any:  # the workers die before finishing anything: not one case
-                    raise RuntimeError(
-                        "the local worker processes died 3 times in a row before finishing any case; if a "
-                        "script calls stickslip.sweep, it needs  if __name__ == '__main__':  around the call"
-                    )
                 for fut, case in list(running.items()):  # a broken pool fails every pending future
                     broken.append(case)
                     running.pop(fut)
                 if alone:  # it ran on its own: once may be a stray kill, twice it takes its worker down
                     lone[broken[0].case_id] = lone.get(broken[0].case_id, 0) + 1
+                gave_up = (alone and lone[broken[0].case_id] >= LONE_BREAKS) or restarts >= 3
+                if gave_up and not finished_any:  # the workers cannot run any case: not one bad case
+                    raise RuntimeError(
+                        "the local worker processes died again and again before finishing any case; if a "
+                        "script calls stickslip.sweep, it needs  if __name__ == '__main__':  around the call"
+                    )
                 if alone and lone[broken[0].case_id] >= LONE_BREAKS:
                     on_done(broken[0], _lost(f"the worker process died running this case alone, {LONE_BREAKS} "
                                              "times (BrokenProcessPool)"))  # fmt: skip
+                elif alone:  # tried again after the other suspects, so that one of them can finish first
+                    suspects.insert(0, broken[0])
                 else:
                     suspects.extend(broken)
                 ex = executor.restart(ex)
