@@ -127,15 +127,18 @@ def run_cases(
     progressed = False
 
     pool_broke = False  # our pool refused a submission: it broke; restart it once its futures have reported
+    refusal = ""  # why it last refused one
+    refused = 0  # restarts in a row after refused submissions, no case running and none finished in between
 
     def submit(case: Case) -> None:
-        nonlocal pool_broke
+        nonlocal pool_broke, refusal
         try:
             running[_submit(ex, measure, case)] = case
         except (*executors.POOL_LOST, RuntimeError) as err:
             if restartable:  # the case never ran: it goes back in the queue
                 queue.append(case)
                 pool_broke = True
+                refusal = f"{type(err).__name__}: {err}"
             else:  # a caller's executor that broke or was shut down
                 on_done(case, _lost(f"the executor cannot run it ({type(err).__name__}: {err})"))
 
@@ -157,6 +160,7 @@ def run_cases(
                 except Exception as err:  # e.g. Dask's KilledWorker: this case is lost, the sweep goes on
                     record = _lost(f"{type(err).__name__}: {err}")
                 progressed = finished_any = True
+                refused = 0
                 on_done(case, record)
             if broken and not restartable:  # a caller's executor: it cannot be restarted here
                 for case in broken:
@@ -172,6 +176,11 @@ def run_cases(
                 if alone:  # it ran on its own: once may be a stray kill, twice it takes its worker down
                     lone[broken[0].case_id] = lone.get(broken[0].case_id, 0) + 1
                 gave_up = (alone and lone[broken[0].case_id] >= LONE_BREAKS) or restarts >= 3
+                refused = 0 if broken else refused + 1
+                if refused >= 3:  # fresh pools refused submissions 3 times in a row: no case is to blame, and
+                    raise RuntimeError(  # trying again would never end
+                        f"the local worker processes could not be started, 3 times in a row ({refusal})"
+                    )
                 if gave_up and not finished_any:  # the workers cannot run any case: not one bad case
                     raise RuntimeError(
                         "the local worker processes died again and again before finishing any case; if a "

@@ -151,7 +151,11 @@ class _LocalPool(cf.ProcessPoolExecutor):
 
     def submit(self, fn: Any, /, *args: Any, **kwargs: Any) -> cf.Future:
         with deferring_ctrl_c():
-            return super().submit(fn, *args, **kwargs)
+            try:
+                return super().submit(fn, *args, **kwargs)
+            except OSError as err:  # a worker could not be started, e.g. EBADF when the fork server died as it
+                # was handed the new worker's pipes: the pool is as good as broken (a restart starts a new one)
+                raise cf.process.BrokenProcessPool(f"a worker process could not be started ({err})") from err
 
 
 def _probe() -> None:
@@ -180,7 +184,9 @@ def local_pool(workers: int, initializer: Any = None, initargs: tuple[Any, ...] 
 
 POOL_LOST = (cf.process.BrokenProcessPool, EOFError, ConnectionError)
 """What a local pool raises when one of its processes died: a worker (BrokenProcessPool), a worker as it
-started (EOFError), or the forkserver that starts them (ConnectionRefusedError; the next start replaces it)."""
+started (EOFError), or the forkserver that starts them (ConnectionRefusedError; the next start replaces it; an
+OSError such as EBADF while it was handed a new worker's pipes becomes BrokenProcessPool in the pool's
+``submit``)."""
 
 
 class SharedPool:

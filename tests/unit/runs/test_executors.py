@@ -88,3 +88,82 @@ def test_a_shared_pool_whose_worker_died_runs_the_map_again_on_a_fresh_pool(tmp_
         assert shared.map(abs, [-5]) == [5]
     finally:
         shared.close(kill=False)
+
+
+def test_a_worker_that_cannot_be_started_breaks_the_pool_instead_of_escaping(monkeypatch) -> None:
+    """EBADF from the fork server's socket while a worker starts (seen in CI: the fork server died in the middle
+    of a 50-kill sweep) is a broken pool, which the sweep restarts, not an OSError that ends the sweep."""
+    import concurrent.futures as cf
+    import errno
+
+    def refuse(self, fn, /, *args, **kwargs):  # type: ignore[no-untyped-def]
+        raise OSError(errno.EBADF, "Bad file descriptor")
+
+    pool = executors.local_pool(1)
+    try:
+        monkeypatch.setattr(cf.ProcessPoolExecutor, "submit", refuse)
+        try:
+            pool.submit(abs, -1)
+        except cf.process.BrokenProcessPool as err:
+            assert "could not be started" in str(err) and "Bad file descriptor" in str(err)
+            assert isinstance(err.__cause__, OSError)
+        else:
+            raise AssertionError("no BrokenProcessPool")
+    finally:
+        monkeypatch.undo()
+        executors.stop_executor(pool, kill=True)
+
+
+class _RefusingPool(executors.SharedPool):
+    """A shared pool whose pools refuse the first ``refusals`` submissions (their workers cannot start), then
+    run cases in this process."""
+
+    def __init__(self, refusals: int) -> None:
+        self.workers, self.restarts, self.closed, self.refusals = 1, 0, False, refusals
+        self.pool = self._make()
+
+    def _make(self):  # type: ignore[no-untyped-def]
+        import concurrent.futures as cf
+
+        shared = self
+
+        class Pool(cf.ThreadPoolExecutor):
+            def submit(self, fn, /, *args, **kwargs):  # type: ignore[no-untyped-def]
+                if shared.refusals:
+                    shared.refusals -= 1
+                    raise cf.process.BrokenProcessPool("a worker process could not be started (EBADF)")
+                return super().submit(fn, *args, **kwargs)
+
+        return Pool(1)
+
+    def restart(self, broken=None):  # type: ignore[no-untyped-def]
+        self.pool.shutdown()
+        self.pool, self.restarts = self._make(), self.restarts + 1
+        return self.pool
+
+    def close(self, *, kill: bool) -> None:
+        self.closed = True
+        self.pool.shutdown()
+
+
+def test_refused_submissions_are_retried_on_a_fresh_pool_and_a_pool_that_always_refuses_ends_the_run() -> None:
+    from stickslip.runs.dispatch import run_cases
+    from stickslip.runs.sweep import plan_sweep
+
+    plan = plan_sweep("drive", grid={"mu": "0.2,0.3"}, options={"t_end": 0.2, "t_steady": 0.1})
+    done: list[str] = []
+    shared = _RefusingPool(refusals=2)  # two refusals in a row: the third pool runs both cases
+    run_cases(plan, plan.cases, shared, 1, lambda case, rec: done.append(rec["status"]))
+    assert done == ["complete", "complete"] and shared.restarts == 2
+    stuck = _RefusingPool(refusals=10**6)
+    raised: list[BaseException] = []
+
+    def run() -> None:
+        try:
+            run_cases(plan, plan.cases, stuck, 1, lambda case, rec: None)
+        except BaseException as err:
+            raised.append(err)
+
+    _ends_within(10.0, run)  # before: restarted fresh pools for ever
+    assert len(raised) == 1 and isinstance(raised[0], RuntimeError) and stuck.restarts == 2
+    assert "could not be started, 3 times in a row" in str(raised[0]) and "EBADF" in str(raised[0])
