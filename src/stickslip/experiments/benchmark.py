@@ -147,7 +147,7 @@ def _gain_options() -> dict[str, Any]:
 @register(
     "benchmark-case",
     "one run of the fair benchmark (a controller on one test condition); the sweep case of 'benchmark'",
-    figures="(issue 9)",
+    figures="(benchmark)",
     in_all=False,
     measure=measure_case,
     validate=_case_validate,
@@ -253,7 +253,7 @@ def _validate(params: RobotParams, o: dict[str, Any]) -> None:
 @register(
     "benchmark",
     "fair benchmark: controllers designed on the nominal robot, scored on a population of unknown robots",
-    figures="(issue 9)",
+    figures="(benchmark)",
     in_all=False,
     resumable=True,
     resolve=lambda o, quick: {  # 0 and -1 stand for: the training scenarios' own horizons, every robot
@@ -396,7 +396,7 @@ def run_benchmark(ctx: Context) -> list[Path]:
         ds[f"table_{stat}"] = ("variant", np.asarray(col, dtype=float), {"long_name": f"summary.json {stat}"})
     elapsed = time.perf_counter() - t0
     ds.attrs.update(
-        protocol="issue 9 fair benchmark (README 'The fair benchmark'); ratios to the robust PID per robot",
+        protocol="the fair benchmark (docs: benchmark); per robot, ratios to the robust PID and to its limit",
         phase_map=str(o["phase_map"]),
         robots=n, seeds=n_seeds, population_seed=int(o["population_seed"]), train_seed=int(o["train_seed"]),
         ts=_period(o),

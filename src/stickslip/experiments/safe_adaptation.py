@@ -67,7 +67,7 @@ def _estimate(params: Any, options: dict, quick: bool) -> Estimate:
 @register(
     "safe-adaptation",
     "safe-adaptation options of the neural PID by ablation: each alone, all, none; on and off the nominal robot",
-    figures="(issue 9)",
+    figures="(ablation)",
     quick_in_options=True,
     estimate=_estimate,
     fixes={"mu": "runs its own conditions (nominal robot, mu step, mu = 0.1)"},

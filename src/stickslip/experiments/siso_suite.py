@@ -26,7 +26,7 @@ _NO_ROBOT = {f.name: "runs SISO benchmark plants, not the robot" for f in datacl
 @register(
     "siso-suite",
     "neural PID on three SISO plants (Narendra, time-varying, 3x gain step): frozen vs learning vs tuned PID",
-    figures="(issue 9)",
+    figures="(SISO plants)",
     fixes=_NO_ROBOT,
     quick_in_options=True,
     plant=Option("all", "which plant", choices=("all", *PLANTS)),

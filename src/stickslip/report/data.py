@@ -1,7 +1,7 @@
 """What the report of ``stickslip reproduce`` shows, read from a results folder: plain data, no HTML.
 
 :func:`collect` reads each experiment's folder (manifest, figures, JSON and NetCDF results, printed output),
-the closed-loop tables of :func:`stickslip.report.summary.summary_markdown`, the benchmark's tables, the parameter
+the closed-loop tables (:mod:`stickslip.report.closed_loop`), the benchmark's tables, the parameter
 set (Table 1) and the deviations from the paper (:mod:`stickslip.report.deviations`, measured again from the folder
 where its files allow). :mod:`stickslip.report.html` renders the result.
 """
@@ -9,15 +9,15 @@ where its files allow). :mod:`stickslip.report.html` renders the result.
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from stickslip.common.atomic import read_json
+from stickslip.report.tables import Cell, Table, display_unit, fmt, humanise, tidy
 
-__all__ = ["ExperimentData", "Figure", "ReportData", "Table", "collect", "markdown_tables", "params_table"]
+__all__ = ["ExperimentData", "Figure", "ReportData", "Table", "collect", "fmt", "params_table"]
 
 _MAX_NC_TABLES = 6
 _MAX_CELLS = 64
@@ -33,16 +33,6 @@ METRIC_UNITS = {
              "final_distance": "m", "time_within_0.5mm": "s"},
 }  # fmt: skip
 """SI units of the closed-loop metrics (:mod:`stickslip.control.metrics`) per loop."""
-
-
-@dataclass(frozen=True)
-class Table:
-    """A table: ``header`` and ``rows`` of text cells, a ``title`` and a ``note`` below it."""
-
-    title: str
-    header: list[str]
-    rows: list[list[str]]
-    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -82,22 +72,6 @@ class ReportData:
     failures: list[tuple[str, str]]
 
 
-def fmt(value: Any, digits: int = 4) -> str:
-    """A cell: numbers to ``digits`` significant digits, None/NaN as '–', lists shortened."""
-    if value is None:
-        return "–"
-    if isinstance(value, bool):
-        return "yes" if value else "no"
-    if isinstance(value, int):
-        return str(value)
-    if isinstance(value, float):
-        return "–" if not math.isfinite(value) else f"{value:.{digits}g}"
-    if isinstance(value, list | tuple):
-        shown = ", ".join(fmt(v, digits) for v in value[:6])
-        return f"[{shown}{', …' if len(value) > 6 else ''}]"
-    return str(value)
-
-
 def params_table(params: Any = None) -> Table:
     """Table 1: every :class:`~stickslip.robot.params.RobotParams` field, its value, unit and meaning."""
     from stickslip.robot.params import RobotParams
@@ -111,37 +85,10 @@ def params_table(params: Any = None) -> Table:
         m = re.search(r"\[([^\]]+)\]", text)
         unit = m.group(1) if m else ""
         desc = re.sub(r"\s*\[[^\]]+\]", "", text).rstrip(".")
-        rows.append([f.name, fmt(getattr(params, f.name), 6), unit, desc])
+        rows.append([f.name, getattr(params, f.name), unit, desc])
     return Table("Parameter set (paper Table 1, SI units)", ["field", "value", "unit", "meaning"], rows,
                  "Motor winding R = 11.2 Ω and L = 0.102 mH of Table 1 are not fields: eq 20 is the actuator "
                  "model (plant.md §2.7).")  # fmt: skip
-
-
-def markdown_tables(text: str, title: str = "") -> list[Table]:
-    """The pipe tables of a Markdown text; the paragraph after a table becomes its note."""
-    tables: list[Table] = []
-    lines = text.splitlines()
-    i = 0
-    while i < len(lines):
-        if lines[i].startswith("|") and i + 1 < len(lines) and re.match(r"^\|(\s*-+\s*\|)+$", lines[i + 1]):
-            header = [c.strip() for c in lines[i].strip().strip("|").split("|")]
-            rows = []
-            i += 2
-            while i < len(lines) and lines[i].startswith("|"):
-                rows.append([c.strip() for c in lines[i].strip().strip("|").split("|")])
-                i += 1
-            note = []
-            j = i
-            while j < len(lines) and not lines[j].strip():
-                j += 1
-            while j < len(lines) and lines[j].strip() and not lines[j].startswith("|"):
-                note.append(lines[j].strip())
-                j += 1
-            tables.append(Table(title, header, rows, " ".join(note)))
-            i = j
-        else:
-            i += 1
-    return tables
 
 
 def _read_json(path: Path) -> Any:
@@ -151,21 +98,34 @@ def _read_json(path: Path) -> Any:
         return None
 
 
+def _scaled(value: Any, scale: float) -> Any:
+    """A number times ``scale`` (to the unit shown); anything else as it is."""
+    numeric = isinstance(value, int | float) and not isinstance(value, bool)
+    return value * scale if numeric and scale != 1.0 else value
+
+
 def _metrics_tables(metrics: dict[str, Any]) -> list[Table]:
-    """``metrics.json`` ({controller: {loop: {metric: value}}}): one table per loop, a row per controller."""
+    """``metrics.json`` ({controller: {loop: {metric: value}}}): one table per loop, a row per metric (in the
+    figures' units) and a column per controller."""
     loops: dict[str, list[str]] = {}
     for per_loop in metrics.values():
         for loop, vals in (per_loop or {}).items():
             if isinstance(vals, dict):
                 keys = loops.setdefault(loop, [])
                 keys += [k for k in vals if k not in keys]
+    controllers = [c for c, per in metrics.items() if isinstance(per, dict)]
     tables = []
     for loop, keys in loops.items():
         units = METRIC_UNITS.get(loop, {})
-        header = ["controller", *[f"{k} [{units[k]}]" if k in units else k for k in keys]]
-        rows = [[ctrl, *[fmt((per.get(loop) or {}).get(k)) for k in keys]] for ctrl, per in metrics.items()
-                if isinstance(per, dict) and loop in per]  # fmt: skip
-        tables.append(Table(f"metrics.json: {loop}", header, rows))
+        rows: list[list[Cell]] = []
+        for k in keys:
+            unit, scale = display_unit(units.get(k))
+            label = humanise(k) + (f" [{unit}]" if unit else "")
+            cells = [(metrics[c].get(loop) or {}).get(k) for c in controllers]
+            rows.append([label, *[_scaled(v, scale) for v in cells]])
+        title = f"{loop.capitalize()} loop: every metric of each controller" if loop != "run" else (
+            "The whole run: motor effort, ripple while holding, stall time")  # fmt: skip
+        tables.append(Table(title, ["metric", *controllers], rows))
     return tables
 
 
@@ -196,11 +156,11 @@ def json_tables(name: str, data: Any) -> list[Table]:
     for keys, members in by_keys.items():
         if len(members) == 1 and len(keys) > 8:  # a flat record: two columns
             parent, leaves = members[0]
-            rows = [[k, fmt(v)] for k, v in leaves.items()]
+            rows = [[humanise(k), v] for k, v in leaves.items()]
             tables.append(Table(f"{name}: {' / '.join(parent) or 'values'}", ["name", "value"], rows))
             continue
-        rows = [[" / ".join(parent) or "–", *[fmt(leaves[k]) for k in keys]] for parent, leaves in members]
-        tables.append(Table(name, ["", *keys], rows))
+        rows = [[" / ".join(parent) or "–", *[leaves[k] for k in keys]] for parent, leaves in members]
+        tables.append(Table(name, ["", *[humanise(k) for k in keys]], rows))
     return tables
 
 
@@ -210,7 +170,8 @@ def _item(x: Any) -> Any:
 
 
 def netcdf_tables(path: Path) -> list[Table]:
-    """A NetCDF result's small variables (at most 2 dimensions, none of them time) as tables, with units."""
+    """A NetCDF result's small variables (at most 2 dimensions, none of them time) as tables, in the figures'
+    units, each column explained by its variable's long name."""
     import numpy as np
     import xarray as xr
 
@@ -230,27 +191,39 @@ def netcdf_tables(path: Path) -> list[Table]:
             else:
                 two_d.append(str(name))
 
-        def label(v: str) -> str:
-            unit = ds[v].attrs.get("units")
-            return f"{v} [{unit}]" if unit else v
+        def shown(v: str) -> tuple[str, float]:
+            unit, scale = display_unit(ds[v].attrs.get("units"))
+            label = str(ds[v].attrs.get("symbol") or humanise(v))
+            return (f"{label} [{unit}]" if unit else label), scale
 
-        def coord(dim: str) -> list[str]:
-            values = ds[dim].values if dim in ds.coords else np.arange(ds.sizes[dim])
-            return [fmt(_item(x)) for x in values]
+        def tip(v: str) -> str:
+            return str(ds[v].attrs.get("long_name", ""))
+
+        def coord(dim: str) -> list[Cell]:
+            if dim not in ds.coords:
+                return list(range(ds.sizes[dim]))
+            _, scale = shown(dim)
+            return [_scaled(_item(x), scale) for x in ds[dim].values]
+
+        def label(dim: str) -> str:
+            return shown(dim)[0] if dim in ds.coords else humanise(dim)
 
         for dim, names in one_d.items():
-            cols = [np.asarray(ds[n].values) for n in names]
-            unit = ds[dim].attrs.get("units") if dim in ds.coords else None
-            header = [f"{dim} [{unit}]" if unit else dim, *[label(n) for n in names]]
-            rows = [[c, *[fmt(_item(col[i])) for col in cols]] for i, c in enumerate(coord(dim))]
-            tables.append(Table(path.name, header, rows))
+            header = [label(dim), *[shown(n)[0] for n in names]]
+            cols = [[_scaled(_item(x), shown(n)[1]) for x in np.asarray(ds[n].values)] for n in names]
+            rows = [[c, *[col[i] for col in cols]] for i, c in enumerate(coord(dim))]
+            what = tip(dim) or humanise(dim)
+            tables.append(Table(f"{path.name}: per {what}", header, rows, tips=[tip(dim), *map(tip, names)]))
         for name in two_d:
             var = ds[name]
             d0, d1 = (str(d) for d in var.dims)
-            header = [f"{label(name)}: {d0} \\ {d1}", *coord(d1)]
+            head, scale = shown(name)
+            header = [f"{head}: {label(d0)} \\ {label(d1)}", *[fmt(c) for c in coord(d1)]]
             vals = np.asarray(var.values)
-            rows = [[c, *[fmt(_item(vals[i, j])) for j in range(vals.shape[1])]] for i, c in enumerate(coord(d0))]
-            tables.append(Table(path.name, header, rows))
+            rows = [[c, *[_scaled(_item(vals[i, j]), scale) for j in range(vals.shape[1])]]
+                    for i, c in enumerate(coord(d0))]  # fmt: skip
+            tables.append(Table(f"{path.name}: {tip(name) or humanise(name)} per {label(d0)} and {label(d1)}",
+                                header, rows))  # fmt: skip
     return tables[:_MAX_NC_TABLES]
 
 
@@ -262,27 +235,44 @@ def benchmark_tables(folder: Path) -> list[Table]:
         return []
     opts = record.get("options") or {}
     size = f"{opts.get('robots', '?')} robots × {opts.get('seeds', '?')} seed(s)"
-    header = ["variant", "IAE / robust PID, mean", "worst", "divergences", "nominal robot, IAE / nominal PID"]
-    rows = [[v, fmt(s.get("iae_ratio_mean"), 4), fmt(s.get("iae_ratio_worst"), 4), fmt(s.get("divergences")),
-             fmt(s.get("nominal_ratio"), 4)] for v, s in summary.items()]  # fmt: skip
-    rows.append(["robust_pid", "1", "1", "–", "–"])
-    tables = [Table(f"Benchmark ({size}): every controller variant", header, rows,
-                    "Ratios per robot to the robust PID's IAE on the same robot; divergences over every run of "
-                    "the variant (NaN/inf or an error above 30 mm).")]  # fmt: skip
+    header = ["variant", "median", "mean", "worst", "robots over 2×", "mean", "worst", "divergences",
+              "nominal robot: IAE / nominal PID"]  # fmt: skip
+    groups = [("", 1), ("IAE / the robot's limit", 4), ("IAE / robust PID", 2), ("", 2)]
+    keys = ("limit_ratio_median", "limit_ratio_mean", "limit_ratio_worst", "robots_over_2x", "iae_ratio_mean",
+            "iae_ratio_worst", "divergences", "nominal_ratio")  # fmt: skip
+    rows: list[list[Cell]] = [[v, *[s.get(k) for k in keys]] for v, s in summary.items()]
+    tables = [Table(f"Benchmark ({size}): every controller variant, designed on the nominal robot", header, rows,
+                    "IAE over the robot's limit: per test robot (mean over seeds), the IAE over the least IAE any "
+                    "controller could reach, moving at the robot's own top speeds from its phase map; IAE / "
+                    "robust PID: per robot, to the robust PID's IAE on the same robot; divergences over every run "
+                    "of the variant (NaN/inf or an error above 30 mm).", groups)]  # fmt: skip
     changes = record.get("changes") or {}
     if changes:
         variants = list(next(iter(changes.values())))
-        header = ["change on the nominal robot", *[f"{v}: IAE after [mm s]" for v in variants],
-                  "neural / nominal PID"]  # fmt: skip
+        header = ["variant"]
+        groups = [("", 1)]
+        for change in changes:
+            header += ["IAE after [mm s]", "/ nominal PID"]
+            groups.append((f"after the {change.replace('-', ' ')}", 2))
         rows = []
-        for change, per in changes.items():
-            cells = [fmt((per.get(v) or {}).get("iae_after_change", float("nan")) * 1e3, 3) for v in variants]
-            ratio = (per.get("neural") or {}).get("after_change_ratio_to_nominal_pid")
-            rows.append([change, *cells, fmt(ratio, 4)])
-        tables.append(Table("Benchmark: after a change", header, rows))
+        for v in variants:
+            row: list[Cell] = [v]
+            for per in changes.values():
+                got = per.get(v) or {}
+                row += [_scaled(got.get("iae_after_change"), 1e3), got.get("after_change_ratio_to_nominal_pid")]
+            rows.append(row)
+        tables.append(
+            Table(
+                "Benchmark: after a change of the nominal robot's plant, every variant",
+                header,
+                rows,
+                "IAE from the change to the end, and over the nominal PID's on the same run.",
+                groups,
+            )
+        )
     targets = record.get("targets") or {}
     if targets:
-        tables.append(Table("Benchmark: the issue's targets", ["target", ""],
+        tables.append(Table("Benchmark: its targets, met or missed", ["target", ""],
                             [[k, "met" if ok else "missed"] for k, ok in targets.items()]))  # fmt: skip
     return tables
 
@@ -320,8 +310,6 @@ def _experiment(folder: Path, name: str, step: dict[str, Any] | None) -> Experim
     data.figures = [Figure(p.name, p.read_bytes()) for p in sorted(files) if p.suffix == ".png"]
     if (target / "metrics.json").is_file():
         data.tables += _metrics_tables(_read_json(target / "metrics.json") or {})
-    if name == "benchmark":
-        data.tables += benchmark_tables(target)
     for p in sorted(files):
         if p.suffix == ".json" and p.name not in (
             "metrics.json",
@@ -334,6 +322,7 @@ def _experiment(folder: Path, name: str, step: dict[str, Any] | None) -> Experim
         for p in sorted(files):
             if p.suffix == ".nc":
                 data.tables += netcdf_tables(p)
+    data.tables = tidy(data.tables)
     return data
 
 
@@ -357,18 +346,19 @@ def collect(folder: str | Path, record: dict[str, Any], names: list[str]) -> Rep
     """Everything the report shows, from ``folder`` and the reproduce record (settings, steps, machine)."""
     from stickslip.common.validation import ParameterError
     from stickslip.common.version import __version__
+    from stickslip.report.closed_loop import closed_loop_tables
     from stickslip.report.deviations import DEVIATIONS, measured
-    from stickslip.report.summary import summary_markdown
+    from stickslip.report.summary import closed_loop_results
 
     folder = Path(folder)
     steps = record.get("steps") or {}
     experiments = [_safe_experiment(folder, n, steps.get(n)) for n in names]
     try:
-        closed = markdown_tables(summary_markdown(folder), "Closed-loop scenarios: neural PID against fixed PID")
+        closed = closed_loop_tables(closed_loop_results(folder))
     except (ParameterError, OSError, ValueError):
         closed = []
     bench = next((e for e in experiments if e.name == "benchmark" and e.status == "complete"), None)
-    benchmark = benchmark_tables(folder / "benchmark") if bench else []
+    benchmark = tidy(benchmark_tables(folder / "benchmark")) if bench else []
     deviations = []
     for d in DEVIATIONS:
         now = measured(d, folder)

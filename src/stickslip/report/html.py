@@ -11,7 +11,9 @@ import html
 import re
 from typing import Any
 
-from stickslip.report.data import ExperimentData, ReportData, Table
+from stickslip.report.captions import caption
+from stickslip.report.data import ExperimentData, ReportData
+from stickslip.report.tables import Cell, Table, fmt, is_number
 
 __all__ = ["render"]
 
@@ -22,7 +24,9 @@ h1{margin-top:.8em}h2{border-bottom:2px solid #d0d7de;padding-bottom:.2em;margin
 h3{margin-top:1.6em}
 table{border-collapse:collapse;margin:.6em 0 1em;font-size:.86em;display:block;overflow-x:auto}
 th,td{border:1px solid #d0d7de;padding:.25em .5em;text-align:left;vertical-align:top}
-th{background:#f3f5f7}caption{text-align:left;font-weight:600;padding:.3em 0}
+th{background:#f3f5f7}th.group{text-align:center}th[title]{text-decoration:underline dotted;cursor:help}
+td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+caption{text-align:left;font-weight:600;padding:.3em 0}
 .note{font-size:.85em;color:#57606a;margin-top:-.6em}
 .banner{background:#fff3cd;border:2px solid #e0a800;padding:.8em 1em;font-weight:600;margin:1em 0}
 .ok{color:#1a7f37;font-weight:600}.bad{color:#cf222e;font-weight:600}
@@ -106,13 +110,24 @@ def _e(text: Any) -> str:
     return html.escape(str(text), quote=True)
 
 
+def _cell(c: Cell) -> str:
+    return f'<td class="num">{_e(fmt(c))}</td>' if is_number(c) else f"<td>{_e(fmt(c))}</td>"
+
+
 def table_html(t: Table, title: bool = True) -> str:
-    """One table (cells escaped), its title as caption and its note below."""
-    head = "".join(f"<th>{_e(h)}</th>" for h in t.header)
-    body = "".join("<tr>" + "".join(f"<td>{_e(c)}</td>" for c in row) + "</tr>" for row in t.rows)
+    """One table (cells escaped, numbers right-aligned at four significant digits), its title as caption, the
+    header's groups above it, the header cells' explanations on hover, and its note below."""
+    tips = t.tips or [""] * len(t.header)
+    head = "".join(f'<th title="{_e(tip)}">{_e(h)}</th>' if tip else f"<th>{_e(h)}</th>"
+                   for h, tip in zip(t.header, tips, strict=False))  # fmt: skip
+    groups = ""
+    if t.groups:
+        groups = "<tr>" + "".join(f'<th colspan="{n}" class="group">{_e(g)}</th>' if n > 1 else
+                                  f"<th>{_e(g)}</th>" for g, n in t.groups) + "</tr>"  # fmt: skip
+    body = "".join("<tr>" + "".join(_cell(c) for c in row) + "</tr>" for row in t.rows)
     cap = f"<caption>{_e(t.title)}</caption>" if title and t.title else ""
     note = f'<p class="note">{_e(t.note)}</p>' if t.note else ""
-    return f"<table>{cap}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>{note}"
+    return f"<table>{cap}<thead>{groups}<tr>{head}</tr></thead><tbody>{body}</tbody></table>{note}"
 
 
 def _status(status: str) -> str:
@@ -122,7 +137,10 @@ def _status(status: str) -> str:
 
 def _experiment(e: ExperimentData) -> str:
     parts = [f'<h3 id="exp-{_e(e.name)}">{_e(e.name)}</h3>']
-    paper = f" — paper: {_e(e.paper)}" if e.paper else ""
+    paper = ""
+    if e.paper:
+        ours = e.paper.startswith("(")
+        paper = f" — beyond the paper {_e(e.paper)}" if ours else f" — paper: {_e(e.paper)}"
     took = f", {e.elapsed:.1f} s" if e.elapsed is not None else ""
     parts.append(f"<p>{_e(e.summary)}{paper}. Status: {_status(e.status)}{took}.</p>")
     if e.status != "complete":
@@ -133,7 +151,10 @@ def _experiment(e: ExperimentData) -> str:
         data = base64.b64encode(compact_png(f.png)).decode("ascii")
         parts.append(f'<figure tabindex="0" title="click to enlarge, click elsewhere to shrink">'
                      f'<img src="data:image/png;base64,{data}" alt="{_e(f.name)}">'
-                     f"<figcaption>{_e(f.name)}</figcaption></figure>")  # fmt: skip
+                     f"<figcaption>{_e(caption(e.name, f.name, e.summary))} <small>({_e(f.name)})</small>"
+                     "</figcaption></figure>")  # fmt: skip
+    if e.name == "benchmark" and e.status == "complete":
+        parts.append('<p>Its tables: <a href="#benchmark">Benchmark</a>, above.</p>')
     parts += [table_html(t) for t in e.tables]
     if e.log.strip():
         parts.append(f"<details><summary>printed output</summary><pre>{_e(e.log[-20000:])}</pre></details>")
@@ -205,8 +226,8 @@ def render(data: ReportData) -> str:
                "equations were completed), control (a design choice), result (a claim not "
                "reproduced).</p>")  # fmt: skip
     head = ["kind", "topic", "paper", "here", "why", "shown by", "this run", "recorded"]
-    rows = [[d["kind"], d["topic"], d["paper"], d["ours"], d["reason"], d["command"], d["measured"] or "–",
-             d["recorded"]] for d in data.deviations]  # fmt: skip
+    keys = ("kind", "topic", "paper", "ours", "reason", "command", "measured", "recorded")
+    rows: list[list[Cell]] = [[d[k] or ("–" if k == "measured" else "") for k in keys] for d in data.deviations]
     out.append(f'<div id="deviation-table">{table_html(Table("", head, rows))}</div>')
     out.append('<h2 id="failed">What failed</h2>')
     if data.failures:

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from stickslip.common.atomic import read_json
 from stickslip.control.metrics import LOOP_UNITS
 
-__all__ = ["summary_markdown", "sweep_markdown"]
+__all__ = ["ClosedLoopResults", "closed_loop_results", "summary_markdown", "sweep_markdown"]
 
 
 def _fmt(value: float | None, scale: float = 1.0) -> str:
@@ -49,67 +51,117 @@ def _scenario_folders(folder: Path) -> list[Path]:
     return [f for f in sorted(folder.iterdir()) if f.is_dir() and is_scenario(f)]
 
 
-def _row(folder: Path) -> str | None:
-    """The table row of one complete scenario folder; ValueError (with the reason) if it cannot be read."""
+_PAIR = ("neural", "fixed")
+
+
+def _pair(metrics: dict, loop: str, key: str, group: str | None = None) -> tuple[Any, Any]:
+    """``key`` of ``loop`` (or of ``group``) for the neural and the fixed controller (None where missing)."""
+    return tuple((metrics.get(c, {}).get(group or loop) or {}).get(key) for c in _PAIR)  # type: ignore[return-value]
+
+
+def _scenario_record(folder: Path) -> dict[str, Any]:
+    """One complete scenario folder's results in SI units: ``main`` (its main loop's metrics, None for a path
+    scenario), ``path`` (a path scenario's, else None) and ``limit`` (the limit IAE and ratios of both loops,
+    None where not recorded). ValueError (with the reason) if they cannot be read."""
     run = _read_json(folder / "scenario.json")
     metrics = _read_json(folder / "metrics.json")
-    if "path" in metrics.get("neural", {}):
-        return None  # a path scenario: its own table
     try:
-        loop = run["main_loop"]
-        _, iae_scale, err_unit, err_scale = LOOP_UNITS[loop]
-        n = metrics.get("neural", {}).get(loop, {})
-        f = metrics.get("fixed", {}).get(loop, {})
-        stall = [metrics.get(c, {}).get("run", {}).get("stall_time") for c in ("neural", "fixed")]
-        after = "–"
-        if "iae_after_change" in n:
-            after = f"{_fmt(n['iae_after_change'], iae_scale)} / {_fmt(f.get('iae_after_change'), iae_scale)}"
-        return (
-            f"| {run['scenario']} | {loop} | {_fmt(n.get('iae'), iae_scale)} | {_fmt(f.get('iae'), iae_scale)} "
-            f"| {_fmt(run['hand_iae'], iae_scale)} | {after} "
-            f"| {_fmt(n.get('steady_state_error'), err_scale)} / {_fmt(f.get('steady_state_error'), err_scale)} "
-            f"{err_unit} | {_fmt(n.get('arrival_time'))} / {_fmt(f.get('arrival_time'))} "
-            f"| {_fmt(stall[0])} / {_fmt(stall[1])} |"
-        )
+        rec: dict[str, Any] = {"scenario": run["scenario"], "main": None, "path": None, "limit": None}
+        if "path" in metrics.get("neural", {}):
+            keys = ("progress", "cross_track_rms", "cross_track_max", "final_distance", "time_within_0.5mm",
+                    "final_heading_error")  # fmt: skip
+            rec["path"] = {k: _pair(metrics, "path", k) for k in keys}
+        else:
+            loop = run["main_loop"]
+            if loop not in LOOP_UNITS:
+                raise KeyError(f"main_loop {loop!r}")
+            changed = "iae_after_change" in metrics.get("neural", {}).get(loop, {})
+            rec["main"] = {"loop": loop, "iae": (*_pair(metrics, loop, "iae"), run["hand_iae"]),
+                           "after": _pair(metrics, loop, "iae_after_change") if changed else None,
+                           "sse": _pair(metrics, loop, "steady_state_error"),
+                           "arrival": _pair(metrics, loop, "arrival_time"),
+                           "stall": _pair(metrics, loop, "stall_time", "run")}  # fmt: skip
+        if all("limit_iae" in metrics.get("neural", {}).get(lp, {}) for lp in ("translation", "rotation")):
+            rec["limit"] = {
+                lp: {"iae": metrics["neural"][lp]["limit_iae"], "ratio": _pair(metrics, lp, "limit_ratio")}
+                for lp in ("translation", "rotation")
+            }
     except (KeyError, TypeError, AttributeError) as err:
         raise ValueError(f"scenario.json or metrics.json lacks {err}") from None
+    return rec
 
 
-def _limit_row(folder: Path) -> str | None:
-    """The row of the limit table: each loop's IAE over the limit IAE of the robot (None: no limits recorded)."""
-    metrics = _read_json(folder / "metrics.json")
-    run = _read_json(folder / "scenario.json")
+@dataclass(frozen=True)
+class ClosedLoopResults:
+    """The closed-loop scenarios of a results folder (:func:`closed_loop_results`): one record per complete
+    scenario (:func:`_scenario_record`, SI units) and the incomplete ones with their reasons."""
+
+    records: list[dict[str, Any]]
+    incomplete: list[str]
+
+
+def closed_loop_results(folder: str | Path) -> ClosedLoopResults:
+    """The complete closed-loop scenarios of ``folder`` (a ``run all`` folder or one scenario's folder), read
+    once for the summary's Markdown and the report's tables.
+
+    Raises:
+        ParameterError: the folder is empty, holds no closed-loop results, or none of them is complete.
+    """
+    from stickslip.common.validation import ParameterError
+    from stickslip.runs.store import folder_state
+
+    folder = Path(folder)
+    if not any(folder.iterdir()):
+        raise ParameterError(f"summary: {folder} is empty; allowed: a folder written by 'stickslip run'")
+    candidates = _scenario_folders(folder)
+    if not candidates:
+        raise ParameterError(
+            f"summary: {folder} holds no closed-loop results (no scenario folder with scenario.json or a "
+            "closed-loop run.json); allowed: a folder written by 'stickslip run all' or by one scenario"
+        )
+    records: list[dict[str, Any]] = []
+    incomplete: list[str] = []
+    for f in candidates:
+        st = folder_state(f)
+        if st.state != "complete":
+            incomplete.append(f"{f.name} ({st.reason or 'no manifest run.json'})")
+            continue
+        try:
+            records.append(_scenario_record(f))
+        except ValueError as err:
+            incomplete.append(f"{f.name} ({err})")
+    if not records:
+        raise ParameterError(
+            f"summary: no complete closed-loop results in {folder}; incomplete: {'; '.join(incomplete)}"
+        )
+    return ClosedLoopResults(records, incomplete)
+
+
+def _cells(values: tuple[Any, ...], scale: float = 1.0) -> str:
+    return " / ".join(_fmt(v, scale) for v in values)
+
+
+def _main_row(r: dict[str, Any]) -> str:
+    m = r["main"]
+    _, iae_scale, err_unit, err_scale = LOOP_UNITS[m["loop"]]
+    n_iae, f_iae, hand = m["iae"]
+    after = "–" if m["after"] is None else _cells(m["after"], iae_scale)
+    return (f"| {r['scenario']} | {m['loop']} | {_fmt(n_iae, iae_scale)} | {_fmt(f_iae, iae_scale)} "
+            f"| {_fmt(hand, iae_scale)} | {after} | {_cells(m['sse'], err_scale)} {err_unit} "
+            f"| {_cells(m['arrival'])} | {_cells(m['stall'])} |")  # fmt: skip
+
+
+_PATH_SCALES = {"progress": 100.0, "cross_track_rms": 1e3, "cross_track_max": 1e3, "final_distance": 1e3,
+                "time_within_0.5mm": 1.0, "final_heading_error": 1.0}  # fmt: skip
+
+
+def _limit_row(r: dict[str, Any]) -> str:
     cells = []
     for loop in ("translation", "rotation"):
         iae_unit, iae_scale, _, _ = LOOP_UNITS[loop]
-        n = metrics.get("neural", {}).get(loop, {})
-        f = metrics.get("fixed", {}).get(loop, {})
-        if "limit_iae" not in n:
-            return None
-        cells.append(f"{_fmt(n['limit_iae'], iae_scale)} {iae_unit}")
-        cells.append(f"{_fmt(n.get('limit_ratio'))} / {_fmt(f.get('limit_ratio'))}")
-    return f"| {run['scenario']} | " + " | ".join(cells) + " |"
-
-
-def _path_row(folder: Path) -> str | None:
-    """The path-table row of a guidance scenario's folder (None for a reference-tracking scenario)."""
-    metrics = _read_json(folder / "metrics.json")
-    if "path" not in metrics.get("neural", {}):
-        return None
-    cells = []
-    keys = (
-        ("progress", 100.0),
-        ("cross_track_rms", 1e3),
-        ("cross_track_max", 1e3),
-        ("final_distance", 1e3),
-        ("time_within_0.5mm", 1.0),
-        ("final_heading_error", 1.0),
-    )
-    for key, scale in keys:
-        n = metrics["neural"]["path"].get(key)
-        f = metrics.get("fixed", {}).get("path", {}).get(key)
-        cells.append(f"{_fmt(n, scale)} / {_fmt(f, scale)}")
-    return f"| {_read_json(folder / 'scenario.json')['scenario']} | " + " | ".join(cells) + " |"
+        cells.append(f"{_fmt(r['limit'][loop]['iae'], iae_scale)} {iae_unit}")
+        cells.append(_cells(r["limit"][loop]["ratio"]))
+    return f"| {r['scenario']} | " + " | ".join(cells) + " |"
 
 
 def summary_markdown(folder: str | Path) -> str:
@@ -122,50 +174,19 @@ def summary_markdown(folder: str | Path) -> str:
     Raises:
         ParameterError: the folder is empty, holds no closed-loop results, or none of them is complete.
     """
-    from stickslip.common.validation import ParameterError
-    from stickslip.runs.store import folder_state
-
     folder = Path(folder)
-    if not any(folder.iterdir()):
-        raise ParameterError(f"summary: {folder} is empty; allowed: a folder written by 'stickslip run'")
-    if (folder / "cases").is_dir() or (folder / "sweep.nc").is_file():
+    if folder.is_dir() and ((folder / "cases").is_dir() or (folder / "sweep.nc").is_file()):
         return sweep_markdown(folder)
-    candidates = _scenario_folders(folder)
-    if not candidates:
-        raise ParameterError(
-            f"summary: {folder} holds no closed-loop results (no scenario folder with scenario.json or a "
-            "closed-loop run.json); allowed: a folder written by 'stickslip run all' or by one scenario"
-        )
+    res = closed_loop_results(folder)
     rows = [
         "| scenario | loop | IAE neural | IAE fixed (tuned) | IAE hand design | IAE after change neural / fixed "
         "| steady-state error neural / fixed | in band from neural / fixed [s] | stall neural / fixed [s] |",
         "|---|---|---|---|---|---|---|---|---|",
+        *[_main_row(r) for r in res.records if r["main"]],
     ]
-    incomplete: list[str] = []
-    paths: list[str] = []
-    limits: list[str] = []
-    for f in candidates:
-        st = folder_state(f)
-        if st.state != "complete":
-            incomplete.append(f"{f.name} ({st.reason or 'no manifest run.json'})")
-            continue
-        try:
-            row = _row(f)
-            path_row = _path_row(f)
-            limit_row = _limit_row(f)
-            if row:
-                rows.append(row)
-            if limit_row:
-                limits.append(limit_row)
-        except ValueError as err:
-            incomplete.append(f"{f.name} ({err})")
-            continue
-        if path_row:
-            paths.append(path_row)
-    if len(rows) == 2 and not paths:
-        raise ParameterError(
-            f"summary: no complete closed-loop results in {folder}; incomplete: {'; '.join(incomplete)}"
-        )
+    paths = [f"| {r['scenario']} | " + " | ".join(_cells(v, _PATH_SCALES[k]) for k, v in r["path"].items()) + " |"
+             for r in res.records if r["path"]]  # fmt: skip
+    limits = [_limit_row(r) for r in res.records if r["limit"]]
     rows.append("")
     rows.append(
         f"IAE in {LOOP_UNITS['translation'][0]} (translation) or {LOOP_UNITS['rotation'][0]} (rotation). "
@@ -188,14 +209,19 @@ def summary_markdown(folder: str | Path) -> str:
             "|---|---|---|---|---|",
             *limits,
             "",
-            "Limit IAE: the IAE of the robot's limit response (moving at its top speeds, from its own phase map, "
-            "towards the reference as it is now); IAE / limit ≥ 1 is how far a controller is from what the robot "
-            "can do (– where the reference never leaves the start).",
+            LIMIT_NOTE,
         ]
-    if incomplete:
+    if res.incomplete:
         rows.append("")
-        rows.append(f"Incomplete, not in the table (rerun with --resume): {'; '.join(incomplete)}.")
+        rows.append(f"Incomplete, not in the table (rerun with --resume): {'; '.join(res.incomplete)}.")
     return "\n".join(rows)
+
+
+LIMIT_NOTE = (
+    "Limit IAE: the IAE of the robot's limit response (moving at its top speeds, from its own phase map, towards "
+    "the reference as it is now); IAE / limit ≥ 1 is how far a controller is from what the robot can do (– where "
+    "the reference never leaves the start)."
+)
 
 
 def sweep_markdown(folder: str | Path, metrics: list[str] | None = None) -> str:

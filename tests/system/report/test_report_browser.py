@@ -25,7 +25,7 @@ CHROMEDRIVER = Path(os.environ.get("STICKSLIP_CHROMEDRIVER", "/usr/bin/chromedri
 ARTIFACTS = Path(os.environ.get("STICKSLIP_ARTIFACTS", helpers.ROOT / "tests" / "artifacts"))
 FLAGS = ("--headless=new", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
          "--disable-component-update", "--disable-sync", "--no-first-run", "--disable-dev-shm-usage",
-         "--window-size=1280,2200")  # fmt: skip
+         "--window-size=1400,2200")  # fmt: skip
 
 
 def _missing() -> str | None:
@@ -132,6 +132,16 @@ def test_quick_report_in_a_browser(browser, quick_report):
     js = browser.execute_script
     closed = js("return document.getElementById('closed-loop').nextElementSibling.nextElementSibling.innerText;")
     assert "translate" in closed and "robust-friction" in closed
+    # at 1400 px no table is wider than the page (none scrolls sideways), no table is there twice, and every
+    # figure's caption says what it shows (not only its file's name)
+    wide = js("return Array.from(document.querySelectorAll('table'))"
+              ".filter(t => t.scrollWidth > t.clientWidth + 1)"
+              ".map(t => [t.caption ? t.caption.innerText : '', t.scrollWidth, t.clientWidth]);")  # fmt: skip
+    assert wide == [], wide
+    tables = js("return Array.from(document.querySelectorAll('table')).map(t => t.innerHTML);")
+    assert len(set(tables)) == len(tables)
+    captions = js("return Array.from(document.querySelectorAll('figcaption')).map(c => c.innerText);")
+    assert len(captions) == figures and all(len(c.split("(")[0].strip()) > 20 for c in captions), captions
     rows = js("return document.querySelectorAll('#deviation-table tbody tr').length;")
     assert rows == len(DEVIATIONS)
     assert js("return document.getElementById('quick-banner') !== null;")

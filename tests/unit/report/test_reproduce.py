@@ -13,7 +13,7 @@ import pytest
 import stickslip.experiments  # noqa: F401  (registers every experiment)
 from stickslip.cli.main import main
 from stickslip.common import atomic
-from stickslip.report.data import collect, json_tables, markdown_tables
+from stickslip.report.data import collect, json_tables
 from stickslip.report.deviations import DEVIATIONS, deviations_markdown
 from stickslip.report.html import render
 from stickslip.report.reproduce import RECORD, plan, reproduce
@@ -173,14 +173,18 @@ def test_report_of_a_tiny_results_folder(tmp_path):
     # images embedded, nothing loaded from outside
     assert len(re.findall(r'<img src="data:image/png;base64,', page)) == 1
     assert not re.search(r'(src|href)="(https?:)?//', page) and "<link" not in page and "<script" not in page
-    # the closed-loop table (from stickslip summary) and every controller's metrics
+    # the closed-loop table (units in the header, numbers right-aligned) and every controller's metrics
     closed = page.split('id="closed-loop"')[1].split('id="benchmark"')[0]
-    assert "<table>" in closed and "<td>translate</td>" in closed and "<td>32.6</td>" in closed
+    assert "<table>" in closed and "<td>translate</td>" in closed and '<td class="num">32.6</td>' in closed
+    assert "<th>IAE [mm s]</th>" in closed and "<th>steady-state error [mm]</th>" in closed
+    assert '<td class="num">0.0065</td>' in closed  # 6.5 µm, in mm as in the figures
+    assert "rotate (status failed" in closed  # the failed scenario is named below the table
     exp = page.split('id="exp-translate"')[1]
-    assert "metrics.json: translation" in exp and "<td>neural</td>" in exp and "<td>fixed</td>" in exp
+    assert "Translation loop: every metric of each controller" in exp
+    assert "<th>neural</th>" in exp and "<th>fixed</th>" in exp and "<td>IAE [mm s]</td>" in exp
     assert "case-in-a-subfolder" not in page
     # the parameter set with units
-    assert "<td>mu</td><td>0.36</td>" in page and "<td>kg</td>" in page
+    assert '<td>mu</td><td class="num">0.36</td>' in page and "<td>kg</td>" in page
     # every deviation, with a measurement taken from the folder where it can be
     dev = page.split('id="deviation-table"')[1].split("</table>")[0]
     assert dev.count("<tr>") == len(DEVIATIONS) + 1
@@ -197,12 +201,9 @@ def test_full_version_has_no_quick_banner(tmp_path):
     assert "QUICK VERSION" not in page and "(quick version)" not in page
 
 
-def test_markdown_tables_and_json_tables():
-    text = "| a | b |\n|---|---|\n| 1 | 2 |\n\nA note.\n\n| c |\n|---|\n| 3 |\n"
-    t1, t2 = markdown_tables(text)
-    assert t1.header == ["a", "b"] and t1.rows == [["1", "2"]] and t1.note == "A note." and t2.rows == [["3"]]
-    (t,) = json_tables("x.json", {"narendra": {"rmse": 0.05, "n": 3}, "lag": {"rmse": 0.01, "n": 2}})
-    assert t.header == ["", "rmse", "n"] and t.rows == [["narendra", "0.05", "3"], ["lag", "0.01", "2"]]
+def test_json_tables_keep_values_and_name_their_columns_in_words():
+    (t,) = json_tables("x.json", {"narendra": {"late_rmse": 0.05, "n": 3}, "lag": {"late_rmse": 0.01, "n": 2}})
+    assert t.header == ["", "late RMSE", "n"] and t.rows == [["narendra", 0.05, 3], ["lag", 0.01, 2]]
 
 
 def test_deviations_markdown_lists_each_once():
