@@ -104,19 +104,22 @@ def _action(action: Any) -> NDArray[np.float64]:
     """An action as 2 finite numbers clipped to [−1, 1]; anything else (another shape, text, booleans, NaN) is
     refused with :class:`ParameterError`."""
     allowed = "allowed: 2 finite numbers (shape (2,)), clipped to [-1, 1]"
-    text = " ".join(repr(action).split())  # one line, whatever the action's repr
-    text = text if len(text) <= 80 else text[:77] + "..."
+
+    def text() -> str:  # written only for a refusal: the repr of an array costs more than the step's plant
+        shown = " ".join(repr(action).split())  # one line, whatever the action's repr
+        return shown if len(shown) <= 80 else shown[:77] + "..."
+
     try:
         raw = np.asarray(action)
     except (TypeError, ValueError):
-        raise ParameterError(f"StickSlipEnv action = {text}; {allowed}") from None
+        raise ParameterError(f"StickSlipEnv action = {text()}; {allowed}") from None
     if raw.dtype.kind not in "fiu" or raw.shape != (2,):
         what = f"dtype {raw.dtype}" if raw.dtype.kind not in "fiu" else f"shape {raw.shape}"
-        raise ParameterError(f"StickSlipEnv action = {text} ({what}); {allowed}")
+        raise ParameterError(f"StickSlipEnv action = {text()} ({what}); {allowed}")
     a = raw.astype(np.float64)
-    if not np.all(np.isfinite(a)):
-        raise ParameterError(f"StickSlipEnv action = {text}; {allowed}")
-    return np.clip(a, -1.0, 1.0)
+    if not (math.isfinite(a[0]) and math.isfinite(a[1])):
+        raise ParameterError(f"StickSlipEnv action = {text()}; {allowed}")
+    return np.minimum(np.maximum(a, -1.0), 1.0)
 
 
 class StickSlipEnv(gym.Env[NDArray[np.float32], NDArray[np.float32]]):
