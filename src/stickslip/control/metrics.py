@@ -60,8 +60,8 @@ from stickslip.control.closed_loop import ClosedLoopResult
 from stickslip.control.guidance import Path
 from stickslip.robot.limits import RobotLimits, limit_iae
 
-__all__ = ["BANDS", "LOOP_UNITS", "METRICS", "RUN_METRICS", "loop_metrics", "path_metrics", "path_progress",
-           "run_metrics", "stall_time", "tracking_metrics"]  # fmt: skip
+__all__ = ["BANDS", "LOOP_UNITS", "METRICS", "RUN_METRICS", "arrival_time", "loop_metrics", "path_metrics",
+           "path_progress", "run_metrics", "stall_time", "tracking_metrics"]  # fmt: skip
 
 LOOP_UNITS = {"translation": ("mm s", 1e3, "mm", 1e3), "rotation": ("rad s", 1.0, "rad", 1.0)}
 """Per loop: (IAE unit, IAE scale from SI, error unit, error scale from SI) used in printed summaries."""
@@ -129,6 +129,12 @@ def _arrival(t: NDArray[np.float64], e: NDArray[np.float64], band: float) -> tup
     outside = np.flatnonzero(~inside)
     stays = 0.0 if outside.size == 0 else (float(t[outside[-1] + 1]) if outside[-1] + 1 < t.size else math.nan)
     return iae_after, stays
+
+
+def arrival_time(t: NDArray[np.float64], e: NDArray[np.float64], band: float) -> float:
+    """The first time [s] from which |e| is inside ``band`` to the end (the ``arrival_time`` metric), NaN when
+    never."""
+    return _arrival(t, e, band)[1]
 
 
 def _gain_change_after(e: NDArray[np.float64], band: float, gains: list[NDArray[np.float64]]

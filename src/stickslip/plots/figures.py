@@ -6,6 +6,7 @@ writes one to PNG.
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import TypedDict
 
@@ -241,8 +242,34 @@ def _mark_change(axes: np.ndarray, t_change: float | None) -> None:
             ax.axvline(t_change, color="0.5", lw=0.8, ls=":")
 
 
+_ERROR_PANELS = {"translation": (1, "e_t", 1e3, "mm"), "rotation": (4, "e_r", 1.0, "rad")}
+"""Per loop: the tracking figure's error panel, its signal, the scale from SI and the unit of that panel."""
+
+
+def _mark_bands(axes: np.ndarray, results: dict) -> None:
+    """Shade each loop's arrival band (:data:`~stickslip.control.metrics.BANDS`) on its error panel and mark
+    where each controller arrives (from then on inside the band to the end; nothing when it never does)."""
+    from stickslip.control.metrics import BANDS, arrival_time
+
+    for loop, (row, signal, scale, unit) in _ERROR_PANELS.items():
+        ax = axes[row]
+        band = BANDS[loop] * scale
+        ax.axhspan(-band, band, color="C2", alpha=0.15, lw=0, label=f"arrival band ±{band:g} {unit}",
+                   gid=f"band {loop}")  # fmt: skip
+        for i, (name, r) in enumerate(results.items()):
+            t_a = arrival_time(r.t, r[signal], BANDS[loop])
+            if not math.isfinite(t_a):
+                continue
+            color = _style(name)["color"]
+            ax.axvline(t_a, color=color, lw=1.0, ls="-.", gid=f"arrival {loop} {name}")
+            ax.annotate(f"{name} in band from {t_a:.3g} s", xy=(t_a, 1.0), xycoords=("data", "axes fraction"),
+                        xytext=(3, -3 - 9 * i), textcoords="offset points", ha="left", va="top",
+                        fontsize="x-small", color=color)  # fmt: skip
+
+
 def closed_loop_tracking(results: dict, title: str, t_change: float | None = None) -> Figure:
-    """x, its error, Y, φ and its error against time for each controller (paper Figs 12–19)."""
+    """x, its error, Y, φ and its error against time for each controller (paper Figs 12–19), with each loop's
+    arrival band shaded on its error panel and each controller's arrival in it marked."""
     fig = Figure(figsize=(8.0, 10.0), layout="constrained")
     axes = fig.subplots(5, 1, sharex=True)
     first = True
@@ -257,6 +284,7 @@ def closed_loop_tracking(results: dict, title: str, t_change: float | None = Non
         axes[2].plot(r.t, r.Y * 1e3, lw=1.0, label=name, **st)
         axes[3].plot(r.t, r.phi, lw=1.2, label=f"φ ({name})", **st)
         axes[4].plot(r.t, r.e_r, lw=1.0, label=name, **st)
+    _mark_bands(axes, results)
     labels = ["x [mm] (filtered)", "e_t = x_d − x [mm]", "Y [mm]", "φ [rad] (filtered)", "e_r = φ_d − φ [rad]"]
     for ax, label in zip(axes, labels, strict=True):
         ax.set_ylabel(label)
@@ -264,7 +292,8 @@ def closed_loop_tracking(results: dict, title: str, t_change: float | None = Non
         ax.legend(loc="best", fontsize="x-small")
     axes[-1].set_xlabel("t [s]")
     _mark_change(axes, t_change)
-    fig.suptitle(title, fontsize="medium")
+    fig.suptitle(f"{title}\nreferences, outputs and errors of both loops (shaded: the band a loop has arrived in)",
+                 fontsize="medium")  # fmt: skip
     return fig
 
 
