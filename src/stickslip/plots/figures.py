@@ -12,8 +12,10 @@ from typing import TypedDict
 
 import numpy as np
 import xarray as xr
+from matplotlib.axes import Axes
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
 __all__ = [
     "closed_loop_gains",
@@ -362,39 +364,85 @@ def closed_loop_voltages(results: dict, title: str) -> Figure:
     return fig
 
 
-def _draw_robot(ax: object, x: float, y: float, phi: float, color: str, l: float = 0.01) -> None:  # noqa: E741
-    """The robot from above at (x, y) [m], heading φ [rad]: a leg triangle of side ``l`` [m] and a heading
-    arrow (axes in mm)."""
+def _draw_robot(ax: Axes, x: float, y: float, phi: float, color: str, l: float = 0.01) -> NDArray[np.float64]:  # noqa: E741
+    """The robot from above at (x, y) [m], heading φ [rad]: a light leg triangle of side ``l`` [m] and a heading
+    arrow (axes in mm). Returns the legs' positions [mm] (front left, rear, front right)."""
     s3 = np.sqrt(3.0)
     legs = np.array([[s3 * l / 6, l / 2], [-s3 * l / 3, 0.0], [s3 * l / 6, -l / 2], [s3 * l / 6, l / 2]])
     c, s = np.cos(phi), np.sin(phi)
     pts = (legs @ np.array([[c, s], [-s, c]]) + [x, y]) * 1e3
-    ax.plot(pts[:, 0], pts[:, 1], color=color, lw=0.6, alpha=0.6)  # type: ignore[attr-defined]
-    ax.annotate("", xy=(1e3 * x + 4 * c, 1e3 * y + 4 * s), xytext=(1e3 * x, 1e3 * y),  # type: ignore[attr-defined]
+    ax.plot(pts[:, 0], pts[:, 1], color=color, lw=0.6, alpha=0.45)
+    ax.annotate("", xy=(1e3 * x + 4 * c, 1e3 * y + 4 * s), xytext=(1e3 * x, 1e3 * y),
                 arrowprops={"arrowstyle": "->", "color": color, "lw": 1.0})  # fmt: skip
+    return pts[:3]
 
 
-def closed_loop_plane(results: dict, title: str, path: object | None = None, n_robots: int = 5) -> Figure:
-    """The centre's trace in the plane [mm] for each controller, the path (if any) and the robot drawn from
-    above at a few instants (its leg triangle at 1/4 scale, and a heading arrow)."""
+def _label_at_leg(ax: Axes, leg: NDArray[np.float64], centre: NDArray[np.float64], text: str) -> None:
+    """Write ``text`` just outside the robot's outline, beyond ``leg`` [mm] as seen from ``centre`` [mm]."""
+    d = leg - centre
+    d = d / (np.hypot(*d) or 1.0)
+    ha = "left" if d[0] > 0.3 else "right" if d[0] < -0.3 else "center"
+    va = "bottom" if d[1] > 0.3 else "top" if d[1] < -0.3 else "center"
+    ax.annotate(text, xy=tuple(leg), xytext=tuple(4.0 * d), textcoords="offset points", ha=ha, va=va,
+                fontsize="small", color="0.25", gid="instant")  # fmt: skip
+
+
+def _plane_goal(results: dict, path: object | None) -> tuple[float, float, str] | None:
+    """Where the run should end, [m], and how the legend names it: the end of the path; without a path, the
+    references' final pose, the point x_d(end) along the heading φ_d(end) from the origin (on the line
+    x = x_d of eq 21, the point nearest the start; the rotation scenarios' x_d = 0 puts it at the start).
+    None when there is neither a path nor a run with references."""
+    if path is not None:
+        end = path.vertices()[-1]  # type: ignore[attr-defined]
+        return float(end[0]), float(end[1]), "goal (end of the path)"
+    for r in results.values():
+        if r.n > 0:
+            x_d, phi_d = float(r.x_d[-1]), float(r.phi_d[-1])
+            label = f"goal (x_d = {x_d * 1e3:g} mm, φ_d = {phi_d:g} rad at the end)"
+            return x_d * math.cos(phi_d), x_d * math.sin(phi_d), label
+    return None
+
+
+def closed_loop_plane(results: dict, title: str, path: object | None = None, n_robots: int = 3) -> Figure:
+    """The centre's trace in the plane [mm] for each controller, the path (if any), the start (filled circle)
+    and the goal (star, :func:`_plane_goal`), and the robot drawn from above at ``n_robots`` instants evenly
+    spread from start to end (its leg triangle at 1/4 scale and a heading arrow), each labelled with its time
+    (once where the controllers' robots overlap)."""
     fig = Figure(figsize=(7.5, 7.0), layout="constrained")
     ax = fig.subplots()
     if path is not None:
         v = path.vertices() * 1e3  # type: ignore[attr-defined]
         ax.plot(v[:, 0], v[:, 1], color="k", lw=1.0, ls="--", label="path")
-        ax.plot(v[-1, 0], v[-1, 1], "k*", ms=10)
+    placed: list[tuple[str, NDArray[np.float64]]] = []
     for name, r in results.items():
         st = _style(name)
         ax.plot(r.X_m * 1e3, r.Y_m * 1e3, lw=1.3, label=f"centre ({name})", **st)
-        for k in np.linspace(0, r.n - 1, n_robots).round().astype(int):
-            _draw_robot(ax, float(r.X[k]), float(r.Y[k]), float(r.phi_raw[k]), st["color"],
-                        0.25 * r.params.l)  # fmt: skip
+        side = 0.25 * r.params.l
+        for i, k in enumerate(np.linspace(0, r.n - 1, n_robots).round().astype(int)):
+            legs = _draw_robot(ax, float(r.X[k]), float(r.Y[k]), float(r.phi_raw[k]), st["color"], side)
+            text = f"t = {r.t[k]:.1f} s"
+            leg = legs[(i + 1) % 3]  # the start's label at the rear leg, the next ones at the front legs
+            if any(t == text and np.hypot(*(leg - p)) < 0.3 * side * 1e3 for t, p in placed):
+                continue
+            placed.append((text, leg))
+            _label_at_leg(ax, leg, 1e3 * np.array([r.X[k], r.Y[k]]), text)
+    first = next(iter(results.values()), None)
+    if first is not None and first.n > 0:
+        ax.plot(first.X[0] * 1e3, first.Y[0] * 1e3, "o", color="k", ms=6, ls="none", label="start", gid="start",
+                zorder=4)  # fmt: skip
+    goal = _plane_goal(results, path)
+    if goal is not None:
+        ax.plot(goal[0] * 1e3, goal[1] * 1e3, "*", color="k", mfc="gold", ms=16, ls="none", label=goal[2],
+                gid="goal", zorder=3)  # fmt: skip
+    ax.margins(0.12)  # room for the time labels beyond the outlines
     ax.set_aspect("equal")
     ax.set_xlabel("X [mm]")
     ax.set_ylabel("Y [mm]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", loc="best")
-    fig.suptitle(f"{title}\nin the plane (robot at {n_robots} instants, legs at 1/4 scale)", fontsize="medium")
+    what = (f"the robot seen from above: its centre from the start (●) towards the goal (★),\nand the robot at "
+            f"{n_robots} instants (legs at 1/4 scale, arrow: heading)")  # fmt: skip
+    fig.suptitle(f"{title}\n{what}", fontsize="medium")
     return fig
 
 
