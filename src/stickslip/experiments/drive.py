@@ -7,6 +7,7 @@ rates over any robot parameters (plant.md §3: means over whole motor periods af
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -65,15 +66,27 @@ def _estimate(params: RobotParams, options: dict[str, Any], quick: bool) -> Esti
     return Estimate(steps, steps / _RECORD_EVERY * BYTES_PER_SAMPLE, shrink="a shorter --opt t_end")
 
 
-def _figure(r: Any, options: dict[str, Any]) -> Figure:
+def _symmetry(params: RobotParams, options: dict[str, Any]) -> str | None:
+    """Why Y and φ of this drive vanish, if they do by symmetry: a translation (V_e = −V_d) of a
+    mirror-symmetric robot whose motors start at the same angle; else None."""
+    ve, vd = float(options["ve"]), float(options["vd"])
+    if ve == -vd and float(options["phase"]) == 0.0 and plots.mirror_symmetric(dataclasses.asdict(params)):
+        return "equal and opposite motor speeds, mirror-image robot"
+    return None
+
+
+def _figure(r: Any, params: RobotParams, options: dict[str, Any]) -> Figure:
     fig = Figure(figsize=(7.0, 6.5), layout="constrained")
     axes = fig.subplots(3, 1, sharex=True)
-    for ax, (sig, scale, label) in zip(
-        axes, [("X", 1e3, "X [mm]"), ("Y", 1e3, "Y [mm]"), ("phi", 1.0, "φ [rad]")], strict=True
+    for ax, (sig, scale, unit) in zip(
+        axes, [("X", 1e3, "mm"), ("Y", 1e3, "mm"), ("phi", 1.0, "rad")], strict=True
     ):
-        ax.plot(r.t, np.asarray(getattr(r, sig)) * scale, lw=1.0)
-        ax.set_ylabel(label)
+        values = np.asarray(getattr(r, sig)) * scale
+        ax.plot(r.t, values, lw=1.0)
+        ax.set_ylabel(f"{'φ' if sig == 'phi' else sig} [{unit}]")
         ax.grid(True, alpha=0.3)
+        if sig != "X":
+            plots.note_if_zero(ax, values, unit, _symmetry(params, options))
     axes[-1].set_xlabel("t [s]")
     fig.suptitle(f"Open-loop drive: V_e = {options['ve']:g} V, V_d = {options['vd']:g} V, motor d at "
                  f"{options['phase']:g} rad")  # fmt: skip
@@ -105,5 +118,5 @@ def run_drive(ctx: Context) -> list[Path]:
     return [
         r.to_netcdf(ctx.out / "drive.nc", attrs={f"option_{k}": v for k, v in ctx.options.items()}),
         write_json(ctx.out / "rates.json", rates),
-        plots.save(_figure(r, ctx.options), ctx.out / "drive.png"),
+        plots.save(_figure(r, ctx.params, ctx.options), ctx.out / "drive.png"),
     ]

@@ -7,6 +7,7 @@ writes one to PNG.
 from __future__ import annotations
 
 import math
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import TypedDict
 
@@ -25,7 +26,9 @@ __all__ = [
     "closed_loop_voltages",
     "design_study",
     "jacobian_check",
+    "mirror_symmetric",
     "motion_map",
+    "note_if_zero",
     "phase_map",
     "phase_map_friction",
     "save",
@@ -36,6 +39,8 @@ __all__ = [
     "sweep_trajectories",
 ]
 
+_MIRROR_TRANSLATION = "equal and opposite motor speeds, mirror-image robot"
+"""Why Y and φ of a translation (V_e = −V_d) of a mirror-symmetric robot vanish (:func:`mirror_symmetric`)."""
 _SWEPT_LABEL = {"k": ("k", "N/m", True), "mu": ("μ", "", False)}
 
 
@@ -44,6 +49,42 @@ def save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
     from stickslip.common.atomic import save_figure
 
     return save_figure(fig, path, dpi=dpi)
+
+
+ZERO_TOL = 1e-12
+"""Largest |value|, in a panel's unit, for which the panel counts as identically zero."""
+_MIRROR_PAIRS = (("m_e", "m_d"), ("r_e", "r_d"))
+"""Parameters of motor e and motor d that the robot's mirror image about its body x axis swaps."""
+
+
+def mirror_symmetric(robot: Mapping[str, float], swept: Collection[str] = ()) -> bool:
+    """Whether the robot ``robot`` (its parameters by name) is its own mirror image about the body x axis, the
+    two motors swapped: equal eccentric masses and radii and identical motors (``mismatch`` 0); the legs and
+    the motors' places (±d1) are symmetric by construction. A parameter named in ``swept`` takes several
+    values: a pair stays equal only when both of its parameters are swept together."""
+    for a, b in _MIRROR_PAIRS:
+        if (a in swept) != (b in swept) or (a not in swept and robot.get(a) != robot.get(b)):
+            return False
+    return robot.get("mismatch", 0.0) == 0.0
+
+
+def note_if_zero(ax: Axes, values: object, unit: str, reason: str | None = None) -> bool:
+    """Write a note inside panel ``ax`` when all ``values`` (in the panel's ``unit``) are within
+    :data:`ZERO_TOL` of zero: "zero by symmetry (``reason``)" when the caller knows the symmetry that makes it
+    so, else only that it is zero. Returns whether it wrote one."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.size == 0 or not np.all(np.abs(v) <= ZERO_TOL):
+        return False
+    bound = f"{ZERO_TOL:g} {unit}".strip()
+    note = f"zero by symmetry ({reason})" if reason else f"zero throughout (|value| ≤ {bound})"
+    ax.text(0.5, 0.75, note, transform=ax.transAxes, ha="center", va="center", fontsize="medium", color="0.25",
+            bbox={"boxstyle": "round", "fc": "white", "ec": "0.6"}, gid="zero note")  # fmt: skip
+    return True
+
+
+def _robot_attrs(ds: xr.Dataset) -> dict[str, float]:
+    """The robot's parameters recorded in ``ds``'s attributes (``param_<name>``)."""
+    return {k.removeprefix("param_"): v for k, v in ds.attrs.items() if k.startswith("param_")}
 
 
 def _swept(ds: xr.Dataset) -> tuple[str, str, str, bool]:
@@ -71,14 +112,21 @@ def sweep_trajectories(ds: xr.Dataset, drive: str) -> Figure:
     axes = fig.subplots(3, 1, sharex=True)
     panels = [("X", 1e3, "X [mm]"), ("Y", 1e3, "Y [mm]"), ("phi", 1.0, "φ [rad]")]
     colors = [f"C{i}" for i in range(sel[name].size)]
+    mismatch = ds.attrs.get("phase_mismatch", 0.0)
+    # the drives are translations, V_e = -V_d: a mirror-symmetric robot started with matched motor phases
+    # stays on its body x axis, with Y = 0 and phi = 0
+    swept = str(ds.attrs.get("swept_fields", name)).split()
+    symmetric = mismatch == 0.0 and mirror_symmetric(_robot_attrs(ds), swept)
     for ax, (var, scale, label) in zip(axes, panels, strict=True):
         for color, value in zip(colors, sel[name].values, strict=True):
             ax.plot(ds.t, sel[var].sel({name: value}) * scale, color=color, lw=1.0, label=_value_label(ds, value))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
+        if var != "X":
+            note_if_zero(ax, sel[var].values * scale, label.split("[")[1].rstrip("]"),
+                         _MIRROR_TRANSLATION if symmetric else None)  # fmt: skip
     axes[-1].set_xlabel("t [s]")
     axes[0].legend(loc="best", fontsize="small", ncol=2)
-    mismatch = ds.attrs.get("phase_mismatch", 0.0)
     note = f", motor phase mismatch {mismatch:g} rad" if mismatch else ""
     fig.suptitle(f"Translation at {drive}: sweep of {sym}{note}")
     return fig
@@ -197,6 +245,7 @@ def phase_map(ds: xr.Dataset, mu: float | None = None) -> Figure:
             ax.axhline(0.0, color="k", lw=0.5)
             ax.grid(True, alpha=0.3)
             ax.set_ylabel(label)
+            note_if_zero(ax, sel[var].sel(spin=spin).values * scale, label.split("[")[1].rstrip("]"))
         axes[0, j].set_title(names.get(spin, spin))
         axes[-1, j].set_xlabel("phase relation ψ [rad]")
     axes[0, 0].legend(fontsize="small")
@@ -214,9 +263,12 @@ def phase_map_friction(ds: xr.Dataset) -> Figure:
         sel = ds.sel(mu=mu, voltage=v, spin="++")
         axes[0].plot(ds.relation, sel.forward_speed * 1e3, color=f"C{k}", label=f"μ = {mu:g}")
         axes[1].plot(ds.relation, sel.yaw_rate, color=f"C{k}", label=f"μ = {mu:g}")
-    for ax, label in zip(axes, ("forward [mm/s]", "yaw rate [rad/s]"), strict=True):
+    at_v = ds.sel(voltage=v, spin="++")
+    panels = (("forward [mm/s]", at_v.forward_speed.values * 1e3), ("yaw rate [rad/s]", at_v.yaw_rate.values))
+    for ax, (label, values) in zip(axes, panels, strict=True):
         ax.set_xlabel("ψ = θ_d − θ_e [rad]")
         ax.set_ylabel(label)
+        note_if_zero(ax, values, label.split("[")[1].rstrip("]"))
         ax.axhline(0.0, color="k", lw=0.5)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize="small")
