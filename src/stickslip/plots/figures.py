@@ -446,7 +446,9 @@ def _plane_goal(results: dict, path: object | None) -> tuple[float, float, str] 
     None when there is neither a path nor a run with references."""
     if path is not None:
         end = path.vertices()[-1]  # type: ignore[attr-defined]
-        return float(end[0]), float(end[1]), "goal (end of the path)"
+        closed = bool(getattr(path, "closed", False))
+        label = "goal (end of the path: back at its start)" if closed else "goal (end of the path)"
+        return float(end[0]), float(end[1]), label
     for r in results.values():
         if r.n > 0:
             x_d, phi_d = float(r.x_d[-1]), float(r.phi_d[-1])

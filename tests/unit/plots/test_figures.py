@@ -42,6 +42,14 @@ def test_the_plane_views_goal_is_the_end_of_its_path():
     (goal,) = _gid(ax.lines, "goal")
     assert (goal.get_xdata()[0], goal.get_ydata()[0]) == pytest.approx((15.0, 10.0))
     assert len(_gid(ax.texts, "instant")) == 3
+    assert goal.get_label() == "goal (end of the path)"
+    square = Path(((0.0, 0.0), (0.01, 0.0), (0.01, 0.01), (0.0, 0.01)), closed=True)
+    (goal,) = _gid(plots.closed_loop_plane({"neural": _driving()}, "title", square).axes[0].lines, "goal")
+    assert (goal.get_xdata()[0], goal.get_ydata()[0], goal.get_label()) == (
+        0.0,
+        0.0,
+        "goal (end of the path: back at its start)",
+    )
 
 
 def test_robots_apart_get_a_time_label_each():
