@@ -6,13 +6,17 @@ writes one to PNG.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Collection, Mapping
 from pathlib import Path
 from typing import TypedDict
 
 import numpy as np
 import xarray as xr
+from matplotlib.axes import Axes
 from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
+from numpy.typing import NDArray
 
 __all__ = [
     "closed_loop_gains",
@@ -22,7 +26,9 @@ __all__ = [
     "closed_loop_voltages",
     "design_study",
     "jacobian_check",
+    "mirror_symmetric",
     "motion_map",
+    "note_if_zero",
     "phase_map",
     "phase_map_friction",
     "save",
@@ -33,6 +39,8 @@ __all__ = [
     "sweep_trajectories",
 ]
 
+_MIRROR_TRANSLATION = "equal and opposite motor speeds, mirror-image robot"
+"""Why Y and φ of a translation (V_e = −V_d) of a mirror-symmetric robot vanish (:func:`mirror_symmetric`)."""
 _SWEPT_LABEL = {"k": ("k", "N/m", True), "mu": ("μ", "", False)}
 
 
@@ -41,6 +49,42 @@ def save(fig: Figure, path: str | Path, dpi: int = 130) -> Path:
     from stickslip.common.atomic import save_figure
 
     return save_figure(fig, path, dpi=dpi)
+
+
+ZERO_TOL = 1e-12
+"""Largest |value|, in a panel's unit, for which the panel counts as identically zero."""
+_MIRROR_PAIRS = (("m_e", "m_d"), ("r_e", "r_d"))
+"""Parameters of motor e and motor d that the robot's mirror image about its body x axis swaps."""
+
+
+def mirror_symmetric(robot: Mapping[str, float], swept: Collection[str] = ()) -> bool:
+    """Whether the robot ``robot`` (its parameters by name) is its own mirror image about the body x axis, the
+    two motors swapped: equal eccentric masses and radii and identical motors (``mismatch`` 0); the legs and
+    the motors' places (±d1) are symmetric by construction. A parameter named in ``swept`` takes several
+    values: a pair stays equal only when both of its parameters are swept together."""
+    for a, b in _MIRROR_PAIRS:
+        if (a in swept) != (b in swept) or (a not in swept and robot.get(a) != robot.get(b)):
+            return False
+    return robot.get("mismatch", 0.0) == 0.0
+
+
+def note_if_zero(ax: Axes, values: object, unit: str, reason: str | None = None) -> bool:
+    """Write a note inside panel ``ax`` when all ``values`` (in the panel's ``unit``) are within
+    :data:`ZERO_TOL` of zero: "zero by symmetry (``reason``)" when the caller knows the symmetry that makes it
+    so, else only that it is zero. Returns whether it wrote one."""
+    v = np.asarray(values, dtype=np.float64)
+    if v.size == 0 or not np.all(np.abs(v) <= ZERO_TOL):
+        return False
+    bound = f"{ZERO_TOL:g} {unit}".strip()
+    note = f"zero by symmetry ({reason})" if reason else f"zero throughout (|value| ≤ {bound})"
+    ax.text(0.5, 0.75, note, transform=ax.transAxes, ha="center", va="center", fontsize="medium", color="0.25",
+            bbox={"boxstyle": "round", "fc": "white", "ec": "0.6"}, gid="zero note")  # fmt: skip
+    return True
+
+
+def _robot_attrs(ds: xr.Dataset) -> dict[str, float]:
+    """The robot's parameters recorded in ``ds``'s attributes (``param_<name>``)."""
+    return {k.removeprefix("param_"): v for k, v in ds.attrs.items() if k.startswith("param_")}
 
 
 def _swept(ds: xr.Dataset) -> tuple[str, str, str, bool]:
@@ -68,14 +112,21 @@ def sweep_trajectories(ds: xr.Dataset, drive: str) -> Figure:
     axes = fig.subplots(3, 1, sharex=True)
     panels = [("X", 1e3, "X [mm]"), ("Y", 1e3, "Y [mm]"), ("phi", 1.0, "φ [rad]")]
     colors = [f"C{i}" for i in range(sel[name].size)]
+    mismatch = ds.attrs.get("phase_mismatch", 0.0)
+    # the drives are translations, V_e = -V_d: a mirror-symmetric robot started with matched motor phases
+    # stays on its body x axis, with Y = 0 and phi = 0
+    swept = str(ds.attrs.get("swept_fields", name)).split()
+    symmetric = mismatch == 0.0 and mirror_symmetric(_robot_attrs(ds), swept)
     for ax, (var, scale, label) in zip(axes, panels, strict=True):
         for color, value in zip(colors, sel[name].values, strict=True):
             ax.plot(ds.t, sel[var].sel({name: value}) * scale, color=color, lw=1.0, label=_value_label(ds, value))
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
+        if var != "X":
+            note_if_zero(ax, sel[var].values * scale, label.split("[")[1].rstrip("]"),
+                         _MIRROR_TRANSLATION if symmetric else None)  # fmt: skip
     axes[-1].set_xlabel("t [s]")
     axes[0].legend(loc="best", fontsize="small", ncol=2)
-    mismatch = ds.attrs.get("phase_mismatch", 0.0)
     note = f", motor phase mismatch {mismatch:g} rad" if mismatch else ""
     fig.suptitle(f"Translation at {drive}: sweep of {sym}{note}")
     return fig
@@ -194,6 +245,7 @@ def phase_map(ds: xr.Dataset, mu: float | None = None) -> Figure:
             ax.axhline(0.0, color="k", lw=0.5)
             ax.grid(True, alpha=0.3)
             ax.set_ylabel(label)
+            note_if_zero(ax, sel[var].sel(spin=spin).values * scale, label.split("[")[1].rstrip("]"))
         axes[0, j].set_title(names.get(spin, spin))
         axes[-1, j].set_xlabel("phase relation ψ [rad]")
     axes[0, 0].legend(fontsize="small")
@@ -211,9 +263,12 @@ def phase_map_friction(ds: xr.Dataset) -> Figure:
         sel = ds.sel(mu=mu, voltage=v, spin="++")
         axes[0].plot(ds.relation, sel.forward_speed * 1e3, color=f"C{k}", label=f"μ = {mu:g}")
         axes[1].plot(ds.relation, sel.yaw_rate, color=f"C{k}", label=f"μ = {mu:g}")
-    for ax, label in zip(axes, ("forward [mm/s]", "yaw rate [rad/s]"), strict=True):
+    at_v = ds.sel(voltage=v, spin="++")
+    panels = (("forward [mm/s]", at_v.forward_speed.values * 1e3), ("yaw rate [rad/s]", at_v.yaw_rate.values))
+    for ax, (label, values) in zip(axes, panels, strict=True):
         ax.set_xlabel("ψ = θ_d − θ_e [rad]")
         ax.set_ylabel(label)
+        note_if_zero(ax, values, label.split("[")[1].rstrip("]"))
         ax.axhline(0.0, color="k", lw=0.5)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize="small")
@@ -241,8 +296,34 @@ def _mark_change(axes: np.ndarray, t_change: float | None) -> None:
             ax.axvline(t_change, color="0.5", lw=0.8, ls=":")
 
 
+_ERROR_PANELS = {"translation": (1, "e_t", 1e3, "mm"), "rotation": (4, "e_r", 1.0, "rad")}
+"""Per loop: the tracking figure's error panel, its signal, the scale from SI and the unit of that panel."""
+
+
+def _mark_bands(axes: np.ndarray, results: dict) -> None:
+    """Shade each loop's arrival band (:data:`~stickslip.control.metrics.BANDS`) on its error panel and mark
+    where each controller arrives (from then on inside the band to the end; nothing when it never does)."""
+    from stickslip.control.metrics import BANDS, arrival_time
+
+    for loop, (row, signal, scale, unit) in _ERROR_PANELS.items():
+        ax = axes[row]
+        band = BANDS[loop] * scale
+        ax.axhspan(-band, band, color="C2", alpha=0.15, lw=0, label=f"arrival band ±{band:g} {unit}",
+                   gid=f"band {loop}")  # fmt: skip
+        for i, (name, r) in enumerate(results.items()):
+            t_a = arrival_time(r.t, r[signal], BANDS[loop])
+            if not math.isfinite(t_a):
+                continue
+            color = _style(name)["color"]
+            ax.axvline(t_a, color=color, lw=1.0, ls="-.", gid=f"arrival {loop} {name}")
+            ax.annotate(f"{name} in band from {t_a:.3g} s", xy=(t_a, 1.0), xycoords=("data", "axes fraction"),
+                        xytext=(3, -3 - 9 * i), textcoords="offset points", ha="left", va="top",
+                        fontsize="x-small", color=color)  # fmt: skip
+
+
 def closed_loop_tracking(results: dict, title: str, t_change: float | None = None) -> Figure:
-    """x, its error, Y, φ and its error against time for each controller (paper Figs 12–19)."""
+    """x, its error, Y, φ and its error against time for each controller (paper Figs 12–19), with each loop's
+    arrival band shaded on its error panel and each controller's arrival in it marked."""
     fig = Figure(figsize=(8.0, 10.0), layout="constrained")
     axes = fig.subplots(5, 1, sharex=True)
     first = True
@@ -257,6 +338,7 @@ def closed_loop_tracking(results: dict, title: str, t_change: float | None = Non
         axes[2].plot(r.t, r.Y * 1e3, lw=1.0, label=name, **st)
         axes[3].plot(r.t, r.phi, lw=1.2, label=f"φ ({name})", **st)
         axes[4].plot(r.t, r.e_r, lw=1.0, label=name, **st)
+    _mark_bands(axes, results)
     labels = ["x [mm] (filtered)", "e_t = x_d − x [mm]", "Y [mm]", "φ [rad] (filtered)", "e_r = φ_d − φ [rad]"]
     for ax, label in zip(axes, labels, strict=True):
         ax.set_ylabel(label)
@@ -264,7 +346,8 @@ def closed_loop_tracking(results: dict, title: str, t_change: float | None = Non
         ax.legend(loc="best", fontsize="x-small")
     axes[-1].set_xlabel("t [s]")
     _mark_change(axes, t_change)
-    fig.suptitle(title, fontsize="medium")
+    fig.suptitle(f"{title}\nreferences, outputs and errors of both loops (shaded: the band a loop has arrived in)",
+                 fontsize="medium")  # fmt: skip
     return fig
 
 
@@ -333,39 +416,87 @@ def closed_loop_voltages(results: dict, title: str) -> Figure:
     return fig
 
 
-def _draw_robot(ax: object, x: float, y: float, phi: float, color: str, l: float = 0.01) -> None:  # noqa: E741
-    """The robot from above at (x, y) [m], heading φ [rad]: a leg triangle of side ``l`` [m] and a heading
-    arrow (axes in mm)."""
+def _draw_robot(ax: Axes, x: float, y: float, phi: float, color: str, l: float = 0.01) -> NDArray[np.float64]:  # noqa: E741
+    """The robot from above at (x, y) [m], heading φ [rad]: a light leg triangle of side ``l`` [m] and a heading
+    arrow (axes in mm). Returns the legs' positions [mm] (front left, rear, front right)."""
     s3 = np.sqrt(3.0)
     legs = np.array([[s3 * l / 6, l / 2], [-s3 * l / 3, 0.0], [s3 * l / 6, -l / 2], [s3 * l / 6, l / 2]])
     c, s = np.cos(phi), np.sin(phi)
     pts = (legs @ np.array([[c, s], [-s, c]]) + [x, y]) * 1e3
-    ax.plot(pts[:, 0], pts[:, 1], color=color, lw=0.6, alpha=0.6)  # type: ignore[attr-defined]
-    ax.annotate("", xy=(1e3 * x + 4 * c, 1e3 * y + 4 * s), xytext=(1e3 * x, 1e3 * y),  # type: ignore[attr-defined]
+    ax.plot(pts[:, 0], pts[:, 1], color=color, lw=0.6, alpha=0.45)
+    ax.annotate("", xy=(1e3 * x + 4 * c, 1e3 * y + 4 * s), xytext=(1e3 * x, 1e3 * y),
                 arrowprops={"arrowstyle": "->", "color": color, "lw": 1.0})  # fmt: skip
+    return pts[:3]
 
 
-def closed_loop_plane(results: dict, title: str, path: object | None = None, n_robots: int = 5) -> Figure:
-    """The centre's trace in the plane [mm] for each controller, the path (if any) and the robot drawn from
-    above at a few instants (its leg triangle at 1/4 scale, and a heading arrow)."""
+def _label_at_leg(ax: Axes, leg: NDArray[np.float64], centre: NDArray[np.float64], text: str) -> None:
+    """Write ``text`` just outside the robot's outline, beyond ``leg`` [mm] as seen from ``centre`` [mm]."""
+    d = leg - centre
+    d = d / (np.hypot(*d) or 1.0)
+    ha = "left" if d[0] > 0.3 else "right" if d[0] < -0.3 else "center"
+    va = "bottom" if d[1] > 0.3 else "top" if d[1] < -0.3 else "center"
+    ax.annotate(text, xy=tuple(leg), xytext=tuple(4.0 * d), textcoords="offset points", ha=ha, va=va,
+                fontsize="small", color="0.25", gid="instant")  # fmt: skip
+
+
+def _plane_goal(results: dict, path: object | None) -> tuple[float, float, str] | None:
+    """Where the run should end, [m], and how the legend names it: the end of the path; without a path, the
+    references' final pose, the point x_d(end) along the heading φ_d(end) from the origin (on the line
+    x = x_d of eq 21, the point nearest the start; the rotation scenarios' x_d = 0 puts it at the start).
+    None when there is neither a path nor a run with references."""
+    if path is not None:
+        end = path.vertices()[-1]  # type: ignore[attr-defined]
+        closed = bool(getattr(path, "closed", False))
+        label = "goal (end of the path: back at its start)" if closed else "goal (end of the path)"
+        return float(end[0]), float(end[1]), label
+    for r in results.values():
+        if r.n > 0:
+            x_d, phi_d = float(r.x_d[-1]), float(r.phi_d[-1])
+            label = f"goal (x_d = {x_d * 1e3:g} mm, φ_d = {phi_d:g} rad at the end)"
+            return x_d * math.cos(phi_d), x_d * math.sin(phi_d), label
+    return None
+
+
+def closed_loop_plane(results: dict, title: str, path: object | None = None, n_robots: int = 3) -> Figure:
+    """The centre's trace in the plane [mm] for each controller, the path (if any), the start (filled circle)
+    and the goal (star, :func:`_plane_goal`), and the robot drawn from above at ``n_robots`` instants evenly
+    spread from start to end (its leg triangle at 1/4 scale and a heading arrow), each labelled with its time
+    (once where the controllers' robots overlap)."""
     fig = Figure(figsize=(7.5, 7.0), layout="constrained")
     ax = fig.subplots()
     if path is not None:
         v = path.vertices() * 1e3  # type: ignore[attr-defined]
         ax.plot(v[:, 0], v[:, 1], color="k", lw=1.0, ls="--", label="path")
-        ax.plot(v[-1, 0], v[-1, 1], "k*", ms=10)
+    placed: list[tuple[str, NDArray[np.float64]]] = []
     for name, r in results.items():
         st = _style(name)
         ax.plot(r.X_m * 1e3, r.Y_m * 1e3, lw=1.3, label=f"centre ({name})", **st)
-        for k in np.linspace(0, r.n - 1, n_robots).round().astype(int):
-            _draw_robot(ax, float(r.X[k]), float(r.Y[k]), float(r.phi_raw[k]), st["color"],
-                        0.25 * r.params.l)  # fmt: skip
+        side = 0.25 * r.params.l
+        for i, k in enumerate(np.linspace(0, r.n - 1, n_robots).round().astype(int)):
+            legs = _draw_robot(ax, float(r.X[k]), float(r.Y[k]), float(r.phi_raw[k]), st["color"], side)
+            text = f"t = {r.t[k]:.1f} s"
+            leg = legs[(i + 1) % 3]  # the start's label at the rear leg, the next ones at the front legs
+            if any(t == text and np.hypot(*(leg - p)) < 0.3 * side * 1e3 for t, p in placed):
+                continue
+            placed.append((text, leg))
+            _label_at_leg(ax, leg, 1e3 * np.array([r.X[k], r.Y[k]]), text)
+    first = next(iter(results.values()), None)
+    if first is not None and first.n > 0:
+        ax.plot(first.X[0] * 1e3, first.Y[0] * 1e3, "o", color="k", ms=6, ls="none", label="start", gid="start",
+                zorder=4)  # fmt: skip
+    goal = _plane_goal(results, path)
+    if goal is not None:
+        ax.plot(goal[0] * 1e3, goal[1] * 1e3, "*", color="k", mfc="gold", ms=16, ls="none", label=goal[2],
+                gid="goal", zorder=3)  # fmt: skip
+    ax.margins(0.12)  # room for the time labels beyond the outlines
     ax.set_aspect("equal")
     ax.set_xlabel("X [mm]")
     ax.set_ylabel("Y [mm]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", loc="best")
-    fig.suptitle(f"{title}\nin the plane (robot at {n_robots} instants, legs at 1/4 scale)", fontsize="medium")
+    what = (f"the robot seen from above: its centre from the start (●) towards the goal (★),\nand the robot at "
+            f"{n_robots} instants (legs at 1/4 scale, arrow: heading)")  # fmt: skip
+    fig.suptitle(f"{title}\n{what}", fontsize="medium")
     return fig
 
 
