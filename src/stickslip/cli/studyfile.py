@@ -252,7 +252,9 @@ def _robot(study: Study) -> dict[str, str]:
 
 def _option_value(study: Study, key: str, name: str, opt: Any, value: Any) -> Any:
     """One option value from the file, checked by the option itself (a number must be a TOML number)."""
-    if not opt.choices and not _is_number(value):
+    if opt.text and not isinstance(value, str):
+        raise study.refuse(key, f"option {name} = {value!r} is not text; allowed: a quoted string")
+    if not opt.choices and not opt.text and not _is_number(value):
         kind = "an integer" if isinstance(opt.default, int) else "a number"
         raise study.refuse(key, f"option {name} = {value!r} is not {kind}; allowed: {kind} (unquoted)")
     try:

@@ -27,7 +27,14 @@ from stickslip.plots import figures as plots
 from stickslip.robot.plant import PLANT_DT
 from stickslip.runs.experiment import Context, Estimate, Option, register
 from stickslip.studies.premise import controller_period
-from stickslip.studies.scenarios import SCENARIOS, Scenario, ScenarioOutcome, run_scenario, scenario_settings
+from stickslip.studies.scenarios import (
+    SCENARIOS,
+    Scenario,
+    ScenarioOutcome,
+    path_note,
+    run_scenario,
+    scenario_settings,
+)
 from stickslip.studies.seeds import design_study, seed_study
 
 __all__ = ["flat_metrics", "scenario_options"]
@@ -123,6 +130,19 @@ _PATH_OPTIONS: dict[str, dict[str, Option]] = {
     },
     "square": {"side": Option(0.01, "side of the square [m] (> 0)", low=1e-6, high=1.0)},
     "circle": {"radius": Option(0.01, "radius of the circle [m] (> 0)", low=1e-6, high=1.0)},
+    "path": {
+        "waypoints": Option("", "the path's points 'x,y; x,y; ...' [mm] (at least 2, 10 µm apart)", text=True),
+        "file": Option("", "a CSV file of x,y [mm] or t,x,y [s, mm] rows (a header line is skipped)", text=True),
+        "curve": Option(
+            "auto",
+            "a curve to follow (auto: the figure eight, unless waypoints or file)",
+            choices=("auto", "figure-eight"),
+        ),
+        "size": Option(0.01, "width of each lobe of the figure eight [m]", low=1e-4, high=1.0),
+        "closed": Option(
+            -1, "1: join the last point to the first, 0: open, -1: the path's own", low=0, high=1, special=(-1,)
+        ),
+    },
 }
 
 
@@ -210,6 +230,9 @@ def _outcome(scenario: Scenario, params: Any, o: dict[str, Any]) -> ScenarioOutc
 
 def _make_runner(scenario: Scenario) -> Callable[[Context], list[Path]]:
     def run(ctx: Context) -> list[Path]:
+        note = path_note(scenario, dict(ctx.options))
+        if note:
+            print(note)
         out = _outcome(scenario, ctx.params, ctx.options)  # --quick is in the options' quick values
         progress.clear()
         print(_summary(out))
@@ -337,6 +360,7 @@ for _scenario in SCENARIOS.values():
         _scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
         resolve=_resolver(_scenario),
         fixes={f: _FIX_REASONS.get(f, "fixes it") for f in _scenario.fixes}, quick_in_options=True,
+        in_all=_scenario.in_all,
         estimate=_scenario_estimate(_scenario), measure=functools.partial(measure_scenario, _scenario.name),
         sweep_metrics=_sweep_metrics(_scenario), **_options,
     )(_make_runner(_scenario))  # fmt: skip

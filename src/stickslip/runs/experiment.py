@@ -40,11 +40,17 @@ def _range_note(low: float | None, high: float | None) -> str:
     return f" <= {high:g}" if high is not None else ""
 
 
+MAX_TEXT = 100_000
+"""Longest text a text option accepts [characters]."""
+
+
 @dataclass(frozen=True)
 class Option:
     """An experiment-specific setting, given on the command line as ``--opt name=value``.
 
-    A number in [low, high], or with ``choices`` one of those names (``default`` is then a name too).
+    A number in [low, high], or with ``choices`` one of those names (``default`` is then a name too), or with
+    ``text`` any text of at most :data:`MAX_TEXT` characters (a path's waypoints, a file's name: the experiment's
+    ``validate`` checks what it means; text options cannot be swept).
     ``quick`` is the value ``--quick`` uses when the user does not give the option (None: the default);
     ``special`` lists values accepted outside [low, high] (e.g. -1 for "the scenario's own").
     """
@@ -56,9 +62,16 @@ class Option:
     quick: float | int | None = None
     special: tuple[float, ...] = ()
     choices: tuple[str, ...] = ()
+    text: bool = False
 
     def parse(self, name: str, value: Any) -> float | int | str:
         """Convert and check ``value`` (a string from the command line, or a number)."""
+        if self.text:
+            if not isinstance(value, str):
+                raise ParameterError(f"option {name} = {value!r} is not text; allowed: text (quoted in a file)")
+            if len(value) > MAX_TEXT:
+                raise ParameterError(f"option {name}: {len(value)} characters; allowed: {MAX_TEXT} at most")
+            return value.strip()
         if self.choices:
             if value not in self.choices:
                 shown = ", ".join(c if c else "'' (empty)" for c in self.choices)

@@ -153,6 +153,9 @@ def plan_sweep(
     for name, spec in grid.items():
         kinds[name] = kind_of(name, "--grid")
         opt = exp.options.get(name) if kinds[name] == "option" else None
+        if opt is not None and opt.text:
+            raise ParameterError(f"--grid {name}: option {name} is text, not an axis; allowed: --opt {name}=... "
+                                 "for every case, or one sweep per value")  # fmt: skip
         axis_values: list[Any]
         if opt is not None and opt.choices and isinstance(spec, str) and ":" not in spec:
             axis_values = [p.strip() for p in spec.split(",")]  # names, as written (not read as numbers)
@@ -177,7 +180,8 @@ def plan_sweep(
         if name in axes:
             raise ParameterError(f"--sample {name} and --grid {name}: give it once")
         kinds[name] = kind_of(name, "--sample")
-        if kinds[name] == "option" and (exp.options[name].choices or isinstance(exp.options[name].default, int)):
+        o = exp.options.get(name)
+        if kinds[name] == "option" and o is not None and (o.choices or o.text or isinstance(o.default, int)):
             raise ParameterError(f"--sample {name}: option {name} is not a real number; allowed: --grid {name}")
         dists[name] = parse_distribution(name, spec)
     if dists and n is None:

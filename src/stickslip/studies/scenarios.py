@@ -27,6 +27,7 @@ from stickslip.control.design import (
 from stickslip.control.guidance import Path, circle, goto, square
 from stickslip.control.measurement import Encoder
 from stickslip.control.metrics import loop_metrics, path_metrics
+from stickslip.control.paths import figure_eight, parse_waypoints, polyline, read_path_csv
 from stickslip.control.siso import LoopDivergedError
 from stickslip.control.tuning import tune_gains
 from stickslip.robot.limits import RobotLimits, robot_limits, widest
@@ -91,6 +92,55 @@ def _circle(opts: dict[str, Any]) -> Path:
                   **_guidance_options(opts))  # fmt: skip
 
 
+def _given_path(opts: dict[str, Any]) -> tuple[Path, str]:
+    """The path of the ``path`` scenario from its options, and a line that says what was made of them: exactly
+    one of ``waypoints`` [mm], ``file`` (CSV [mm]) and ``curve`` (default: a figure eight of ``size`` lobes);
+    ``closed`` -1 keeps the path's own (waypoints and files open, the figure eight closed)."""
+    waypoints, file, curve = (
+        str(opts.get("waypoints", "")),
+        str(opts.get("file", "")),
+        str(opts.get("curve", "auto")),
+    )
+    given = [name for name, on in (("waypoints", waypoints), ("file", file), ("curve", curve != "auto")) if on]
+    if len(given) > 1:
+        raise ParameterError(f"options {' and '.join(given)} both say which path to follow; allowed: one of "
+                             "--opt waypoints=..., --opt file=..., --opt curve=...")  # fmt: skip
+    closed = int(opts.get("closed", -1))
+    if not waypoints and not file:
+        if closed == 0:
+            raise ParameterError("option closed = 0 with the figure eight, which is a closed curve; allowed: "
+                                 "closed = -1 or 1, or a path of --opt waypoints or --opt file")  # fmt: skip
+        size = check_real("option size", opts.get("size", 0.01), low=1e-4, high=1.0)
+        path = figure_eight(size, **_guidance_options(opts))
+        return (
+            path,
+            f"path: a figure eight of two {size * 1e3:g} mm lobes, {path.length * 1e3:.4g} mm long, closed",
+        )
+    if waypoints:
+        path = polyline(parse_waypoints(waypoints), closed=closed == 1, **_guidance_options(opts))
+        what, told = f"{len(path.points)} waypoints", ""
+    else:
+        samples = read_path_csv(file)
+        path = polyline(samples.points, closed=closed == 1, **_guidance_options(opts))
+        what = f"{samples.points.shape[0]} samples of {file}"
+        told = ("" if samples.times is None else
+                f"; its times ({samples.times[0]:g} to {samples.times[-1]:g} s) are not followed: the guidance "
+                "drives at the robot's own pace")  # fmt: skip
+    shape = "closed" if path.closed else "open"
+    return path, f"path: {what}, {path.length * 1e3:.4g} mm long, {shape}{told}"
+
+
+def _user_path(opts: dict[str, Any]) -> Path:
+    return _given_path(opts)[0]
+
+
+def path_note(scenario: Scenario, opts: dict[str, Any]) -> str:
+    """What ``scenario``'s path is, in a line (the ``path`` scenario says what it made of its options)."""
+    if scenario.path is _user_path:
+        return _given_path(opts)[1]
+    return ""
+
+
 @dataclass(frozen=True)
 class Scenario:
     """A closed-loop scenario.
@@ -106,6 +156,7 @@ class Scenario:
         deadzone: V_min [V] of the mixer's dead-zone inverse (mixer only; 0 = plain plant.md §1.6 mixer).
         tune_loop: which fixed-PID loop is tuned offline on this scenario (None: no tuning, design gains).
         fixes: RobotParams fields the scenario sets itself (a ``--set`` of them is refused).
+        in_all: part of ``stickslip run all`` and ``reproduce``.
     """
 
     name: str
@@ -121,6 +172,7 @@ class Scenario:
     tune_loop: str | None = "translation"
     deadzone: float = 2.05
     fixes: tuple[str, ...] = ()
+    in_all: bool = True
 
     @property
     def main_loop(self) -> str:
@@ -177,6 +229,9 @@ SCENARIOS: dict[str, Scenario] = {
                  path=_square, tune_loop=None),
         Scenario("circle", "follow a circle of radius 10 mm (line-of-sight guidance)", "several paths", 90.0,
                  path=_circle, tune_loop=None),
+        Scenario("path", "follow a path you give: --opt waypoints (mm), --opt file (CSV, mm) or a figure eight "
+                 "(default, 10 mm lobes)", "beyond the paper", 90.0, path=_user_path, tune_loop=None,
+                 in_all=False),
     )
 }  # fmt: skip
 """Every closed-loop scenario by name."""

@@ -169,7 +169,7 @@ def test_run_all_nests_every_experiment_of_the_catalogue_but_the_benchmark(tmp_p
     ran = {name: target for kind, name, target, *_ in no_work}
     assert ran == {n: out / n for n, e in experiments.REGISTRY.items() if e.in_all}
     assert all(config["quick"] is True for *_, config, _ in no_work)
-    assert {n for n, e in experiments.REGISTRY.items() if not e.in_all} == {"benchmark", "benchmark-case"}
+    assert {n for n, e in experiments.REGISTRY.items() if not e.in_all} == {"benchmark", "benchmark-case", "path"}
 
 
 @pytest.mark.parametrize("code", ["import stickslip", "import stickslip.cli.main",

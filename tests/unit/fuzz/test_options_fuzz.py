@@ -38,6 +38,8 @@ def _allowed(opt: contract.Option, value: object) -> bool:
     """Whether a parsed value honours the option's declaration."""
     if opt.choices:
         return value in opt.choices
+    if opt.text:
+        return isinstance(value, str) and len(value) <= contract.MAX_TEXT
     if isinstance(value, bool) or not isinstance(value, int | float):
         return False
     if isinstance(opt.default, int) and not isinstance(value, int):
@@ -53,7 +55,7 @@ def test_every_numeric_option_has_a_finite_range_and_its_defaults_lie_in_it() ->
     for name, exp in REGISTRY.items():
         for opt_name, opt in exp.options.items():
             where = f"{name} --opt {opt_name}"
-            if not opt.choices:
+            if not opt.choices and not opt.text:
                 assert opt.low is not None and opt.high is not None, f"{where}: no range"
                 assert math.isfinite(opt.low) and math.isfinite(opt.high) and opt.low <= opt.high, where
             for value in (opt.default, *(() if opt.quick is None else (opt.quick,))):
