@@ -35,6 +35,7 @@ import atexit
 import contextlib
 import dataclasses
 import os
+import shlex
 import signal
 import sys
 from collections.abc import Sequence
@@ -179,7 +180,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
     if study is not None and study.is_sweep:
         return _cmd_sweep(sweep_namespace(args), study)
     if study is not None:
-        print(f"[study] {study.path}: {' '.join(study.command)}", flush=True)
+        print(f"[study] {study.path}: {shlex.join(study.command)}", flush=True)
     if args.force and args.resume:
         raise ParameterError("--force and --resume: give one (replace the results, or keep the complete ones)")
     params, overridden = parse_overrides(args.set)
@@ -198,7 +199,7 @@ def _cmd_sweep(args: argparse.Namespace, study: Study | None = None) -> int:
 
     study = resolve_sweep(args, study)  # --config: the file's settings, under the command line's
     if study is not None:
-        print(f"[study] {study.path}: {' '.join(study.command)}", flush=True)
+        print(f"[study] {study.path}: {shlex.join(study.command)}", flush=True)
 
     params, overridden = parse_overrides(args.set)
     grid = _pairs(args.grid, "--grid")

@@ -280,6 +280,8 @@ def _options(study: Study, experiments: Sequence[str]) -> dict[str, str]:
         _option_value(study, f"options.{name}", name, opt, value)
         if value == "" and opt.default == "" and opt.quick is None:
             continue  # the default; the command line has no way to write an empty value, nor needs one
+        if opt.file and isinstance(value, str) and value.strip():  # a file the study names: next to the study
+            value = str((study.path.parent / Path(value.strip()).expanduser()).resolve())
         out[name] = value if isinstance(value, str) else _number_text(value)
     return out
 

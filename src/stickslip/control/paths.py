@@ -28,6 +28,8 @@ MAX_POINTS = 100_000
 """Most points a path may have."""
 MAX_FILE_BYTES = 20_000_000
 """Largest path file read [bytes]."""
+MAX_EXTENT = 1.0
+"""Largest |x| or |y| of a path's point [m] (as goto's goal)."""
 _MM = 1e-3
 
 
@@ -47,12 +49,17 @@ def _checked(points: ArrayLike, what: str) -> NDArray[np.float64]:
     bad = np.flatnonzero(~np.isfinite(pts).all(axis=1))
     if bad.size:
         raise ParameterError(f"{what}: point {bad[0] + 1} is {pts[bad[0]].tolist()}; allowed: finite numbers")
+    far = np.flatnonzero(np.abs(pts).max(axis=1) > MAX_EXTENT)
+    if far.size:
+        k = int(far[0])
+        raise ParameterError(f"{what}: point {k + 1} is ({pts[k, 0] * 1e3:g}, {pts[k, 1] * 1e3:g}) mm; allowed: "
+                             f"|x|, |y| <= {MAX_EXTENT * 1e3:g} mm")  # fmt: skip
     gaps = np.hypot(*np.diff(pts, axis=0).T)
     close = np.flatnonzero(gaps < MIN_SPACING)
     if close.size:
         k = int(close[0])
         raise ParameterError(
-            f"{what}: points {k + 1} and {k + 2} are {gaps[k] * 1e6:.3g} µm apart; allowed: at least "
+            f"{what}: points {k + 1} and {k + 2} are {gaps[k] * 1e6:.4g} µm apart; allowed: at least "
             f"{MIN_SPACING * 1e6:g} µm (the pose's resolution)"
         )
     return pts
@@ -75,7 +82,8 @@ def parse_waypoints(text: str) -> NDArray[np.float64]:
     if not isinstance(text, str) or not text.strip():
         raise ParameterError(f"option waypoints = {text!r}; allowed: 'x,y; x,y; ...' in mm, at least 2 points")
     pts = []
-    for k, pair in enumerate(text.split(";")):
+    pairs = text.strip().rstrip(";").split(";")  # a trailing ';' ends the list
+    for k, pair in enumerate(pairs):
         parts = [p.strip() for p in pair.split(",")]
         if len(parts) != 2:
             raise ParameterError(f"option waypoints: point {k + 1} = {pair.strip()!r}; allowed: 'x,y' in mm")
@@ -96,9 +104,12 @@ class PathSamples:
 
 
 def read_path_csv(file: str | FilePath) -> PathSamples:
-    """A CSV file of (x, y) [mm] or (t, x, y) [s, mm] rows; a first row of names and ``#`` comments are
-    skipped. Refused, naming the file and the row: unreadable, other column counts, text, NaN/inf, fewer than
-    2 points, times not increasing, points closer than :data:`MIN_SPACING`."""
+    """A CSV file of (x, y) [mm] or (t, x, y) [s, mm] rows, comma-separated; a first line of names (two or more,
+    no number among them), blank lines and ``#`` comments are skipped, a UTF-8 byte-order mark is allowed.
+    Refused, naming the file and the line: unreadable or not a file, other column counts, text, NaN/inf, fewer
+    than 2 points, times not increasing, points closer than :data:`MIN_SPACING` or beyond :data:`MAX_EXTENT`."""
+    if not isinstance(file, str | FilePath) or not str(file).strip():
+        raise ParameterError(f"option file = {file!r}; allowed: the name of a CSV file")
     path = FilePath(file)
     what = f"option file = {str(file)!r}"
     try:
@@ -110,28 +121,32 @@ def read_path_csv(file: str | FilePath) -> PathSamples:
     if size > MAX_FILE_BYTES:
         raise ParameterError(f"{what}: {size / 1e6:.3g} MB; allowed: at most {MAX_FILE_BYTES / 1e6:g} MB")
     try:
-        with path.open(newline="", encoding="utf-8") as fh:
-            rows = [(k + 1, r) for k, r in enumerate(csv.reader(fh)) if r and not r[0].lstrip().startswith("#")]
+        with path.open(newline="", encoding="utf-8-sig") as fh:
+            rows = [(k + 1, [c.strip() for c in r]) for k, r in enumerate(csv.reader(fh))
+                    if r and "".join(r).strip() and not r[0].lstrip().startswith("#")]  # fmt: skip
     except (OSError, UnicodeDecodeError) as err:
         raise ParameterError(f"{what} cannot be read ({getattr(err, 'strerror', None) or err})") from None
-    if rows and not _numeric(rows[0][1]):
-        rows = rows[1:]  # a header
+    if rows and len(rows[0][1]) >= 2 and not any(_number(c) for c in rows[0][1]):
+        rows = rows[1:]  # a line of names
     if len(rows) > MAX_POINTS:
         raise ParameterError(f"{what}: {len(rows)} rows; allowed: at most {MAX_POINTS}")
-    widths = {len(r) for _, r in rows}
-    if len(widths) > 1 or (widths and widths.pop() not in (2, 3)):
-        line, row = next((n, r) for n, r in rows if len(r) not in (2, 3) or len(r) != len(rows[0][1]))
-        raise ParameterError(f"{what}: line {line} has {len(row)} columns; allowed: x,y or t,x,y on every line")
+    allowed = "allowed: x,y or t,x,y numbers separated by commas on every line"
     values = []
     for line, row in rows:
+        if len(row) not in (2, 3) or len(row) != len(rows[0][1]):
+            hint = (
+                " (separate the columns with commas)" if len(row) == 1 and any(c in row[0] for c in ";\t ") else ""
+            )
+            raise ParameterError(f"{what}: line {line} = {','.join(row)!r} has {len(row)} column"
+                                 f"{'s' if len(row) != 1 else ''}{hint}; {allowed}")  # fmt: skip
         try:
             values.append([float(c) for c in row])
         except ValueError:
-            raise ParameterError(f"{what}: line {line} = {','.join(row)!r} is not numbers") from None
+            raise ParameterError(f"{what}: line {line} = {','.join(row)!r} is not numbers; {allowed}") from None
     if not values:
         raise ParameterError(f"{what}: no rows of numbers; allowed: at least 2 points, x,y or t,x,y")
     data = np.asarray(values, dtype=np.float64)
-    if data.shape[0] and not np.all(np.isfinite(data)):
+    if not np.all(np.isfinite(data)):
         k = int(np.flatnonzero(~np.isfinite(data).all(axis=1))[0])
         raise ParameterError(f"{what}: line {rows[k][0]} has NaN or inf; allowed: finite numbers")
     times = None
@@ -144,9 +159,9 @@ def read_path_csv(file: str | FilePath) -> PathSamples:
     return PathSamples(_checked(data * _MM, what), times)
 
 
-def _numeric(row: list[str]) -> bool:
+def _number(cell: str) -> bool:
     try:
-        [float(c) for c in row]
+        float(cell)
     except ValueError:
         return False
     return True
@@ -156,6 +171,8 @@ def figure_eight(lobe: float, *, n: int = 96, **options: object) -> Path:
     """A closed figure eight of two lobes ``lobe`` [m] wide each, side by side along x, through the origin and
     leaving it along +x (the robot's start heading): the curve (lobe sin s, lobe/2 sin s cos s), s in [0, 2π),
     turned so that its tangent at the origin is +x; ``n`` points."""
+    if "closed" in options:
+        raise ParameterError("figure_eight: a figure eight is closed; allowed: no closed= keyword")
     lobe = check_real("figure-eight size", lobe, low=0.0, low_open=True, high=1.0)
     n = check_int("figure-eight n", n, low=16, high=MAX_POINTS)
     s = np.arange(n) * (2.0 * math.pi / n)

@@ -31,6 +31,7 @@ from stickslip.studies.scenarios import (
     SCENARIOS,
     Scenario,
     ScenarioOutcome,
+    path_fingerprint,
     path_note,
     run_scenario,
     scenario_settings,
@@ -132,7 +133,9 @@ _PATH_OPTIONS: dict[str, dict[str, Option]] = {
     "circle": {"radius": Option(0.01, "radius of the circle [m] (> 0)", low=1e-6, high=1.0)},
     "path": {
         "waypoints": Option("", "the path's points 'x,y; x,y; ...' [mm] (at least 2, 10 µm apart)", text=True),
-        "file": Option("", "a CSV file of x,y [mm] or t,x,y [s, mm] rows (a header line is skipped)", text=True),
+        "file": Option(
+            "", "a CSV file of x,y [mm] or t,x,y [s, mm] rows (a header line is skipped)", text=True, file=True
+        ),
         "curve": Option(
             "auto",
             "a curve to follow (auto: the figure eight, unless waypoints or file)",
@@ -360,7 +363,7 @@ for _scenario in SCENARIOS.values():
         _scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
         resolve=_resolver(_scenario),
         fixes={f: _FIX_REASONS.get(f, "fixes it") for f in _scenario.fixes}, quick_in_options=True,
-        in_all=_scenario.in_all,
+        in_all=_scenario.in_all, fingerprint=path_fingerprint if _scenario.name == "path" else None,
         estimate=_scenario_estimate(_scenario), measure=functools.partial(measure_scenario, _scenario.name),
         sweep_metrics=_sweep_metrics(_scenario), **_options,
     )(_make_runner(_scenario))  # fmt: skip

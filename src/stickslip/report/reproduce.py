@@ -195,7 +195,9 @@ def _already_complete(step: Step, out: Path, quick: bool) -> bool:
     if st.state != "complete" or st.manifest is None:
         return False
     exp = get(step.name)
-    new = run_config(step.name, RobotParams(), exp.parse_options(step.options, quick=quick), quick, 0.0)
+    new = run_config(
+        step.name, RobotParams(), exp.identity(exp.parse_options(step.options, quick=quick)), quick, 0.0
+    )
     old = json.loads(json.dumps(st.manifest.get("config") or {}))
     for cfg in (new, old):
         (cfg.get("options") or {}).pop("workers", None)

@@ -50,7 +50,8 @@ class Option:
 
     A number in [low, high], or with ``choices`` one of those names (``default`` is then a name too), or with
     ``text`` any text of at most :data:`MAX_TEXT` characters (a path's waypoints, a file's name: the experiment's
-    ``validate`` checks what it means; text options cannot be swept).
+    ``validate`` checks what it means; text options cannot be swept); ``file``: that text names a file (a study
+    file's relative name is read next to the study file).
     ``quick`` is the value ``--quick`` uses when the user does not give the option (None: the default);
     ``special`` lists values accepted outside [low, high] (e.g. -1 for "the scenario's own").
     """
@@ -63,6 +64,7 @@ class Option:
     special: tuple[float, ...] = ()
     choices: tuple[str, ...] = ()
     text: bool = False
+    file: bool = False
 
     def parse(self, name: str, value: Any) -> float | int | str:
         """Convert and check ``value`` (a string from the command line, or a number)."""
@@ -178,6 +180,9 @@ class Experiment:
         resolve: ``resolve(options, quick) -> {name: value}``, the values a run actually uses for options whose
             parsed value stands for another (``t_end`` 0: the scenario's own horizon); recorded in run.json as
             ``options_used``. None: every option is used as parsed.
+        fingerprint: ``fingerprint(options) -> {name: text}``, what the options name beyond their own text
+            (a file's absolute path and the hash of its bytes): part of what makes two runs the same run, so a
+            ``--resume`` after the file changed is refused as other settings (:meth:`identity`).
     """
 
     name: str
@@ -197,6 +202,11 @@ class Experiment:
     in_all: bool = True
     resumable: bool = False
     resolve: Callable[[dict[str, Any], bool], dict[str, Any]] | None = None
+    fingerprint: Callable[[dict[str, Any]], dict[str, str]] | None = None
+
+    def identity(self, options: dict[str, Any]) -> dict[str, Any]:
+        """``options`` and their :attr:`fingerprint`: what a resume or a sweep case compares."""
+        return {**options, **(self.fingerprint(options) if self.fingerprint is not None else {})}
 
     def parse_options(self, given: dict[str, Any], quick: bool = False) -> dict[str, float | int | str]:
         """Defaults, then ``--quick`` values for the options not given, then ``given`` (checked).
@@ -299,6 +309,7 @@ def register(
     in_all: bool = True,
     resumable: bool = False,
     resolve: Callable[[dict[str, Any], bool], dict[str, Any]] | None = None,
+    fingerprint: Callable[[dict[str, Any]], dict[str, str]] | None = None,
     quick_in_options: bool = False,
     quick_fixes: tuple[str, ...] = (),
     **options: Option,
@@ -312,7 +323,7 @@ def register(
             name, summary, figures, func, dict(options), fixes=fixes or {}, phase_mismatch=phase_mismatch,
             quick_in_options=quick_in_options, quick_fixes=quick_fixes, variants=variants, estimate=estimate,
             validate=validate, measure=measure, sweep_metrics=tuple(sweep_metrics), in_all=in_all,
-            resumable=resumable, resolve=resolve,
+            resumable=resumable, resolve=resolve, fingerprint=fingerprint,
         )  # fmt: skip
         return func
 

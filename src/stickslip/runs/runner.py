@@ -248,7 +248,8 @@ def run_experiments(
         plans.append((exp, opts, est))
     check_folder(out)
     targets = {exp.name: out / exp.name if nested else out for exp, _, _ in plans}
-    configs = {exp.name: run_config(exp.name, params, opts, quick, phase_mismatch) for exp, opts, _ in plans}
+    configs = {exp.name: run_config(exp.name, params, exp.identity(opts), quick, phase_mismatch)
+               for exp, opts, _ in plans}  # fmt: skip
 
     statuses: dict[str, str] = {}
     with FolderLock(out), noticing_ctrl_c():

@@ -243,7 +243,7 @@ def plan_sweep(
         except ParameterError as err:
             raise ParameterError(f"sweep case {_label(values)}: {err}") from None
         cases.append(Case(tuple(int(i) for i in index), values, p, opts,
-                          _case_id(experiment, p, opts)))  # fmt: skip
+                          _case_id(experiment, p, exp.identity(opts))))  # fmt: skip
     from stickslip.common.version import __version__
 
     shared = {k: v for k, v in base_options.items() if k not in axes and k not in dists and k != "seed"}
@@ -252,7 +252,7 @@ def plan_sweep(
         "experiment": experiment,
         "version": __version__,
         "params": dataclasses.asdict(base),
-        "options": shared,
+        "options": exp.identity(shared),
         "grid": axes,
         "sample": {k: d.text() for k, d in dists.items()},
         "n": n,

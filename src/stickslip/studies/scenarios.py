@@ -106,6 +106,10 @@ def _given_path(opts: dict[str, Any]) -> tuple[Path, str]:
         raise ParameterError(f"options {' and '.join(given)} both say which path to follow; allowed: one of "
                              "--opt waypoints=..., --opt file=..., --opt curve=...")  # fmt: skip
     closed = int(opts.get("closed", -1))
+    if (waypoints or file) and float(opts.get("size", 0.01)) != 0.01:
+        source = "waypoints" if waypoints else "a file"
+        raise ParameterError(f"option size = {opts['size']!r} sizes the figure eight, not a path of {source}; "
+                             "allowed: no --opt size with it")  # fmt: skip
     if not waypoints and not file:
         if closed == 0:
             raise ParameterError("option closed = 0 with the figure eight, which is a closed curve; allowed: "
@@ -128,6 +132,23 @@ def _given_path(opts: dict[str, Any]) -> tuple[Path, str]:
                 "drives at the robot's own pace")  # fmt: skip
     shape = "closed" if path.closed else "open"
     return path, f"path: {what}, {path.length * 1e3:.4g} mm long, {shape}{told}"
+
+
+def path_fingerprint(opts: dict[str, Any]) -> dict[str, str]:
+    """What the ``path`` scenario's ``file`` option names beyond its text: the file's absolute path and the
+    SHA-256 of its bytes (a resume after the file changed is another run); {} without a file."""
+    import hashlib
+    from pathlib import Path as FilePath
+
+    file = str(opts.get("file", ""))
+    if not file:
+        return {}
+    where = FilePath(file).expanduser().resolve()
+    try:
+        digest = hashlib.sha256(where.read_bytes()).hexdigest() if where.is_file() else "not a file"
+    except OSError as err:
+        digest = f"unreadable ({err.strerror})"
+    return {"file_path": str(where), "file_sha256": digest}
 
 
 def _user_path(opts: dict[str, Any]) -> Path:

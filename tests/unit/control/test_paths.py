@@ -4,6 +4,7 @@ name the problem, and the ``path`` scenario's choice of one of them, said in its
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -44,7 +45,7 @@ def test_csv_files_of_x_y_or_t_x_y_with_a_header_and_comments(tmp_path: Path) ->
 
 @pytest.mark.parametrize(
     ("text", "words"),
-    [("0,0\n", "1 point"), ("", "no rows of numbers"), ("0,0\n1,1,1\n", "line 2 has 3 columns"),
+    [("0,0\n", "1 point"), ("", "no rows of numbers"), ("0,0\n1,1,1\n", "line 2 = '1,1,1' has 3 columns"),
      ("0,0\n1,x\n", "line 2"),
      ("0,0\nnan,1\n", "line 2 has NaN"), ("1,0,0\n1,1,0\n", "time at line 2 does not increase"),
      ("0,0,0,0\n1,1,1,1\n", "4 columns")],
@@ -113,3 +114,52 @@ def test_contradicting_or_bad_path_options_exit_2_and_write_nothing(tmp_path: Pa
 def test_a_text_option_is_no_sweep_axis(tmp_path: Path, capsys) -> None:
     assert main(["sweep", "path", "--grid", "waypoints=0,0;1,1", "--out", str(tmp_path / "s")]) == 2
     assert "option waypoints is text, not an axis" in capsys.readouterr().err
+
+
+def test_what_spreadsheets_write_is_read_and_a_bad_first_line_is_not_taken_for_names(tmp_path: Path) -> None:
+    f = tmp_path / "p.csv"
+    f.write_bytes(b"\xef\xbb\xbf0,0\r\n10,0\r\n\r\n   \r\n10,10\r\n")  # "CSV UTF-8" export: BOM, CRLF, blanks
+    assert read_path_csv(f).points[0] == pytest.approx([0.0, 0.0]) and len(read_path_csv(f).points) == 3
+    for text, words in (("0,0x\n10,0\n", "line 1 = '0,0x' is not numbers"),
+                        ("0;0\n10;0\n", "line 1 = '0;0' has 1 column (separate the columns with commas)"),
+                        ("0,0,\n10,0,\n", "line 1 = '0,0,' is not numbers")):  # fmt: skip
+        f.write_text(text)
+        with pytest.raises(ParameterError, match=re.escape(words)):
+            read_path_csv(f)
+    with pytest.raises(ParameterError, match="the name of a CSV file"):
+        read_path_csv(None)  # type: ignore[arg-type]
+
+
+def test_a_trailing_semicolon_ends_the_waypoints_and_far_points_are_refused() -> None:
+    assert len(parse_waypoints("0,0; 10,0; 10,10;")) == 3
+    with pytest.raises(ParameterError, match=r"point 2 is \(1e\+06, 0\) mm; allowed: \|x\|, \|y\| <= 1000 mm"):
+        parse_waypoints("0,0;1e6,0")
+    with pytest.raises(ParameterError, match="a figure eight is closed"):
+        figure_eight(0.01, closed=False)
+
+
+def test_size_is_refused_where_it_sizes_nothing(tmp_path: Path, capsys) -> None:
+    argv = ["run", "path", "--out", str(tmp_path / "o"), "--opt", "size=0.02", "--opt", "waypoints=0,0;10,0"]
+    assert main(argv) == 2 and "sizes the figure eight, not a path of waypoints" in capsys.readouterr().err
+
+
+def test_a_resume_after_the_file_changed_is_another_run(tmp_path: Path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    Path("p.csv").write_text("0,0\n5,5\n")
+    argv = ["run", "path", "--out", "r", "--opt", "file=p.csv", "--opt", "t_end=0.3"]
+    assert main(argv) == 0
+    assert main([*argv, "--resume"]) == 0 and "kept" in capsys.readouterr().out  # the same file: kept
+    Path("p.csv").write_text("0,0\n-20,0\n")
+    assert main([*argv, "--resume"]) == 2
+    assert "other settings (options.file_sha256" in capsys.readouterr().err
+
+
+def test_a_study_files_path_file_is_read_next_to_it(tmp_path: Path, monkeypatch, capsys) -> None:
+    (tmp_path / "study").mkdir()
+    (tmp_path / "study" / "mine.csv").write_text("0,0\n10,0\n")
+    toml = tmp_path / "study" / "s.toml"
+    toml.write_text('experiment = "path"\nout = "o"\n[options]\nfile = "mine.csv"\nt_end = 0.3\n')
+    monkeypatch.chdir(tmp_path)  # elsewhere than the study file
+    assert main(["run", "--config", str(toml)]) == 0
+    out = capsys.readouterr().out
+    assert f"file={tmp_path / 'study' / 'mine.csv'}" in out and "2 samples of" in out
