@@ -383,7 +383,8 @@ def _seed_estimate(params: Any, options: dict[str, Any], quick: bool) -> Estimat
 
 @register(
     "neural-design",
-    "design study of the neural translation PID: IAE on translate over K_max and learning rate, 5 seeds",
+    "design study of the neural translation PID: IAE on translate over K_max and learning rate, 5 seeds "
+    "(--quick: 1)",
     figures="(design)",
     quick_fixes=("seeds",),
     estimate=_design_estimate,

@@ -515,7 +515,9 @@ def design_study(ds: xr.Dataset) -> Figure:
     ax.set_ylabel("IAE of x on translate [mm s]")
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small")
-    ax.set_title("Neural translation PID: mean and range over seeds")
+    n = ds.sizes.get("seed", 1)
+    over = f"mean and range over {n} seeds" if n > 1 else "one seed (no range)"
+    ax.set_title(f"Neural translation PID: {over}")
     return fig
 
 

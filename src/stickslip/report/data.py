@@ -120,6 +120,8 @@ def _metrics_tables(metrics: dict[str, Any]) -> list[Table]:
         rows: list[list[Cell]] = []
         for k in keys:
             unit, scale = display_unit(units.get(k))
+            if k == "progress":  # a fraction of the path, shown as the closed-loop table shows it
+                unit, scale = "%", 100.0
             label = humanise(k) + (f" [{unit}]" if unit else "")
             cells = [(metrics[c].get(loop) or {}).get(k) for c in controllers]
             rows.append([label, *[_scaled(v, scale) for v in cells]])
@@ -208,9 +210,16 @@ def netcdf_tables(path: Path) -> list[Table]:
         def label(dim: str) -> str:
             return shown(dim)[0] if dim in ds.coords else humanise(dim)
 
+        def values(v: str) -> Any:
+            """``v``'s values, with rounding noise (below 1e-9 of its largest magnitude) written as 0."""
+            arr = np.asarray(ds[v].values)
+            if arr.dtype.kind == "f" and arr.size and np.isfinite(arr).any():
+                arr = np.where(np.abs(arr) < 1e-9 * np.nanmax(np.abs(arr)), 0.0, arr)
+            return arr
+
         for dim, names in one_d.items():
             header = [label(dim), *[shown(n)[0] for n in names]]
-            cols = [[_scaled(_item(x), shown(n)[1]) for x in np.asarray(ds[n].values)] for n in names]
+            cols = [[_scaled(_item(x), shown(n)[1]) for x in values(n)] for n in names]
             rows = [[c, *[col[i] for col in cols]] for i, c in enumerate(coord(dim))]
             what = tip(dim) or humanise(dim)
             tables.append(Table(f"{path.name}: per {what}", header, rows, tips=[tip(dim), *map(tip, names)]))
@@ -219,7 +228,7 @@ def netcdf_tables(path: Path) -> list[Table]:
             d0, d1 = (str(d) for d in var.dims)
             head, scale = shown(name)
             header = [f"{head}: {label(d0)} \\ {label(d1)}", *[fmt(c) for c in coord(d1)]]
-            vals = np.asarray(var.values)
+            vals = values(name)
             rows = [[c, *[_scaled(_item(vals[i, j]), scale) for j in range(vals.shape[1])]]
                     for i, c in enumerate(coord(d0))]  # fmt: skip
             tables.append(Table(f"{path.name}: {tip(name) or humanise(name)} per {label(d0)} and {label(d1)}",
@@ -272,8 +281,11 @@ def benchmark_tables(folder: Path) -> list[Table]:
         )
     targets = record.get("targets") or {}
     if targets:
-        tables.append(Table("Benchmark: its targets, met or missed", ["target", ""],
-                            [[k, "met" if ok else "missed"] for k, ok in targets.items()]))  # fmt: skip
+        quick = int(opts.get("robots", 64) or 64) < 64
+        note = ("This run is smaller than the benchmark the targets are set for (64 robots × 3 seeds): they are "
+                "checked, not met or missed in earnest." if quick else "")  # fmt: skip
+        tables.append(Table("Benchmark: its targets", ["target", "met or missed"],
+                            [[k, "met" if ok else "missed"] for k, ok in targets.items()], note))  # fmt: skip
     return tables
 
 

@@ -25,7 +25,7 @@ h3{margin-top:1.6em}
 table{border-collapse:collapse;margin:.6em 0 1em;font-size:.86em;display:block;overflow-x:auto}
 th,td{border:1px solid #d0d7de;padding:.25em .5em;text-align:left;vertical-align:top}
 th{background:#f3f5f7}th.group{text-align:center}th[title]{text-decoration:underline dotted;cursor:help}
-td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}
+td.num{text-align:right;font-variant-numeric:tabular-nums;white-space:nowrap}td:first-child{white-space:nowrap}
 caption{text-align:left;font-weight:600;padding:.3em 0}
 .note{font-size:.85em;color:#57606a;margin-top:-.6em}
 .banner{background:#fff3cd;border:2px solid #e0a800;padding:.8em 1em;font-weight:600;margin:1em 0}
@@ -86,7 +86,8 @@ def _contents(experiments: list[ExperimentData]) -> str:
     experiments beyond the paper, each with what it reproduces."""
 
     def item(e: ExperimentData) -> str:
-        what = f" <small>({_e(e.paper)})</small>" if e.paper else ""
+        tag = e.paper[1:-1] if e.paper.startswith("(") and e.paper.endswith(")") else e.paper
+        what = f" <small>({_e(tag)})</small>" if tag else ""
         return f'<li><a href="#exp-{_e(e.name)}">{_e(e.name)}</a>{what}</li>'
 
     paper = [item(e) for e in experiments if _first_figure(e) is not None]

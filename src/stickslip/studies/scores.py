@@ -80,8 +80,9 @@ def benchmark_tables(ds: xr.Dataset) -> dict[str, Any]:
             row["limit_ratio_nominal"] = nom / float(ds.limit_iae.sel(condition="nominal"))
         if v != "robust_pid":
             summary[v] = row
-        elif has_limit:
-            summary[v] = {k: val for k, val in row.items() if k.startswith(("limit_", "robots_"))}
+        elif has_limit:  # the reference of the IAE ratios: its own are 1 by definition
+            summary[v] = {k: val for k, val in row.items() if k.startswith(("limit_", "robots_"))
+                          or k in ("divergences", "nominal_ratio")}  # fmt: skip
         for c in bm.CHANGES.values():
             if c == "nominal":
                 continue

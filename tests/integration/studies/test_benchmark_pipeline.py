@@ -73,7 +73,7 @@ def test_benchmark_writes_summary_of_the_required_shape(tiny_benchmark):
     assert set(summary) == {*DESIGNS, "nominal_pid", "oracle_pid", "robust_pid", "min-time"}
     limit_keys = {"limit_ratio_median", "limit_ratio_mean", "limit_ratio_worst", "robots_over_2x",
                   "limit_ratio_nominal"}  # fmt: skip
-    assert set(summary.pop("robust_pid")) == limit_keys
+    assert set(summary.pop("robust_pid")) == limit_keys | {"divergences", "nominal_ratio"}
     for row in summary.values():
         assert set(row) == {"iae_ratio_mean", "iae_ratio_worst", "divergences", "nominal_ratio", *limit_keys}
         assert isinstance(row["divergences"], int) and row["iae_ratio_mean"] > 0

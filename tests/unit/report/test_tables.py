@@ -104,3 +104,21 @@ def test_every_kind_of_figure_has_a_caption_that_says_what_it_shows() -> None:
     assert caption("siso-suite", "siso-suite_gain-step.png", "neural PID on SISO plants") == (
         "Neural PID on SISO plants: the gain step case."
     )
+
+
+def test_rounding_noise_in_a_netcdf_table_is_zero_and_tags_have_one_pair_of_brackets(tmp_path) -> None:
+    import numpy as np
+    import xarray as xr
+
+    from stickslip.report.data import ExperimentData, netcdf_tables
+    from stickslip.report.html import _contents
+
+    path = tmp_path / "m.nc"
+    yaw = ("V_e", np.array([0.25, 7.1e-19, -4.8e-18]), {"units": "rad/s"})
+    xr.Dataset({"yaw_rate": yaw}, coords={"V_e": ("V_e", [1.0, 2.0, 3.0], {"units": "V"})}).to_netcdf(path)
+    (t,) = netcdf_tables(path)
+    assert [row[1] for row in t.rows] == [0.25, 0.0, 0.0]
+    toc = _contents(
+        [ExperimentData("benchmark", paper="(benchmark)"), ExperimentData("rotate", paper="Figs 16-19")]
+    )
+    assert "<small>(benchmark)</small>" in toc and "((" not in toc and "<small>(Figs 16-19)</small>" in toc
