@@ -159,7 +159,8 @@ def _limit_row(r: dict[str, Any]) -> str:
     cells = []
     for loop in ("translation", "rotation"):
         iae_unit, iae_scale, _, _ = LOOP_UNITS[loop]
-        cells.append(f"{_fmt(r['limit'][loop]['iae'], iae_scale)} {iae_unit}")
+        limit = r["limit"][loop]["iae"]
+        cells.append(f"{_fmt(limit, iae_scale)} {iae_unit}" if limit else "–")  # 0: the reference never moves
         cells.append(_cells(r["limit"][loop]["ratio"]))
     return f"| {r['scenario']} | " + " | ".join(cells) + " |"
 
