@@ -6,6 +6,12 @@ disk cache of :mod:`stickslip.robot.map_cache` (``<cache>/catalogue/``), named b
 it: the stickslip version, every ``.py`` file of the installed package (path, size, modification time) and the
 catalogues' entry points (name, target, distribution and version, and the file of each target's top-level
 module). A listing whose key differs is computed again; ``STICKSLIP_CACHE_DIR=off`` turns the cache off.
+
+Before any of that, the package ships the listing of its own catalogue (``listing.txt`` beside this module,
+written by ``python -m stickslip.cli.listing``, its first line the version it lists): when the installed
+catalogues are the package's own and the version is the same, that text is the listing, and even the first
+``stickslip list`` after an install reads one file (a test fails when the shipped text differs from the
+computed one, so it is written again with the code it lists).
 """
 
 from __future__ import annotations
@@ -16,11 +22,44 @@ import importlib.util
 import os
 from pathlib import Path
 
-__all__ = ["catalogue_key", "listing_text"]
+__all__ = ["BUILTIN", "builtin_text", "catalogue_key", "listing_text", "write_builtin"]
 
 GROUP = "stickslip.experiments"
 """The catalogues' entry-point group, :data:`stickslip.runs.experiment.CATALOGUE_GROUP` (named here, so that the
 key is computed without importing the numerical stack; a test checks they are the same)."""
+
+
+BUILTIN = Path(__file__).with_name("listing.txt")
+"""The shipped listing of the package's own catalogue (module docstring)."""
+_OWN = ("stickslip", "stickslip.experiments")
+"""The package's own catalogue entry point (name, target)."""
+
+
+def _header(version: str) -> str:
+    return f"# stickslip {version}: the listing of its own catalogue (python -m stickslip.cli.listing)\n"
+
+
+def builtin_text() -> str | None:
+    """The shipped listing, when the installed catalogues are the package's own and it lists this version."""
+    from stickslip.common.version import __version__
+
+    points = {(p.name, p.value) for p in importlib.metadata.entry_points(group=GROUP)}
+    if points != {_OWN}:
+        return None
+    try:
+        text = BUILTIN.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
+    head, _, body = text.partition("\n")
+    return body if head + "\n" == _header(__version__) and body else None
+
+
+def write_builtin() -> Path:
+    """Write the shipped listing of the package's own catalogue (run after changing an experiment)."""
+    from stickslip.common.atomic import write_text
+    from stickslip.common.version import __version__
+
+    return write_text(BUILTIN, _header(__version__) + _compute())
 
 
 def _stat(path: Path) -> str:
@@ -67,7 +106,11 @@ def _compute() -> str:
 
 
 def listing_text() -> str:
-    """The text of ``stickslip list``, from the disk cache when its key matches, else computed (and kept)."""
+    """The text of ``stickslip list``: the shipped one (module docstring), else from the disk cache when its key
+    matches, else computed (and kept)."""
+    shipped = builtin_text()
+    if shipped is not None:
+        return shipped
     from stickslip.robot.map_cache import cache_dir
 
     folder = cache_dir()
@@ -87,3 +130,7 @@ def listing_text() -> str:
     except OSError:  # a read-only or full disk: the listing is still printed
         pass
     return text
+
+
+if __name__ == "__main__":
+    print(write_builtin())

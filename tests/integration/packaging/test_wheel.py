@@ -26,3 +26,4 @@ def test_the_wheel_ships_the_licence_the_type_marker_its_metadata_and_the_exampl
     examples = sorted(Path(n).name for n in names if n.startswith("stickslip/examples/") and n.endswith(".toml"))
     assert examples == sorted(p.name for p in (ROOT / "src" / "stickslip" / "examples").glob("*.toml"))
     assert "translate.toml" in examples
+    assert "stickslip/cli/listing.txt" in names  # the shipped listing: the first `stickslip list` is quick

@@ -12,8 +12,36 @@ from stickslip.runs.experiment import CATALOGUE_GROUP
 
 @pytest.fixture
 def cache(tmp_path, monkeypatch):  # type: ignore[no-untyped-def]
+    """The disk cache in ``tmp_path``, and no shipped listing (as for a third-party catalogue)."""
     monkeypatch.setenv("STICKSLIP_CACHE_DIR", str(tmp_path))
+    monkeypatch.setattr(listing, "BUILTIN", tmp_path / "no-listing.txt")
     return tmp_path / "catalogue"
+
+
+def test_the_shipped_listing_is_the_computed_one() -> None:
+    """The package's ``cli/listing.txt`` lists this version's catalogue; after changing an experiment or an
+    option, ``python -m stickslip.cli.listing`` writes it again."""
+    from stickslip.common.version import __version__
+
+    assert listing.BUILTIN.read_text().startswith(f"# stickslip {__version__}:")
+    assert listing.builtin_text() == listing._compute(), "stale: run  python -m stickslip.cli.listing"
+
+
+def test_the_shipped_listing_is_read_without_the_numerical_stack(tmp_path, monkeypatch) -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys; from stickslip.cli import listing; t = listing.listing_text(); "
+            "print('numba' in sys.modules, 'xarray' in sys.modules, len(t) > 1000)")  # fmt: skip
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["False", "False", "True"]
+
+
+def test_another_version_or_catalogue_is_not_listed_from_the_shipped_text(tmp_path, monkeypatch) -> None:
+    shipped = tmp_path / "listing.txt"
+    shipped.write_text("# stickslip 0.0.1: old\nold text\n")
+    monkeypatch.setattr(listing, "BUILTIN", shipped)
+    assert listing.builtin_text() is None
 
 
 def test_the_listing_is_cached_and_read_back_while_the_key_holds(cache, monkeypatch, capsys) -> None:
