@@ -163,3 +163,14 @@ def test_a_study_files_path_file_is_read_next_to_it(tmp_path: Path, monkeypatch,
     assert main(["run", "--config", str(toml)]) == 0
     out = capsys.readouterr().out
     assert f"file={tmp_path / 'study' / 'mine.csv'}" in out and "2 samples of" in out
+
+
+def test_a_sweep_resumed_after_its_path_file_changed_is_refused(tmp_path: Path, capsys, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    Path("p.csv").write_text("0,0\n5,5\n")
+    argv = ["sweep", "path", "--grid", "mu=0.3,0.4", "--opt", "file=p.csv", "--opt", "t_end=0.3", "--workers", "1",
+            "--out", "sw"]  # fmt: skip
+    assert main(argv) == 0
+    Path("p.csv").write_text("0,0\n-5,5\n")
+    assert main([*argv, "--resume"]) == 2
+    assert "holds a different sweep (options.file_sha256" in capsys.readouterr().err
