@@ -424,7 +424,8 @@ def _draw_robot(ax: Axes, x: float, y: float, phi: float, color: str, l: float =
     c, s = np.cos(phi), np.sin(phi)
     pts = (legs @ np.array([[c, s], [-s, c]]) + [x, y]) * 1e3
     ax.plot(pts[:, 0], pts[:, 1], color=color, lw=0.6, alpha=0.45)
-    ax.annotate("", xy=(1e3 * x + 4 * c, 1e3 * y + 4 * s), xytext=(1e3 * x, 1e3 * y),
+    arrow = 0.4e3 * l  # [mm]
+    ax.annotate("", xy=(1e3 * x + arrow * c, 1e3 * y + arrow * s), xytext=(1e3 * x, 1e3 * y),
                 arrowprops={"arrowstyle": "->", "color": color, "lw": 1.0})  # fmt: skip
     return pts[:3]
 
@@ -457,10 +458,24 @@ def _plane_goal(results: dict, path: object | None) -> tuple[float, float, str] 
     return None
 
 
+def _outline_scale(results: dict, path: object | None) -> int:
+    """The robot outlines' scale 1/N: 1/4, or smaller so that the leg triangle is at most a fifth of what the
+    figure spans (the traces and the path), with a side of at least 2 mm; N rounded to a whole number."""
+    spans = [max(np.ptp(r.X_m), np.ptp(r.Y_m)) for r in results.values() if r.n]
+    if path is not None:
+        v = path.vertices()  # type: ignore[attr-defined]
+        spans.append(max(np.ptp(v[:, 0]), np.ptp(v[:, 1])))
+    span = max(spans, default=0.0)
+    l = next((r.params.l for r in results.values()), 0.04)  # noqa: E741
+    side = min(0.25 * l, max(0.2 * span, 2e-3))
+    return max(4, round(l / side))
+
+
 def closed_loop_plane(results: dict, title: str, path: object | None = None, n_robots: int = 3) -> Figure:
     """The centre's trace in the plane [mm] for each controller, the path (if any), the start (filled circle)
     and the goal (star, :func:`_plane_goal`), and the robot drawn from above at ``n_robots`` instants evenly
-    spread from start to end (its leg triangle at 1/4 scale and a heading arrow), each labelled with its time
+    spread from start to end (its leg triangle at 1/4 scale or smaller, :func:`_outline_scale`, and a heading
+    arrow), each labelled with its time
     (once where the controllers' robots overlap)."""
     fig = Figure(figsize=(7.5, 7.0), layout="constrained")
     ax = fig.subplots()
@@ -468,10 +483,11 @@ def closed_loop_plane(results: dict, title: str, path: object | None = None, n_r
         v = path.vertices() * 1e3  # type: ignore[attr-defined]
         ax.plot(v[:, 0], v[:, 1], color="k", lw=1.0, ls="--", label="path")
     placed: list[tuple[str, NDArray[np.float64]]] = []
+    scale = _outline_scale(results, path)
     for name, r in results.items():
         st = _style(name)
         ax.plot(r.X_m * 1e3, r.Y_m * 1e3, lw=1.3, label=f"centre ({name})", **st)
-        side = 0.25 * r.params.l
+        side = r.params.l / scale
         for i, k in enumerate(np.linspace(0, r.n - 1, n_robots).round().astype(int)):
             legs = _draw_robot(ax, float(r.X[k]), float(r.Y[k]), float(r.phi_raw[k]), st["color"], side)
             text = f"t = {r.t[k]:.1f} s"
@@ -495,7 +511,7 @@ def closed_loop_plane(results: dict, title: str, path: object | None = None, n_r
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize="small", loc="best")
     what = (f"the robot seen from above: its centre from the start (●) towards the goal (★),\nand the robot at "
-            f"{n_robots} instants (legs at 1/4 scale, arrow: heading)")  # fmt: skip
+            f"{n_robots} instants (legs at 1/{scale:g} scale, arrow: heading)")  # fmt: skip
     fig.suptitle(f"{title}\n{what}", fontsize="medium")
     return fig
 

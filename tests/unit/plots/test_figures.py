@@ -133,3 +133,18 @@ def test_mirror_symmetry_of_the_robot():
     assert not plots.mirror_symmetric(robot, swept=("r_d",))
     assert not plots.mirror_symmetric({**robot, "r_d": 2.5})
     assert not plots.mirror_symmetric({**robot, "mismatch": 0.1})
+
+
+def test_the_robot_outlines_are_scaled_to_what_the_figure_spans():
+    """A 20 mm drive: the legs at 1/10 scale (a 4 mm triangle, a fifth of the span, not the 10 mm of 1/4); a
+    run that hardly moves: 1/20 (the 2 mm floor), so that the outline stays visible."""
+
+    def side(fig):  # type: ignore[no-untyped-def]
+        outline = next(ln for ln in fig.axes[0].lines if len(ln.get_xdata()) == 4)  # the closed leg triangle
+        xy = np.column_stack([outline.get_xdata(), outline.get_ydata()])
+        return float(np.hypot(*(xy[0] - xy[2])))
+
+    far = plots.closed_loop_plane({"neural": _driving(0.02)}, "title")
+    assert "legs at 1/10 scale" in far.get_suptitle() and side(far) == pytest.approx(4.0)
+    near = plots.closed_loop_plane({"neural": _driving(2e-4)}, "title")
+    assert "legs at 1/20 scale" in near.get_suptitle() and side(near) == pytest.approx(2.0)
