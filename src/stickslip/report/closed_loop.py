@@ -7,16 +7,12 @@ from __future__ import annotations
 from typing import Any
 
 from stickslip.control.metrics import BANDS, LOOP_UNITS
-from stickslip.report.summary import LIMIT_NOTE, ClosedLoopResults
-from stickslip.report.tables import Cell, Table
+from stickslip.report.summary import LIMIT_NOTE, PATH_SCALES, ClosedLoopResults
+from stickslip.report.tables import Cell, Table, scaled
 
 __all__ = ["closed_loop_tables"]
 
 _CONTROLLERS = (("neural", "neural self-tuning PID"), ("fixed", "fixed PID, tuned offline"))
-
-
-def _scaled(value: Any, scale: float) -> Cell:
-    return None if value is None else float(value) * scale
 
 
 def _loop_table(loop: str, records: list[dict[str, Any]]) -> Table:
@@ -29,14 +25,14 @@ def _loop_table(loop: str, records: list[dict[str, Any]]) -> Table:
     for r in records:
         m, limit = r["main"], (r["limit"] or {}).get(loop)
         for k, (_, name) in enumerate(_CONTROLLERS):
-            rows.append([r["scenario"], name, _scaled(m["iae"][k], iae_scale),
+            rows.append([r["scenario"], name, scaled(m["iae"][k], iae_scale),
                          None if limit is None else limit["ratio"][k],
-                         None if m["after"] is None else _scaled(m["after"][k], iae_scale),
-                         _scaled(m["sse"][k], err_scale), m["arrival"][k], m["stall"][k]])  # fmt: skip
+                         None if m["after"] is None else scaled(m["after"][k], iae_scale),
+                         scaled(m["sse"][k], err_scale), m["arrival"][k], m["stall"][k]])  # fmt: skip
         rows.append([r["scenario"], "hand design (fixed PID at the tuning's start gains)",
-                     _scaled(m["iae"][2], iae_scale), None, None, None, None, None])  # fmt: skip
+                     scaled(m["iae"][2], iae_scale), None, None, None, None, None])  # fmt: skip
         if limit is not None:
-            rows.append([r["scenario"], "the robot's limit", _scaled(limit["iae"], iae_scale), 1.0, None, None,
+            rows.append([r["scenario"], "the robot's limit", scaled(limit["iae"], iae_scale), 1.0, None, None,
                          None, None])  # fmt: skip
     if all(row[4] is None for row in rows):  # no scenario of this loop changes its plant
         header.pop(4)
@@ -53,12 +49,12 @@ def _path_table(records: list[dict[str, Any]]) -> Table:
     header = ["scenario", "controller", "path run [%]", "cross-track RMS [mm]", "cross-track max [mm]",
               "distance to the end at the end [mm]", "within 0.5 mm of the end from [s]",
               "heading error at the end [rad]"]  # fmt: skip
-    scales = (100.0, 1e3, 1e3, 1e3, 1.0, 1.0)
     rows: list[list[Cell]] = []
     for r in records:
         for k, (_, name) in enumerate(_CONTROLLERS):
-            values = [pair[k] for pair in r["path"].values()]
-            rows.append([r["scenario"], name, *[_scaled(v, s) for v, s in zip(values, scales, strict=True)]])
+            rows.append(
+                [r["scenario"], name, *[scaled(pair[k], PATH_SCALES[key]) for key, pair in r["path"].items()]]
+            )
     return Table("Path scenarios: the guidance loop on each controller", header, rows,
                  "– : never (the robot did not come within 0.5 mm of the end, or did not arrive).")  # fmt: skip
 

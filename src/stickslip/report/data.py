@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from stickslip.common.atomic import read_json
-from stickslip.report.tables import Cell, Table, display_unit, fmt, humanise, tidy
+from stickslip.report.tables import Cell, Table, display_unit, fmt, humanise, scaled, tidy
 
 __all__ = ["ExperimentData", "Figure", "ReportData", "Table", "collect", "fmt", "params_table"]
 
@@ -98,12 +98,6 @@ def _read_json(path: Path) -> Any:
         return None
 
 
-def _scaled(value: Any, scale: float) -> Any:
-    """A number times ``scale`` (to the unit shown); anything else as it is."""
-    numeric = isinstance(value, int | float) and not isinstance(value, bool)
-    return value * scale if numeric and scale != 1.0 else value
-
-
 def _metrics_tables(metrics: dict[str, Any]) -> list[Table]:
     """``metrics.json`` ({controller: {loop: {metric: value}}}): one table per loop, a row per metric (in the
     figures' units) and a column per controller."""
@@ -124,7 +118,7 @@ def _metrics_tables(metrics: dict[str, Any]) -> list[Table]:
                 unit, scale = "%", 100.0
             label = humanise(k) + (f" [{unit}]" if unit else "")
             cells = [(metrics[c].get(loop) or {}).get(k) for c in controllers]
-            rows.append([label, *[_scaled(v, scale) for v in cells]])
+            rows.append([label, *[scaled(v, scale) for v in cells]])
         title = f"{loop.capitalize()} loop: every metric of each controller" if loop != "run" else (
             "The whole run: motor effort, ripple while holding, stall time")  # fmt: skip
         tables.append(Table(title, ["metric", *controllers], rows))
@@ -205,7 +199,7 @@ def netcdf_tables(path: Path) -> list[Table]:
             if dim not in ds.coords:
                 return list(range(ds.sizes[dim]))
             _, scale = shown(dim)
-            return [_scaled(_item(x), scale) for x in ds[dim].values]
+            return [scaled(_item(x), scale) for x in ds[dim].values]
 
         def label(dim: str) -> str:
             return shown(dim)[0] if dim in ds.coords else humanise(dim)
@@ -219,7 +213,8 @@ def netcdf_tables(path: Path) -> list[Table]:
 
         for dim, names in one_d.items():
             header = [label(dim), *[shown(n)[0] for n in names]]
-            cols = [[_scaled(_item(x), shown(n)[1]) for x in values(n)] for n in names]
+            scales = [shown(n)[1] for n in names]
+            cols = [[scaled(_item(x), sc) for x in values(n)] for n, sc in zip(names, scales, strict=True)]
             rows = [[c, *[col[i] for col in cols]] for i, c in enumerate(coord(dim))]
             what = tip(dim) or humanise(dim)
             tables.append(Table(f"{path.name}: per {what}", header, rows, tips=[tip(dim), *map(tip, names)]))
@@ -229,7 +224,7 @@ def netcdf_tables(path: Path) -> list[Table]:
             head, scale = shown(name)
             header = [f"{head}: {label(d0)} \\ {label(d1)}", *[fmt(c) for c in coord(d1)]]
             vals = values(name)
-            rows = [[c, *[_scaled(_item(vals[i, j]), scale) for j in range(vals.shape[1])]]
+            rows = [[c, *[scaled(_item(vals[i, j]), scale) for j in range(vals.shape[1])]]
                     for i, c in enumerate(coord(d0))]  # fmt: skip
             tables.append(Table(f"{path.name}: {tip(name) or humanise(name)} per {label(d0)} and {label(d1)}",
                                 header, rows))  # fmt: skip
@@ -268,7 +263,7 @@ def benchmark_tables(folder: Path) -> list[Table]:
             row: list[Cell] = [v]
             for per in changes.values():
                 got = per.get(v) or {}
-                row += [_scaled(got.get("iae_after_change"), 1e3), got.get("after_change_ratio_to_nominal_pid")]
+                row += [scaled(got.get("iae_after_change"), 1e3), got.get("after_change_ratio_to_nominal_pid")]
             rows.append(row)
         tables.append(
             Table(

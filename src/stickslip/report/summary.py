@@ -11,7 +11,7 @@ from typing import Any
 from stickslip.common.atomic import read_json
 from stickslip.control.metrics import LOOP_UNITS
 
-__all__ = ["ClosedLoopResults", "closed_loop_results", "summary_markdown", "sweep_markdown"]
+__all__ = ["PATH_SCALES", "ClosedLoopResults", "closed_loop_results", "summary_markdown", "sweep_markdown"]
 
 
 def _fmt(value: float | None, scale: float = 1.0) -> str:
@@ -52,6 +52,10 @@ def _scenario_folders(folder: Path) -> list[Path]:
 
 
 _PAIR = ("neural", "fixed")
+PATH_SCALES = {"progress": 100.0, "cross_track_rms": 1e3, "cross_track_max": 1e3, "final_distance": 1e3,
+               "time_within_0.5mm": 1.0, "final_heading_error": 1.0}  # fmt: skip
+"""The path scenarios' metrics in the summary and the report, in order, and the factor from SI to the unit
+shown (%, mm, s, rad)."""
 
 
 def _pair(metrics: dict, loop: str, key: str, group: str | None = None) -> tuple[Any, Any]:
@@ -68,9 +72,7 @@ def _scenario_record(folder: Path) -> dict[str, Any]:
     try:
         rec: dict[str, Any] = {"scenario": run["scenario"], "main": None, "path": None, "limit": None}
         if "path" in metrics.get("neural", {}):
-            keys = ("progress", "cross_track_rms", "cross_track_max", "final_distance", "time_within_0.5mm",
-                    "final_heading_error")  # fmt: skip
-            rec["path"] = {k: _pair(metrics, "path", k) for k in keys}
+            rec["path"] = {k: _pair(metrics, "path", k) for k in PATH_SCALES}
         else:
             loop = run["main_loop"]
             if loop not in LOOP_UNITS:
@@ -151,10 +153,6 @@ def _main_row(r: dict[str, Any]) -> str:
             f"| {_cells(m['arrival'])} | {_cells(m['stall'])} |")  # fmt: skip
 
 
-_PATH_SCALES = {"progress": 100.0, "cross_track_rms": 1e3, "cross_track_max": 1e3, "final_distance": 1e3,
-                "time_within_0.5mm": 1.0, "final_heading_error": 1.0}  # fmt: skip
-
-
 def _limit_row(r: dict[str, Any]) -> str:
     cells = []
     for loop in ("translation", "rotation"):
@@ -185,7 +183,7 @@ def summary_markdown(folder: str | Path) -> str:
         "|---|---|---|---|---|---|---|---|---|",
         *[_main_row(r) for r in res.records if r["main"]],
     ]
-    paths = [f"| {r['scenario']} | " + " | ".join(_cells(v, _PATH_SCALES[k]) for k, v in r["path"].items()) + " |"
+    paths = [f"| {r['scenario']} | " + " | ".join(_cells(v, PATH_SCALES[k]) for k, v in r["path"].items()) + " |"
              for r in res.records if r["path"]]  # fmt: skip
     limits = [_limit_row(r) for r in res.records if r["limit"]]
     rows.append("")

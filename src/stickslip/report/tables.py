@@ -13,8 +13,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-__all__ = ["DISPLAY_UNITS", "MAX_COLUMNS", "Table", "display_unit", "fmt", "humanise", "is_number", "tidy",
-           "to_markdown"]  # fmt: skip
+__all__ = ["DISPLAY_UNITS", "MAX_COLUMNS", "Table", "display_unit", "fmt", "humanise", "is_number", "scaled",
+           "tidy", "to_markdown"]  # fmt: skip
 
 Cell = str | float | int | bool | None
 """A table cell: text, a number (formatted when rendered) or None (shown as '–')."""
@@ -39,6 +39,12 @@ def display_unit(unit: str | None) -> tuple[str, float]:
     if not unit or unit == "1":
         return "", 1.0
     return DISPLAY_UNITS.get(unit, (unit, 1.0))
+
+
+def scaled(value: Any, scale: float) -> Any:
+    """A number times ``scale`` (to the unit shown, :func:`display_unit`); anything else (None, text) as it is."""
+    numeric = isinstance(value, int | float) and not isinstance(value, bool)
+    return value * scale if numeric and scale != 1.0 else value
 
 
 _WORDS = {"iae": "IAE", "ise": "ISE", "mu": "μ", "phi": "φ", "rms": "RMS", "rmse": "RMSE", "pid": "PID"}
@@ -164,8 +170,8 @@ def fit(t: Table, width: int = MAX_COLUMNS) -> list[Table]:
 
 
 def tidy(tables: Sequence[Table], width: int = MAX_COLUMNS) -> list[Table]:
-    """What a reader should see of ``tables``: all-zero tables left out (named in a note on the table before
-    them, or on the first one kept), duplicates left out, wide ones fitted to ``width`` columns."""
+    """What a reader should see of ``tables``: all-zero tables left out (named in a note on the last table kept;
+    when every table is zero, the first is kept), duplicates left out, wide ones fitted to ``width`` columns."""
     kept: list[Table] = []
     seen: set[tuple[Any, ...]] = set()
     zero: list[str] = []
