@@ -71,7 +71,7 @@ def _symmetry(params: RobotParams, options: dict[str, Any]) -> str | None:
     mirror-symmetric robot whose motors start at the same angle; else None."""
     ve, vd = float(options["ve"]), float(options["vd"])
     if ve == -vd and float(options["phase"]) == 0.0 and plots.mirror_symmetric(dataclasses.asdict(params)):
-        return "equal and opposite motor speeds, mirror-image robot"
+        return plots.MIRROR_TRANSLATION
     return None
 
 

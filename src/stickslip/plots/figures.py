@@ -19,6 +19,7 @@ from matplotlib.figure import Figure
 from numpy.typing import NDArray
 
 __all__ = [
+    "MIRROR_TRANSLATION",
     "closed_loop_gains",
     "closed_loop_identifier",
     "closed_loop_plane",
@@ -39,7 +40,7 @@ __all__ = [
     "sweep_trajectories",
 ]
 
-_MIRROR_TRANSLATION = "equal and opposite motor speeds, mirror-image robot"
+MIRROR_TRANSLATION = "equal and opposite motor speeds, mirror-image robot"
 """Why Y and φ of a translation (V_e = −V_d) of a mirror-symmetric robot vanish (:func:`mirror_symmetric`)."""
 _SWEPT_LABEL = {"k": ("k", "N/m", True), "mu": ("μ", "", False)}
 
@@ -80,6 +81,11 @@ def note_if_zero(ax: Axes, values: object, unit: str, reason: str | None = None)
     ax.text(0.5, 0.75, note, transform=ax.transAxes, ha="center", va="center", fontsize="medium", color="0.25",
             bbox={"boxstyle": "round", "fc": "white", "ec": "0.6"}, gid="zero note")  # fmt: skip
     return True
+
+
+def _unit_of(label: str) -> str:
+    """The unit of an axis label ``name [unit]``."""
+    return label.split("[")[1].rstrip("]")
 
 
 def _robot_attrs(ds: xr.Dataset) -> dict[str, float]:
@@ -123,8 +129,8 @@ def sweep_trajectories(ds: xr.Dataset, drive: str) -> Figure:
         ax.set_ylabel(label)
         ax.grid(True, alpha=0.3)
         if var != "X":
-            note_if_zero(ax, sel[var].values * scale, label.split("[")[1].rstrip("]"),
-                         _MIRROR_TRANSLATION if symmetric else None)  # fmt: skip
+            note_if_zero(ax, sel[var].values * scale, _unit_of(label),
+                         MIRROR_TRANSLATION if symmetric else None)  # fmt: skip
     axes[-1].set_xlabel("t [s]")
     axes[0].legend(loc="best", fontsize="small", ncol=2)
     note = f", motor phase mismatch {mismatch:g} rad" if mismatch else ""
@@ -245,7 +251,7 @@ def phase_map(ds: xr.Dataset, mu: float | None = None) -> Figure:
             ax.axhline(0.0, color="k", lw=0.5)
             ax.grid(True, alpha=0.3)
             ax.set_ylabel(label)
-            note_if_zero(ax, sel[var].sel(spin=spin).values * scale, label.split("[")[1].rstrip("]"))
+            note_if_zero(ax, sel[var].sel(spin=spin).values * scale, _unit_of(label))
         axes[0, j].set_title(names.get(spin, spin))
         axes[-1, j].set_xlabel("phase relation ψ [rad]")
     axes[0, 0].legend(fontsize="small")
@@ -268,7 +274,7 @@ def phase_map_friction(ds: xr.Dataset) -> Figure:
     for ax, (label, values) in zip(axes, panels, strict=True):
         ax.set_xlabel("ψ = θ_d − θ_e [rad]")
         ax.set_ylabel(label)
-        note_if_zero(ax, values, label.split("[")[1].rstrip("]"))
+        note_if_zero(ax, values, _unit_of(label))
         ax.axhline(0.0, color="k", lw=0.5)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize="small")
