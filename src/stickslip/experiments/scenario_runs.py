@@ -31,7 +31,6 @@ from stickslip.studies.scenarios import (
     SCENARIOS,
     Scenario,
     ScenarioOutcome,
-    path_fingerprint,
     path_note,
     run_scenario,
     scenario_settings,
@@ -363,7 +362,7 @@ for _scenario in SCENARIOS.values():
         _scenario.name, _scenario.summary, figures=_scenario.figures, validate=_validator(_scenario),
         resolve=_resolver(_scenario),
         fixes={f: _FIX_REASONS.get(f, "fixes it") for f in _scenario.fixes}, quick_in_options=True,
-        in_all=_scenario.in_all, fingerprint=path_fingerprint if _scenario.name == "path" else None,
+        in_all=_scenario.in_all, fingerprint=_scenario.fingerprint,
         estimate=_scenario_estimate(_scenario), measure=functools.partial(measure_scenario, _scenario.name),
         sweep_metrics=_sweep_metrics(_scenario), **_options,
     )(_make_runner(_scenario))  # fmt: skip

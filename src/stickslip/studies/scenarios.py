@@ -155,11 +155,13 @@ def _user_path(opts: dict[str, Any]) -> Path:
     return _given_path(opts)[0]
 
 
+def _user_path_note(opts: dict[str, Any]) -> str:
+    return _given_path(opts)[1]
+
+
 def path_note(scenario: Scenario, opts: dict[str, Any]) -> str:
-    """What ``scenario``'s path is, in a line (the ``path`` scenario says what it made of its options)."""
-    if scenario.path is _user_path:
-        return _given_path(opts)[1]
-    return ""
+    """What ``scenario``'s path is, in a line: what a scenario with a ``describe`` made of its options, or ''."""
+    return scenario.describe(opts) if scenario.describe is not None else ""
 
 
 @dataclass(frozen=True)
@@ -178,6 +180,9 @@ class Scenario:
         tune_loop: which fixed-PID loop is tuned offline on this scenario (None: no tuning, design gains).
         fixes: RobotParams fields the scenario sets itself (a ``--set`` of them is refused).
         in_all: part of ``stickslip run all`` and ``reproduce``.
+        describe: what the run follows, in a line printed before it starts (:func:`path_note`), or None.
+        fingerprint: what the options name beyond their text (a file's path and hash; the experiment's
+            ``fingerprint``), or None.
     """
 
     name: str
@@ -194,6 +199,8 @@ class Scenario:
     deadzone: float = 2.05
     fixes: tuple[str, ...] = ()
     in_all: bool = True
+    describe: Callable[[dict[str, Any]], str] | None = None
+    fingerprint: Callable[[dict[str, Any]], dict[str, str]] | None = None
 
     @property
     def main_loop(self) -> str:
@@ -252,7 +259,7 @@ SCENARIOS: dict[str, Scenario] = {
                  path=_circle, tune_loop=None),
         Scenario("path", "follow a path you give: --opt waypoints (mm), --opt file (CSV, mm) or a figure eight "
                  "(default, 10 mm lobes)", "beyond the paper", 90.0, path=_user_path, tune_loop=None,
-                 in_all=False),
+                 in_all=False, describe=_user_path_note, fingerprint=path_fingerprint),
     )
 }  # fmt: skip
 """Every closed-loop scenario by name."""
