@@ -30,6 +30,7 @@ from stickslip.control.identifier import NeuralIdentifier
 from stickslip.control.measurement import Encoder, MeasurementFilter
 from stickslip.control.sampling import TS
 from stickslip.control.siso import LoopDivergedError
+from stickslip.control.tracking import Tracker
 from stickslip.robot import plant
 from stickslip.robot.params import RobotParams
 
@@ -90,6 +91,15 @@ class LoopSettings:
     def allocation_name(self) -> str:
         """``"phase"``, ``"mixer"`` or ``"primitives"``."""
         return str(self.allocation.name)
+
+
+def _guidance(path: Path | Tracker | None, params: RobotParams, settings: LoopSettings) -> Any:
+    """The guidance block: none, line of sight along a :class:`Path`, or a :class:`Tracker`'s law."""
+    if path is None:
+        return no_guidance()
+    if isinstance(path, Tracker):
+        return path.block(settings.allocation.reach(params), settings.ts)  # type: ignore[union-attr]
+    return path.block()
 
 
 @dataclass(frozen=True)
@@ -223,7 +233,7 @@ class ClosedLoop:
         *,
         params_after: RobotParams | None = None,
         k_change: int | None = None,
-        path: Path | None = None,
+        path: Path | Tracker | None = None,
         phases: tuple[float, float] = (0.0, 0.0),
     ) -> ClosedLoop:
         """Blocks for a run of ``x_d.size`` samples from rest (motor angles ``phases`` [rad]); the controllers'
@@ -250,10 +260,14 @@ class ClosedLoop:
             "id_t": identifiers[0].block(),
             "id_r": identifiers[1].block(),
             "alloc": settings.allocation.block(params, settings.v_limit),
-            "guidance": no_guidance() if path is None else path.block(),
+            "guidance": _guidance(path, params, settings),
             "ref": loop.ReferenceBlock(x_d, phi_d, np.zeros(n), np.zeros(n)),
         }
-        meta: dict[str, Any] = {"path": path, "phases": tuple(phases)}
+        meta: dict[str, Any] = {
+            "path": path.track_path if isinstance(path, Tracker) else path,
+            "plan": path.plan if isinstance(path, Tracker) else None,
+            "phases": tuple(phases),
+        }
         return cls(blocks, np.full((n, loop.N_LOG), np.nan), params, settings, meta)
 
     @property
@@ -325,7 +339,7 @@ def run_closed_loop(
     t_end: float | None = None,
     params_after: RobotParams | None = None,
     t_change: float | None = None,
-    path: Path | None = None,
+    path: Path | Tracker | None = None,
     phases: tuple[float, float] = (0.0, 0.0),
     max_memory: float | None = None,
 ) -> ClosedLoopResult:
@@ -342,7 +356,9 @@ def run_closed_loop(
             encoder.
         t_end: horizon [s] for constant references or a path.
         params_after, t_change: switch the plant to ``params_after`` at ``t_change`` [s] (robustness runs).
-        path: follow this path with the guidance loop (the references are then the guidance's).
+        path: follow this path with the line-of-sight guidance, or a plan with a tracking law
+            (:class:`~stickslip.control.tracking.Tracker`, phase allocation only); the references are then the
+            guidance's.
         phases: initial motor angles (θ_e, θ_d) [rad].
         max_memory: refuse a run whose log would exceed this [bytes] (default 4 GiB or STICKSLIP_MEMORY_LIMIT).
 
@@ -365,8 +381,16 @@ def run_closed_loop(
     if n is not None:
         check_loop_memory(n, settings.ts)  # before the references are built
     if path is not None:
-        if not isinstance(path, Path):
-            raise ParameterError(f"path must be a stickslip.control.guidance.Path, got {type(path).__name__}")
+        if not isinstance(path, Path | Tracker):
+            raise ParameterError(
+                f"path must be a stickslip.control.guidance.Path or a stickslip.control.tracking.Tracker, got "
+                f"{type(path).__name__}"
+            )
+        if isinstance(path, Tracker) and not isinstance(settings.allocation, PhaseAllocator):
+            raise ParameterError(
+                f"a Tracker with allocation {settings.allocation_name!r}: tracking feeds rates forward through "
+                "the phase map; allowed: the phase allocation"
+            )
         if n is None:
             raise ParameterError("a path needs t_end")
         if x_d is not None or phi_d is not None:

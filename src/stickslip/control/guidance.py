@@ -32,14 +32,31 @@ from numpy.typing import ArrayLike, NDArray
 from stickslip.common.validation import ParameterError, check_real
 from stickslip.control.allocation import wrap
 
-__all__ = ["GuidanceBlock", "Path", "circle", "goto", "guide", "no_guidance", "polyline_distance", "square"]
+__all__ = ["MEM_SLOTS", "GuidanceBlock", "Path", "circle", "goto", "guide", "no_guidance", "polyline_distance",
+           "square"]  # fmt: skip
 
 GuidanceBlock = namedtuple(
-    "GuidanceBlock", "active points cum closed lookahead heading arrive reverse cap turn lateral mem"
+    "GuidanceBlock",
+    "active points cum closed lookahead heading arrive reverse cap turn lateral mem mode plan hull gains",
 )
 """Guidance for the compiled loop: ``active``, ``points`` (n, 2) [m], cumulative arc length ``cum`` (n) [m],
 ``closed``, ``lookahead`` [m], final ``heading`` [rad] (NaN: none), ``arrive`` [m], ``reverse``, ``cap`` [m],
-``turn`` [rad], ``lateral`` [m] (0: none), ``mem`` = [segment reached, arrived, lateral demand (NaN: none)]."""
+``turn`` [rad], ``lateral`` [m] (0: none), ``mem`` = [segment reached, arrived, lateral demand (NaN: none),
+feedforward forward and yaw (fractions of the reach), samples done]; ``mode`` 0 (line of sight, this module) or a
+tracking law of :mod:`stickslip.control.tracking` with its ``plan`` table, ``hull`` and ``gains``."""
+MEM_SLOTS = 6
+"""Length of a guidance block's ``mem``."""
+
+
+def _memory() -> NDArray[np.float64]:
+    mem = np.zeros(MEM_SLOTS)
+    mem[2] = math.nan
+    return mem
+
+
+def _unused() -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The tracking fields of a block that has no tracking law: (plan, hull, gains)."""
+    return np.zeros((2, 6)), np.zeros((1, 3)), np.zeros(9)
 
 
 @dataclass(frozen=True)
@@ -116,13 +133,14 @@ class Path:
         heading = math.nan if self.heading is None else float(self.heading)
         return GuidanceBlock(True, pts, cum, bool(self.closed), float(self.lookahead), heading,
                              float(self.arrive_radius), bool(self.reverse), float(self.cap),
-                             float(self.turn_angle), float(self.lateral_scale), np.zeros(3))  # fmt: skip
+                             float(self.turn_angle), float(self.lateral_scale), _memory(), 0,
+                             *_unused())  # fmt: skip
 
 
 def no_guidance() -> GuidanceBlock:
     """The record of a loop without guidance (references given as time series)."""
     return GuidanceBlock(False, np.zeros((2, 2)), np.zeros(2), False, 1.0, math.nan, 1.0, False, 1.0, 1.0, 0.0,
-                         np.array([0.0, 0.0, math.nan]))  # fmt: skip
+                         _memory(), 0, *_unused())  # fmt: skip
 
 
 def goto(x: float, y: float, heading: float = 0.0, *, approach: float = 3e-3, **options: object) -> Path:

@@ -49,6 +49,7 @@ from stickslip.control.measurement import (
     filter_push,
     filter_set_window,
 )
+from stickslip.control.tracking import track
 from stickslip.robot.actuator import motor_speed_scalar
 from stickslip.robot.plant import (
     S_OMEGA_D,
@@ -200,8 +201,10 @@ def closed_loop_kernel(plant, filt, enc, controllers, identifiers, alloc, guidan
         if not math.isfinite(phi_m):
             return k, 2
         # Guidance, errors (eqs 22-23).
-        if guidance.active:
+        if guidance.active and guidance.mode == 0:
             x_d, phi_d = guide(guidance, X_m, Y_m, phi_m, x_m)
+        elif guidance.active:
+            x_d, phi_d = track(guidance, X_m, Y_m, phi_m, x_m)
         else:
             x_d = ref.x_d[k]
             phi_d = ref.phi_d[k]
@@ -214,8 +217,9 @@ def closed_loop_kernel(plant, filt, enc, controllers, identifiers, alloc, guidan
         if k > 0:
             pid_block_learn(ctl_t, e_c, id_block_jacobian(id_t))
             pid_block_learn(ctl_r, e_r, id_block_jacobian(id_r))
-        u_t = pid_block_control(ctl_t, e_c) + ref.du_t[k]
-        u_r = pid_block_control(ctl_r, e_r) + ref.du_r[k]
+        # plus the tracking law's feedforward (0 without one), as fractions of the loops' full outputs
+        u_t = pid_block_control(ctl_t, e_c) + ref.du_t[k] + guidance.mem[3] * pid_limit(ctl_t)
+        u_r = pid_block_control(ctl_r, e_r) + ref.du_r[k] + guidance.mem[4] * pid_limit(ctl_r)
         if not math.isfinite(u_t):
             return k, 3
         if not math.isfinite(u_r):

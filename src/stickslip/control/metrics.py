@@ -258,12 +258,25 @@ def path_progress(path: Path, x: NDArray[np.float64], y: NDArray[np.float64]) ->
     return out
 
 
-def path_metrics(result: ClosedLoopResult, path: Path) -> dict[str, float]:
+def _for_good(t: NDArray[np.float64], ok: NDArray[np.bool_]) -> float:
+    """The first time [s] from which ``ok`` holds to the end (0 if always, NaN if not at the end)."""
+    bad = np.flatnonzero(~ok)
+    if bad.size == 0:
+        return 0.0
+    return float(t[bad[-1] + 1]) if bad[-1] + 1 < ok.size else math.nan
+
+
+def path_metrics(result: ClosedLoopResult, path: Path, plan_time: float | None = None) -> dict[str, float]:
     """How the robot followed ``path`` (filtered position): ``progress``, the fraction of its length reached
     (searched forward like the guidance, so a robot that stays at the start of a closed path has 0, not 1);
-    cross-track error (RMS, max) [m]; the distance of the final position to the path's end [m]; and the first
+    cross-track error (RMS, max) [m]; the distance of the final position to the path's end [m]; the first
     time [s] within 0.5 mm of the end and staying there, once the whole path was run (NaN: never); and, for a
-    path with a final heading, the final heading error |φ − heading| [rad] (NaN: no heading)."""
+    path with a final heading, the final heading error |φ − heading| [rad] (NaN: no heading).
+
+    ``completion_time`` [s] adds the heading: within 0.5 mm of the end and, for a path with a final heading,
+    within 0.05 rad of it, for good. With the plan's minimum time ``plan_time`` [s]
+    (:mod:`stickslip.control.planning`): ``plan_time`` and ``time_over_plan`` = completion / plan (NaN
+    without a plan)."""
     from stickslip.control.guidance import polyline_distance
 
     d = polyline_distance(path, result.X_m, result.Y_m)
@@ -271,16 +284,16 @@ def path_metrics(result: ClosedLoopResult, path: Path) -> dict[str, float]:
     to_end = np.hypot(result.X_m - end[0], result.Y_m - end[1])
     s = path_progress(path, result.X_m, result.Y_m)
     done = s >= path.length * (1.0 - 1e-9) - 5e-4  # within 0.5 mm of the end along the path
-    far = np.flatnonzero((to_end > 5e-4) | ~done)
-    if far.size == 0:
-        t_in = 0.0
-    elif far[-1] + 1 < to_end.size:
-        t_in = float(result.t[far[-1] + 1])
-    else:
-        t_in = math.nan
+    at_end = (to_end <= 5e-4) & done
+    t_in = _for_good(result.t, at_end)
     heading_error = math.nan
+    complete = at_end
     if path.heading is not None:
-        heading_error = float(abs((result.phi[-1] - path.heading + math.pi) % (2 * math.pi) - math.pi))
+        errors = np.abs((result.phi - path.heading + math.pi) % (2 * math.pi) - math.pi)
+        heading_error = float(errors[-1])
+        complete = at_end & (errors <= 0.05)
+    t_done = _for_good(result.t, complete)
+    plan = math.nan if plan_time is None else float(plan_time)
     return {
         "progress": float(s[-1] / path.length),
         "final_heading_error": heading_error,
@@ -288,4 +301,7 @@ def path_metrics(result: ClosedLoopResult, path: Path) -> dict[str, float]:
         "cross_track_max": float(np.max(d)),
         "final_distance": float(to_end[-1]),
         "time_within_0.5mm": t_in,
+        "completion_time": t_done,
+        "plan_time": plan,
+        "time_over_plan": t_done / plan if plan > 0.0 else math.nan,
     }

@@ -28,6 +28,7 @@ from stickslip.robot.plant import PLANT_DT
 from stickslip.runs.experiment import Context, Estimate, Option, register
 from stickslip.studies.premise import controller_period
 from stickslip.studies.scenarios import (
+    GUIDANCE,
     SCENARIOS,
     Scenario,
     ScenarioOutcome,
@@ -87,7 +88,7 @@ def _write(ctx: Context, out: ScenarioOutcome, options: dict[str, Any]) -> list[
         ("voltages", plots.closed_loop_voltages(results, title)),
     ]
     if out.path is not None or sc.main_loop == "rotation":
-        figures.append(("plane", plots.closed_loop_plane(results, title, out.path)))
+        figures.append(("plane", plots.closed_loop_plane(results, title, out.path, plan=out.plan)))
     for kind, fig in figures:
         written.append(plots.save(fig, ctx.out / f"{sc.name}_{kind}.png"))
     return written
@@ -201,9 +202,14 @@ def scenario_options(scenario: Scenario) -> dict[str, Option]:
     }
     if scenario.path is not None:
         opts.update(_PATH_OPTIONS.get(scenario.name, {}))
-        opts["lookahead"] = Option(1e-3, "guidance lookahead distance [m]", low=1e-5, high=0.1)
-        opts["lateral_scale"] = Option(5e-4, "cross-track offset asking for full lateral speed [m] (0: none)",
-                                       low=0.0, high=0.1)  # fmt: skip
+        opts["guidance"] = Option("plan", "how the path is followed: plan (the plan on the robot's map, tracked "
+                                  "by the two loops), pursuit (pure pursuit), los (line of sight)",
+                                  choices=GUIDANCE)  # fmt: skip
+        opts["lookahead"] = Option(0.0, "carrot distance of pursuit and los [m] (0: the law's own, 5 mm and 1 mm)",
+                                   low=1e-5, high=0.1, special=(0.0,))  # fmt: skip
+        opts["lateral_scale"] = Option(-1.0, "cross-track offset asking for full lateral speed [m] (0: none, -1: "
+                                       "the law's own, 0.2 mm for plan, 0.5 mm for los)", low=0.0, high=0.1,
+                                       special=(-1.0,))  # fmt: skip
     return opts
 
 

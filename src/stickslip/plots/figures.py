@@ -477,7 +477,8 @@ def _outline_scale(results: dict, path: object | None) -> int:
     return max(4, round(l / side))
 
 
-def closed_loop_plane(results: dict, title: str, path: object | None = None, n_robots: int = 3) -> Figure:
+def closed_loop_plane(results: dict, title: str, path: object | None = None, n_robots: int = 3,
+                      plan: object | None = None) -> Figure:  # fmt: skip
     """The centre's trace in the plane [mm] for each controller, the path (if any), the start (filled circle)
     and the goal (star, :func:`_plane_goal`), and the robot drawn from above at ``n_robots`` instants evenly
     spread from start to end (its leg triangle at 1/4 scale or smaller, :func:`_outline_scale`, and a heading
@@ -488,6 +489,10 @@ def closed_loop_plane(results: dict, title: str, path: object | None = None, n_r
     if path is not None:
         v = path.vertices() * 1e3  # type: ignore[attr-defined]
         ax.plot(v[:, 0], v[:, 1], color="k", lw=1.0, ls="--", label="path")
+    if plan is not None:  # the plan's track where it leaves the path (rounded corners, a goto's own way)
+        g = plan.geometry().vertices() * 1e3  # type: ignore[attr-defined]
+        label = f"plan (minimum time {plan.duration:.3g} s)"  # type: ignore[attr-defined]
+        ax.plot(g[:, 0], g[:, 1], color="0.55", lw=3.0, alpha=0.45, zorder=0, label=label, gid="plan")
     placed: list[tuple[str, NDArray[np.float64]]] = []
     scale = _outline_scale(results, path)
     for name, r in results.items():

@@ -28,7 +28,9 @@ from stickslip.control.guidance import Path, circle, goto, square
 from stickslip.control.measurement import Encoder
 from stickslip.control.metrics import loop_metrics, path_metrics
 from stickslip.control.paths import figure_eight, parse_waypoints, polyline, read_path_csv
+from stickslip.control.planning import Capabilities, Plan, plan_goto, plan_path
 from stickslip.control.siso import LoopDivergedError
+from stickslip.control.tracking import Tracker
 from stickslip.control.tuning import tune_gains
 from stickslip.robot.limits import RobotLimits, robot_limits, widest
 from stickslip.robot.maps import cached_phase_map
@@ -66,11 +68,17 @@ class _Guidance(TypedDict):
     lateral_scale: float
 
 
+def _own(opts: dict[str, Any], name: str, default: float) -> float:
+    """Option ``name`` of a path scenario, or ``default`` where it is -1 (or missing): the law's own value."""
+    value = float(opts.get(name, -1.0))
+    return default if value == -1.0 else value
+
+
 def _guidance_options(opts: dict[str, Any]) -> _Guidance:
     """The guidance settings among a path scenario's options (defaults: those of :class:`Path`)."""
     return {
-        "lookahead": float(opts.get("lookahead", 1e-3)),
-        "lateral_scale": float(opts.get("lateral_scale", 5e-4)),
+        "lookahead": float(opts.get("lookahead", 0.0)) or 1e-3,  # 0: line of sight's own
+        "lateral_scale": _own(opts, "lateral_scale", 5e-4),
     }
 
 
@@ -252,13 +260,13 @@ SCENARIOS: dict[str, Scenario] = {
             change=lambda p: dataclasses.replace(p, M=1.3 * p.M),
         ),
         Scenario("goto", "drive to a point and a final heading, default (15 mm, 10 mm, 0 rad)", "several paths",
-                 20.0, path=_goto, tune_loop=None),
-        Scenario("square", "follow a square of 10 mm sides (line-of-sight guidance)", "several paths", 90.0,
+                 30.0, path=_goto, tune_loop=None),
+        Scenario("square", "follow a square of 10 mm sides at the robot's pace", "several paths", 120.0,
                  path=_square, tune_loop=None),
-        Scenario("circle", "follow a circle of radius 10 mm (line-of-sight guidance)", "several paths", 90.0,
+        Scenario("circle", "follow a circle of radius 10 mm at the robot's pace", "several paths", 150.0,
                  path=_circle, tune_loop=None),
         Scenario("path", "follow a path you give: --opt waypoints (mm), --opt file (CSV, mm) or a figure eight "
-                 "(default, 10 mm lobes)", "beyond the paper", 90.0, path=_user_path, tune_loop=None,
+                 "(default, 10 mm lobes)", "beyond the paper", 150.0, path=_user_path, tune_loop=None,
                  in_all=False, describe=_user_path_note, fingerprint=path_fingerprint),
     )
 }  # fmt: skip
@@ -275,6 +283,42 @@ def allocation_for(name: str, params: RobotParams, deadzone: float = 0.0,
     if name == "phase":
         return PhaseAllocator(**options)
     raise ParameterError(f"option allocation = {name!r}; allowed: phase, mixer, primitives")
+
+
+GUIDANCE = ("plan", "pursuit", "los")
+"""How a path scenario follows its path: plan tracking, pure pursuit (:mod:`stickslip.control.tracking`) or the
+line-of-sight guidance (:mod:`stickslip.control.guidance`)."""
+
+
+def path_guidance(scenario: Scenario, path: Path, opts: dict[str, Any], params: RobotParams,
+                  settings: LoopSettings) -> Path | Tracker:  # fmt: skip
+    """What the loop follows for ``scenario``'s ``path`` with options ``opts`` (``guidance``, default "plan"):
+    the path itself (line of sight), or a :class:`~stickslip.control.tracking.Tracker` of the plan made on the
+    capabilities of the map the allocation knows (for goto, the fastest plan to the goal pose; the run is then
+    scored against that plan's track)."""
+    law = str(opts.get("guidance", "plan"))
+    if law not in GUIDANCE:
+        raise ParameterError(f"option guidance = {law!r}; allowed: {', '.join(GUIDANCE)}")
+    if law == "los":
+        return path
+    if not isinstance(settings.allocation, PhaseAllocator):
+        raise ParameterError(
+            f"option guidance = {law!r} with allocation = {settings.allocation_name!r}: a plan is made on the "
+            "phase map and fed forward through it; allowed: allocation = phase, or guidance = los"
+        )
+    caps = Capabilities.from_map(settings.allocation.resolved_map(params))
+    score: Path | None = None
+    plan: Plan
+    if scenario.name == "goto":
+        x, y, heading = float(opts.get("x", 0.015)), float(opts.get("y", 0.010)), float(opts.get("heading", 0.0))
+        plan = plan_goto(x, y, heading, caps)
+        score = plan.geometry(heading=heading)
+    else:
+        plan = plan_path(path, caps)
+        score = path
+    lookahead = float(opts.get("lookahead", 0.0)) or Tracker.lookahead
+    return Tracker(plan, caps, law=law, path=score, lookahead=lookahead,
+                   lateral_scale=_own(opts, "lateral_scale", Tracker.lateral_scale))  # fmt: skip
 
 
 def scenario_settings(scenario: Scenario, params: RobotParams, ts: float, *, allocation: str | None = None,
@@ -303,7 +347,7 @@ def start_loop(
     pair: tuple[Any, Any],
     t_end: float,
     *,
-    path: Path | None = None,
+    path: Path | Tracker | None = None,
 ) -> ClosedLoop:
     """The blocks of a run of ``scenario`` (no mid-run change), ready to :meth:`~ClosedLoop.run` or copy."""
     x_d, phi_d = references(scenario, settings.ts, t_end)
@@ -320,7 +364,7 @@ def run_once(
     t_end: float,
     *,
     with_change: bool = True,
-    path: Path | None = None,
+    path: Path | Tracker | None = None,
 ) -> ClosedLoopResult:
     """One closed-loop run of ``scenario`` with the controller ``pair`` and fresh identifiers of ``design``."""
     x_d, phi_d = (None, None) if path is not None else references(scenario, settings.ts, t_end)
@@ -357,7 +401,8 @@ class ScenarioOutcome:
         scenario: the scenario; params: the robot it ran on (before any change); settings: the loop.
         results: {controller: log} for ``neural`` and ``fixed``; metrics: {controller: {loop: {metric: value}}}
             (plus ``path`` metrics for guidance runs); errors: {controller: message} for runs that diverged.
-        tuning: the fixed PID's tuning; t_change: time of the mid-run change [s] or None; path: the path.
+        tuning: the fixed PID's tuning; t_change: time of the mid-run change [s] or None; path: the path the
+        runs are scored against; plan: the plan they followed (None: line of sight, or no path).
         hand_iae: IAE of the fixed PID at the tuning's start gains on the same plant, change included [SI].
     """
 
@@ -371,6 +416,7 @@ class ScenarioOutcome:
     t_change: float | None
     path: Path | None
     hand_iae: float
+    plan: Plan | None = None
 
 
 def scenario_limits(scenario: Scenario, params: RobotParams) -> RobotLimits:
@@ -380,8 +426,8 @@ def scenario_limits(scenario: Scenario, params: RobotParams) -> RobotLimits:
     return widest(*(robot_limits(cached_phase_map(p)) for p in robots))
 
 
-def _metrics(res: ClosedLoopResult, t_change: float | None, path: Path | None,
-             limits: RobotLimits | None = None) -> dict[str, dict[str, float]]:  # fmt: skip
+def _metrics(res: ClosedLoopResult, t_change: float | None, path: Path | None, limits: RobotLimits | None = None,
+             plan: Plan | None = None) -> dict[str, dict[str, float]]:  # fmt: skip
     if res.n <= 1:
         return {}
     m = loop_metrics(res, limits=limits)
@@ -390,7 +436,7 @@ def _metrics(res: ClosedLoopResult, t_change: float | None, path: Path | None,
         for loop in ("translation", "rotation"):
             m[loop]["iae_after_change"] = after[loop]["iae"]
     if path is not None:
-        m["path"] = path_metrics(res, path)
+        m["path"] = path_metrics(res, path, None if plan is None else plan.duration)
     return m
 
 
@@ -412,13 +458,16 @@ def run_scenario(
     t_end = scenario.t_end if t_end is None else t_end
     plant_params = scenario.plant(params)
     settings = scenario_settings(scenario, plant_params, design.ts) if settings is None else settings
-    path = None if scenario.path is None else scenario.path(options or {})
+    given = None if scenario.path is None else scenario.path(options or {})
+    guide = None if given is None else path_guidance(scenario, given, options or {}, plant_params, settings)
+    path = guide.track_path if isinstance(guide, Tracker) else guide
+    plan = guide.plan if isinstance(guide, Tracker) else None
     loop_name = scenario.tune_loop
 
     def run_fixed(gains_t: tuple[float, float, float], gains_r: tuple[float, float, float],
                   with_change: bool) -> ClosedLoopResult:  # fmt: skip
         pair = make_controllers(design, "fixed", gains_t, gains_r)
-        return run_once(scenario, plant_params, settings, design, pair, t_end, with_change=with_change, path=path)
+        return run_once(scenario, plant_params, settings, design, pair, t_end, with_change=with_change, path=guide)
 
     fixed_t, fixed_r = design.fixed_t, design.fixed_r
     if loop_name is None:
@@ -444,7 +493,7 @@ def run_scenario(
         try:
             if name == "neural":
                 pair = make_controllers(design, "neural")
-                results[name] = run_once(scenario, plant_params, settings, design, pair, t_end, path=path)
+                results[name] = run_once(scenario, plant_params, settings, design, pair, t_end, path=guide)
             else:
                 results[name] = run_fixed(fixed_t, fixed_r, True)
         except LoopDivergedError as err:
@@ -453,7 +502,7 @@ def run_scenario(
     t_change = t_end / 2 if scenario.change is not None else None
     # a path's loops follow references the guidance makes from the robot's own pose: no limit response applies
     limits = scenario_limits(scenario, plant_params) if scenario.path is None else None
-    metrics = {name: _metrics(res, t_change, path, limits) for name, res in results.items()}
+    metrics = {name: _metrics(res, t_change, path, limits, plan) for name, res in results.items()}
     # The hand design on the same plant the controllers met (change included), so the rows compare alike.
     try:
         hand = run_fixed(design.fixed_t, design.fixed_r, True)
@@ -461,4 +510,4 @@ def run_scenario(
     except LoopDivergedError:
         hand_iae = float("inf")
     return ScenarioOutcome(scenario, plant_params, settings, results, metrics, errors, tuning, t_change, path,
-                           hand_iae)  # fmt: skip
+                           hand_iae, plan)  # fmt: skip

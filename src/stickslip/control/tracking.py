@@ -1,0 +1,256 @@
+"""Path tracking: following a timed plan (:mod:`stickslip.control.planning`) with the paper's two loops, and pure
+pursuit beside it as the well-known baseline.
+
+Both are guidance laws for the compiled loop (:mod:`stickslip.control.kernel`): each controller sample they turn
+the filtered pose (X̄, Ȳ, φ̄) into the two loops' references x_d, φ_d, a lateral demand for the allocation, and
+feedforward rates added to the loops' outputs (as fractions of the allocation's reach, so a feedforward of 1 asks
+for the map's top speed).
+
+**Plan tracking** (``law="plan"``, the default). At time t the plan gives a pose (x_r, y_r, φ_r) and rates
+(v_r, ω_r). In the robot's frame the error to it is along-track e_a = (x_r − X̄) cos φ̄ + (y_r − Ȳ) sin φ̄,
+cross-track e_c = −(x_r − X̄) sin φ̄ + (y_r − Ȳ) cos φ̄, heading e_h = wrap(φ_r − φ̄). Then
+
+    x_d = x̄ + clip(e_a, ±cap)                                  translation loop: along-track error
+    φ_d = φ̄ + e_h + σ atan(k_s e_c / (|v_r| + v_0)),  σ = v_r / (|v_r| + v_0)     rotation loop: heading, steered
+    feedforward v_r / reach_f and ω_r / reach_r;  lateral demand clip(e_c / lateral_scale, ±1)
+
+The steering term is the Stanley controller's: it turns the heading towards the plan by up to a quarter turn
+while the robot drives (its sign follows the direction of travel) and fades out on a turn on the spot, where
+the lateral demand (the map's small lateral rates) corrects instead.
+
+**Pure pursuit** (``law="pursuit"``): the classic geometric law on the plan's track, no timing. The carrot is
+the point ``lookahead`` ahead of the robot's projection on the track; with α its bearing in the robot's frame,
+the arc through it has curvature κ = 2 sin α / lookahead, driven at the fastest rates of the robot's hull on
+that curvature (:class:`~stickslip.control.planning.Capabilities`). A carrot more than ``turn_angle`` off the
+heading is turned to on the spot first. At the end of an open path, within 0.2 ``lookahead`` of the end point,
+the robot stops along its heading (what is left across it stays: at 5 mm lookahead about 0.5 mm) and turns
+to the final heading (proportional laws, capped at the top rates). The two loops get zero errors: the law
+drives the robot through the feedforward alone.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+from stickslip.common.validation import ParameterError, check_real
+from stickslip.control.allocation import wrap
+from stickslip.control.guidance import GuidanceBlock, Path, _point_at, _project
+from stickslip.control.planning import Capabilities, Plan
+
+__all__ = ["LAWS", "Tracker", "track"]
+
+LAWS = ("plan", "pursuit")
+"""The tracking laws by name."""
+PLAN, PURSUIT = 1, 2
+# mem slots: 0 segment reached (pursuit), 1 arrived, 2 lateral demand, 3 feedforward forward, 4 feedforward yaw,
+# 5 samples done
+_N_MEM = 6
+
+
+@dataclass(frozen=True)
+class Tracker:
+    """A plan and the law that follows it (module docstring), for ``run_closed_loop(path=...)``.
+
+    Attributes:
+        plan: the timed plan (:func:`~stickslip.control.planning.plan_path` or ``plan_goto``).
+        caps: the capabilities the plan was made on (pure pursuit drives on their hull).
+        law: "plan" (plan tracking) or "pursuit" (pure pursuit).
+        path: the path the run is scored against (cross-track error); None: the plan's own track.
+        steer_gain: k_s of the steering term [1/s].
+        speed_floor: v_0 [m/s] of the steering term.
+        cap: largest along-track error handed to the translation loop [m].
+        lateral_scale: cross-track error [m] at which the full lateral speed is asked for (0: none).
+        lookahead: pure pursuit's carrot distance [m].
+        turn_angle: pure pursuit turns on the spot while the carrot is more than this off the heading [rad].
+        stop_gain, heading_gain: pure pursuit's proportional gains at the end [1/s].
+        pace: plan tracking runs the plan at this fraction of its own speed (≤ 1: room for the loops to correct).
+        heading_slack, position_slack: the plan's clock slows linearly with the heading error [rad] and the
+            distance to the plan's pose [m], and stops at either of these.
+    """
+
+    plan: Plan
+    caps: Capabilities
+    law: str = "plan"
+    path: Path | None = None
+    steer_gain: float = 2.0
+    speed_floor: float = 5e-4
+    cap: float = 1e-3
+    lateral_scale: float = 2e-4
+    lookahead: float = 5e-3
+    turn_angle: float = 0.5 * math.pi
+    stop_gain: float = 2.0
+    heading_gain: float = 2.0
+    pace: float = 1.0
+    heading_slack: float = 0.2
+    position_slack: float = 2e-3
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.plan, Plan):
+            raise ParameterError(f"Tracker.plan must be a Plan, got {type(self.plan).__name__}")
+        if not isinstance(self.caps, Capabilities):
+            raise ParameterError(f"Tracker.caps must be Capabilities, got {type(self.caps).__name__}")
+        if self.law not in LAWS:
+            raise ParameterError(f"Tracker.law = {self.law!r}; allowed: {', '.join(LAWS)}")
+        if self.path is not None and not isinstance(self.path, Path):
+            raise ParameterError(f"Tracker.path must be a Path or None, got {type(self.path).__name__}")
+        check_real("Tracker.pace", self.pace, low=0.0, low_open=True, high=1.0)
+        for name in (
+            "steer_gain",
+            "speed_floor",
+            "cap",
+            "lookahead",
+            "stop_gain",
+            "heading_gain",
+            "heading_slack",
+            "position_slack",
+        ):
+            check_real(f"Tracker.{name}", getattr(self, name), low=0.0, low_open=True)
+        check_real("Tracker.lateral_scale", self.lateral_scale, low=0.0)
+        check_real("Tracker.turn_angle", self.turn_angle, low=0.0, low_open=True, high=math.pi)
+
+    @property
+    def track_path(self) -> Path:
+        """The path the run is scored against."""
+        return self.plan.geometry() if self.path is None else self.path
+
+    def block(self, reach: tuple[float, float], ts: float) -> GuidanceBlock:
+        """The compiled-loop record, for an allocation whose full output asks for ``reach`` (forward [m/s],
+        yaw [rad/s]) and a controller period ``ts`` [s]."""
+        geom = self.plan.geometry()
+        pts = np.ascontiguousarray(geom.vertices())
+        cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
+        faces = [np.asarray(self.caps.normals), np.asarray(self.caps.offsets)]
+        hull = np.ascontiguousarray(np.column_stack(faces))
+        end_heading = self.plan.end[2] if self.plan.pieces[-1].kind == "turn" else math.nan
+        gains = np.array([self.steer_gain, self.speed_floor, reach[0], reach[1], self.lookahead, self.turn_angle,
+                          self.stop_gain, self.heading_gain, end_heading, self.pace, self.heading_slack,
+                          self.position_slack], dtype=np.float64)  # fmt: skip
+        mem = np.zeros(_N_MEM)
+        mem[2] = math.nan
+        return GuidanceBlock(True, pts, cum, False, float(self.lookahead), math.nan, 0.0, False, float(self.cap),
+                             1.0, float(self.lateral_scale), mem, PLAN if self.law == "plan" else PURSUIT,
+                             self.plan.table(ts), hull, gains)  # fmt: skip
+
+
+@njit(cache=True)
+def _hull_rates(hull, ds, dphi):  # type: ignore[no-untyped-def]
+    """The fastest constant rates (forward [m/s], yaw [rad/s]) in the direction (``ds``, ``dphi``) (the gauge of
+    :class:`~stickslip.control.planning.Capabilities`); (0, 0) if none."""
+    best = 0.0
+    for j in range(hull.shape[0]):
+        lhs = hull[j, 0] * ds + hull[j, 1] * dphi
+        c = hull[j, 2]
+        if c <= 1e-12 * (abs(hull[j, 0]) + abs(hull[j, 1])):
+            if lhs > 1e-15:
+                return 0.0, 0.0
+            continue
+        best = max(best, lhs / c)
+    if best <= 0.0:
+        return 0.0, 0.0
+    return ds / best, dphi / best
+
+
+@njit(cache=True)
+def _plan_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
+    plan = g.plan
+    ts = plan[1, 0] - plan[0, 0]
+    tau = g.mem[5]  # the plan's own time: it runs at `pace`, slower while the robot is behind
+    j = min(int(tau / ts), plan.shape[0] - 2)
+    f = min(1.0, max(0.0, tau / ts - j))
+    x_r = plan[j, 1] + f * (plan[j + 1, 1] - plan[j, 1])
+    y_r = plan[j, 2] + f * (plan[j + 1, 2] - plan[j, 2])
+    phi_r = plan[j, 3] + f * (plan[j + 1, 3] - plan[j, 3])
+    row = plan[j]
+    dx = x_r - px
+    dy = y_r - py
+    c = math.cos(phi)
+    s = math.sin(phi)
+    e_a = dx * c + dy * s
+    e_c = -dx * s + dy * c
+    e_h = wrap(phi_r - phi)
+    rate = g.gains[9] * max(0.0, 1.0 - max(abs(e_h) / g.gains[10], math.hypot(dx, dy) / g.gains[11]))
+    g.mem[5] = tau + rate * ts
+    v_r = row[4] * rate
+    v0 = g.gains[1]
+    sigma = v_r / (abs(v_r) + v0)
+    steer = sigma * math.atan(g.gains[0] * e_c / (abs(v_r) + v0))
+    g.mem[2] = max(-1.0, min(1.0, e_c / g.lateral)) if g.lateral > 0.0 else math.nan
+    g.mem[3] = v_r / g.gains[2]
+    g.mem[4] = row[5] * rate / g.gains[3]
+    return x_body + max(-g.cap, min(g.cap, e_a)), phi + e_h + steer
+
+
+@njit(cache=True)
+def _pursuit_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
+    pts = g.points
+    n_seg = pts.shape[0] - 1
+    total = g.cum[n_seg]
+    start = int(g.mem[0])
+    best = 1e300
+    seg = start
+    frac = 0.0
+    for i in range(start, min(n_seg, start + 3)):
+        d2, f = _project(pts, i, px, py)
+        if d2 < best - 1e-18:
+            best = d2
+            seg = i
+            frac = f
+    g.mem[0] = seg
+    s_here = g.cum[seg] + frac * (g.cum[seg + 1] - g.cum[seg])
+    g.mem[2] = math.nan
+    v_top, _ = _hull_rates(g.hull, 1.0, 0.0)
+    _, w_ccw = _hull_rates(g.hull, 0.0, 1.0)
+    _, w_cw = _hull_rates(g.hull, 0.0, -1.0)
+    end_x = pts[n_seg, 0]
+    end_y = pts[n_seg, 1]
+    c = math.cos(phi)
+    sn = math.sin(phi)
+    heading = g.gains[8]
+    at_end = s_here + g.lookahead >= total
+    if at_end and (g.mem[1] > 0.0 or math.hypot(end_x - px, end_y - py) < 0.2 * g.lookahead):
+        # stop on the end point, then turn to the final heading
+        g.mem[1] = 1.0
+        along = (end_x - px) * c + (end_y - py) * sn
+        v = max(-v_top, min(v_top, g.gains[6] * along))
+        w = 0.0
+        if not math.isnan(heading):
+            e_h = wrap(heading - phi)
+            w = max(-w_cw, min(w_ccw, g.gains[7] * e_h))
+        g.mem[3] = v / g.gains[2]
+        g.mem[4] = w / g.gains[3]
+        return x_body, phi
+    lx, ly = _point_at(pts, g.cum, min(s_here + g.lookahead, total))
+    ex = lx - px
+    ey = ly - py
+    dist = math.hypot(ex, ey)
+    if dist <= 0.0:
+        g.mem[3] = 0.0
+        g.mem[4] = 0.0
+        return x_body, phi
+    alpha = wrap(math.atan2(ey, ex) - phi)
+    if abs(alpha) > g.gains[5]:  # the carrot is behind: turn on the spot towards it
+        v = 0.0
+        w = w_ccw if alpha > 0.0 else -w_cw
+    else:
+        kappa = 2.0 * math.sin(alpha) / max(dist, 1e-9)
+        v, w = _hull_rates(g.hull, 1.0, kappa)
+        if at_end:  # slow down onto the end point
+            scale = min(1.0, g.gains[6] * dist / max(v, 1e-12))
+            v *= scale
+            w *= scale
+    g.mem[3] = v / g.gains[2]
+    g.mem[4] = w / g.gains[3]
+    return x_body, phi
+
+
+@njit(cache=True)
+def track(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
+    """(x_d, φ_d) for the filtered pose (``px``, ``py``, ``phi``) and body coordinate ``x_body``; the lateral
+    demand and the feedforward go to ``g.mem[2:5]`` (module docstring)."""
+    if g.mode == PLAN:
+        return _plan_law(g, px, py, phi, x_body)
+    return _pursuit_law(g, px, py, phi, x_body)
