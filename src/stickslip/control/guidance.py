@@ -209,12 +209,11 @@ def _point_at(points, cum, s):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def guide(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
-    """(x_d, φ_d) for the filtered pose (``px``, ``py``, ``phi``) and body coordinate ``x_body`` (eq 21)."""
+def progress(g, px, py):  # type: ignore[no-untyped-def]
+    """The projection of (``px``, ``py``) on the path, searched forward from the segment reached so far (two
+    segments ahead at most), which it records: (segment, fraction along it, arc length [m])."""
     pts = g.points
     n_seg = pts.shape[0] - 1
-    total = g.cum[n_seg]
-    # 1. projection, searching forward from the segment reached (two segments ahead at most).
     start = int(g.mem[0])
     best = 1e300
     seg = start
@@ -226,7 +225,17 @@ def guide(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
             seg = i
             frac = f
     g.mem[0] = seg
-    s_here = g.cum[seg] + frac * (g.cum[seg + 1] - g.cum[seg])
+    return seg, frac, g.cum[seg] + frac * (g.cum[seg + 1] - g.cum[seg])
+
+
+@njit(cache=True)
+def guide(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
+    """(x_d, φ_d) for the filtered pose (``px``, ``py``, ``phi``) and body coordinate ``x_body`` (eq 21)."""
+    pts = g.points
+    n_seg = pts.shape[0] - 1
+    total = g.cum[n_seg]
+    # 1. projection, searching forward from the segment reached (two segments ahead at most).
+    seg, frac, s_here = progress(g, px, py)
     # the lateral demand: the offset to the path point in the body frame, as a fraction of lateral_scale
     if g.lateral > 0.0:
         qx = pts[seg, 0] + frac * (pts[seg + 1, 0] - pts[seg, 0])

@@ -38,7 +38,7 @@ from numba import njit
 
 from stickslip.common.validation import ParameterError, check_real
 from stickslip.control.allocation import wrap
-from stickslip.control.guidance import GuidanceBlock, Path, _point_at, _project
+from stickslip.control.guidance import GuidanceBlock, Path, _point_at, progress
 from stickslip.control.planning import Capabilities, Plan
 
 __all__ = ["LAWS", "Tracker", "track"]
@@ -189,18 +189,7 @@ def _pursuit_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
     pts = g.points
     n_seg = pts.shape[0] - 1
     total = g.cum[n_seg]
-    start = int(g.mem[0])
-    best = 1e300
-    seg = start
-    frac = 0.0
-    for i in range(start, min(n_seg, start + 3)):
-        d2, f = _project(pts, i, px, py)
-        if d2 < best - 1e-18:
-            best = d2
-            seg = i
-            frac = f
-    g.mem[0] = seg
-    s_here = g.cum[seg] + frac * (g.cum[seg + 1] - g.cum[seg])
+    _, _, s_here = progress(g, px, py)
     g.mem[2] = math.nan
     v_top, _ = _hull_rates(g.hull, 1.0, 0.0)
     _, w_ccw = _hull_rates(g.hull, 0.0, 1.0)
