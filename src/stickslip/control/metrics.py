@@ -273,8 +273,9 @@ def path_metrics(result: ClosedLoopResult, path: Path, plan_time: float | None =
     time [s] within 0.5 mm of the end and staying there, once the whole path was run (NaN: never); and, for a
     path with a final heading, the final heading error |φ − heading| [rad] (NaN: no heading).
 
-    ``completion_time`` [s] adds the heading: within 0.5 mm of the end and, for a path with a final heading,
-    within 0.05 rad of it, for good. With the plan's minimum time ``plan_time`` [s]
+    ``completion_time`` [s]: the first time the path is complete — run to its end, within 0.5 mm of the end
+    and, for a path with a final heading, within 0.05 rad of it; ``complete_for_good`` [s]: from when that holds
+    to the end of the run (NaN: never, or not at the end). With the plan's minimum time ``plan_time`` [s]
     (:mod:`stickslip.control.planning`): ``plan_time`` and ``time_over_plan`` = completion / plan (NaN
     without a plan)."""
     from stickslip.control.guidance import polyline_distance
@@ -292,7 +293,8 @@ def path_metrics(result: ClosedLoopResult, path: Path, plan_time: float | None =
         errors = np.abs((result.phi - path.heading + math.pi) % (2 * math.pi) - math.pi)
         heading_error = float(errors[-1])
         complete = at_end & (errors <= 0.05)
-    t_done = _for_good(result.t, complete)
+    first = np.flatnonzero(complete)
+    t_done = float(result.t[first[0]]) if first.size else math.nan
     plan = math.nan if plan_time is None else float(plan_time)
     return {
         "progress": float(s[-1] / path.length),
@@ -302,6 +304,7 @@ def path_metrics(result: ClosedLoopResult, path: Path, plan_time: float | None =
         "final_distance": float(to_end[-1]),
         "time_within_0.5mm": t_in,
         "completion_time": t_done,
+        "complete_for_good": _for_good(result.t, complete),
         "plan_time": plan,
         "time_over_plan": t_done / plan if plan > 0.0 else math.nan,
     }

@@ -216,6 +216,19 @@ class Plan:
         """Final pose (x [m], y [m], φ [rad])."""
         return self.pieces[-1].end
 
+    def describe(self) -> str:
+        """The plan in a line: its minimum time, direction and pieces."""
+        kinds = [p.kind for p in self.pieces]
+        radii = [abs(p.v / p.omega) for p in self.pieces if p.kind == "arc"]
+        arcs = f"arcs (radius {min(radii) * 1e3:.2g} mm and up)" if radii else "arcs"
+        names = {"straight": ("straight", "straights"), "turn": ("turn on the spot", "turns on the spot"),
+                 "arc": ("arc", arcs)}  # fmt: skip
+        parts = [
+            f"{kinds.count(k)} {names[k][kinds.count(k) != 1]}" for k in ("straight", "arc", "turn") if k in kinds
+        ]
+        way = "forwards" if self.direction > 0 else "backwards"
+        return f"plan: {self.duration:.3g} s at the robot's rates, {way}: {', '.join(parts)}"
+
     def sample(self, t: NDArray[np.float64] | float) -> dict[str, NDArray[np.float64]]:
         """The plan at times ``t`` [s] (held at its end pose after it): x, y [m], phi [rad], v [m/s], omega
         [rad/s]."""
@@ -292,7 +305,7 @@ def _fillets(pts: NDArray[np.float64], closed: bool, tolerance: float
         b = pts[i + 1] - u * cut[i + 1]
         if i > 0 and turn[i] != 0.0:
             out.append(("arc" if cut[i] > 0.0 else "turn", out[-1][2] if out else a, a, float(turn[i])))
-        if np.hypot(*(b - a)) > 0.0:
+        if np.hypot(*(b - a)) > 1e-9:  # what the corners leave of a segment (float rounding aside)
             out.append(("straight", a, b, 0.0))
     return out
 
@@ -309,7 +322,7 @@ def _drive(parts: list[tuple[str, NDArray[np.float64], NDArray[np.float64], floa
     def turn_to(target: float, x: float, y: float, phi: float) -> float:
         d = _wrap(target - phi)
         # the shorter way round is not always the faster one: the top yaw rates differ by direction
-        options = [(caps.time(0.0, a), a) for a in (d, d - math.copysign(_TWO_PI, d))] if d else []
+        options = [(caps.time(0.0, a), a) for a in (d, d - math.copysign(_TWO_PI, d))] if abs(d) > 1e-9 else []
         if options:
             t, a = min(options)
             if not math.isfinite(t):

@@ -70,6 +70,7 @@ class Tracker:
         pace: plan tracking runs the plan at this fraction of its own speed (≤ 1: room for the loops to correct).
         heading_slack, position_slack: the plan's clock slows linearly with the heading error [rad] and the
             distance to the plan's pose [m], and stops at either of these.
+        band: the clock runs at full pace while both are within this fraction of their slacks (in [0, 1)).
     """
 
     plan: Plan
@@ -87,6 +88,7 @@ class Tracker:
     pace: float = 1.0
     heading_slack: float = 0.2
     position_slack: float = 2e-3
+    band: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.plan, Plan):
@@ -98,6 +100,7 @@ class Tracker:
         if self.path is not None and not isinstance(self.path, Path):
             raise ParameterError(f"Tracker.path must be a Path or None, got {type(self.path).__name__}")
         check_real("Tracker.pace", self.pace, low=0.0, low_open=True, high=1.0)
+        check_real("Tracker.band", self.band, low=0.0, high=1.0, high_open=True)
         for name in (
             "steer_gain",
             "speed_floor",
@@ -128,7 +131,7 @@ class Tracker:
         end_heading = self.plan.end[2] if self.plan.pieces[-1].kind == "turn" else math.nan
         gains = np.array([self.steer_gain, self.speed_floor, reach[0], reach[1], self.lookahead, self.turn_angle,
                           self.stop_gain, self.heading_gain, end_heading, self.pace, self.heading_slack,
-                          self.position_slack], dtype=np.float64)  # fmt: skip
+                          self.position_slack, self.band], dtype=np.float64)  # fmt: skip
         mem = np.zeros(_N_MEM)
         mem[2] = math.nan
         return GuidanceBlock(True, pts, cum, False, float(self.lookahead), math.nan, 0.0, False, float(self.cap),
@@ -172,7 +175,9 @@ def _plan_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
     e_a = dx * c + dy * s
     e_c = -dx * s + dy * c
     e_h = wrap(phi_r - phi)
-    rate = g.gains[9] * max(0.0, 1.0 - max(abs(e_h) / g.gains[10], math.hypot(dx, dy) / g.gains[11]))
+    band = g.gains[12]  # within this fraction of the slacks the clock runs at full pace
+    late = max(abs(e_h) / g.gains[10], math.hypot(dx, dy) / g.gains[11])
+    rate = g.gains[9] * min(1.0, max(0.0, (1.0 - late) / (1.0 - band)))
     g.mem[5] = tau + rate * ts
     v_r = row[4] * rate
     v0 = g.gains[1]

@@ -95,7 +95,7 @@ def _write(ctx: Context, out: ScenarioOutcome, options: dict[str, Any]) -> list[
 
 
 def _summary(out: ScenarioOutcome) -> str:
-    lines = []
+    lines = [] if out.plan is None else [f"    {out.plan.describe()}"]
     for ctrl, loops in out.metrics.items():
         for loop in ("translation", "rotation") if "path" not in loops else ():  # paths: the path metrics say it
             if loop not in loops:

@@ -48,8 +48,8 @@ def _loop_table(loop: str, records: list[dict[str, Any]]) -> Table:
 def _path_table(records: list[dict[str, Any]]) -> Table:
     header = ["scenario", "controller", "path run [%]", "cross-track RMS [mm]", "cross-track max [mm]",
               "distance to the end at the end [mm]", "within 0.5 mm of the end from [s]",
-              "heading error at the end [rad]", "complete from [s]", "plan's minimum time [s]",
-              "complete / plan"]  # fmt: skip
+              "heading error at the end [rad]", "complete at [s]", "complete for good from [s]",
+              "plan's minimum time [s]", "complete / plan"]  # fmt: skip
     rows: list[list[Cell]] = []
     for r in records:
         for k, (_, name) in enumerate(_CONTROLLERS):
@@ -58,8 +58,8 @@ def _path_table(records: list[dict[str, Any]]) -> Table:
             )
     return Table("Path scenarios: the guidance loop on each controller", header, rows,
                  "– : never (the robot did not come within 0.5 mm of the end, or did not arrive), or no plan (the "
-                 "line-of-sight guidance). Complete: within 0.5 mm of the end and 0.05 rad of a final heading, "
-                 "for good. The plan's minimum time: the fastest way along the path at the rates the robot's map "
+                 "line-of-sight guidance). Complete: run to the end, within 0.5 mm of it and 0.05 rad of a final "
+                 "heading. The plan's minimum time: the fastest way along the path at the rates the robot's map "
                  "offers with no sideslip.")  # fmt: skip
 
 

@@ -30,8 +30,8 @@ METRIC_UNITS = {
                  "effort": "V² s", "iae_after_arrival": "rad s", "arrival_time": "s", "iae_after_change": "rad s"},
     "run": {"motor_effort": "V² s", "ripple_hold": "m", "ripple_hold_phi": "rad", "stall_time": "s"},
     "path": {"progress": "1", "final_heading_error": "rad", "cross_track_rms": "m", "cross_track_max": "m",
-             "final_distance": "m", "time_within_0.5mm": "s", "completion_time": "s", "plan_time": "s",
-             "time_over_plan": "1"},
+             "final_distance": "m", "time_within_0.5mm": "s", "completion_time": "s", "complete_for_good": "s",
+             "plan_time": "s", "time_over_plan": "1"},
 }  # fmt: skip
 """SI units of the closed-loop metrics (:mod:`stickslip.control.metrics`) per loop."""
 

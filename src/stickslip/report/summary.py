@@ -53,8 +53,8 @@ def _scenario_folders(folder: Path) -> list[Path]:
 
 _PAIR = ("neural", "fixed")
 PATH_SCALES = {"progress": 100.0, "cross_track_rms": 1e3, "cross_track_max": 1e3, "final_distance": 1e3,
-               "time_within_0.5mm": 1.0, "final_heading_error": 1.0, "completion_time": 1.0, "plan_time": 1.0,
-               "time_over_plan": 1.0}  # fmt: skip
+               "time_within_0.5mm": 1.0, "final_heading_error": 1.0, "completion_time": 1.0,
+               "complete_for_good": 1.0, "plan_time": 1.0, "time_over_plan": 1.0}  # fmt: skip
 """The path scenarios' metrics in the summary and the report, in order, and the factor from SI to the unit
 shown (%, mm, s, rad)."""
 

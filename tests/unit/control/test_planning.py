@@ -123,3 +123,9 @@ def test_a_robot_that_cannot_drive_backwards_drives_forwards() -> None:
     assert plan_path(square(0.01), caps).direction == 1
     with pytest.raises(ParameterError, match="backwards"):
         plan_path(square(0.01), caps, direction=-1)
+
+
+def test_a_plan_says_what_it_is() -> None:
+    line = plan_path(square(0.01), _diamond(), tolerance=1e-9).describe()
+    assert line.startswith("plan: 52.8 s at the robot's rates, forwards: 4 straights, 3 arcs")
+    assert "2 turns on the spot" in plan_goto(0.015, 0.01, 0.0, _diamond()).describe()
