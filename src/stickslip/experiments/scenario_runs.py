@@ -32,6 +32,7 @@ from stickslip.studies.scenarios import (
     SCENARIOS,
     Scenario,
     ScenarioOutcome,
+    path_guidance,
     path_note,
     run_scenario,
     scenario_settings,
@@ -311,8 +312,7 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
                 f"option encoder = {options['encoder']!r} acts only with the phase allocation; allowed: --opt "
                 f"allocation=phase, or no --opt encoder (allocation here: {alloc})"
             )
-        if scenario.path is not None:
-            scenario.path(options)
+        path = None if scenario.path is None else scenario.path(options)
         pp = scenario.plant(params)
         settings = scenario_settings(
             scenario, pp, ts, allocation=str(options["allocation"]),
@@ -325,6 +325,8 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
             )
         if isinstance(settings.allocation, PhaseAllocator):  # allocation_name "phase"
             settings.allocation.reach(pp)
+        if path is not None:  # the plan, on the robot's map: a robot that cannot drive it is refused now
+            path_guidance(scenario, path, options, pp, settings)
 
     return validate
 

@@ -94,3 +94,12 @@ def test_the_guidance_option_picks_the_law(caps: Capabilities) -> None:
     assert goto.plan.end[:2] == pytest.approx((0.015, 0.010), abs=1e-9)
     with pytest.raises(ParameterError, match="option guidance = 'x'"):
         path_guidance(sc, path, {"guidance": "x"}, P, settings)
+
+
+def test_a_plan_with_the_mixer_is_refused_before_work(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from stickslip.cli.main import main
+
+    out = tmp_path / "sq"
+    assert main(["run", "square", "--opt", "allocation=mixer", "--out", str(out)]) == 2
+    assert "or guidance = los" in capsys.readouterr().err
+    assert not out.exists()
