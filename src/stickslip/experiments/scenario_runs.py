@@ -286,6 +286,22 @@ def _sweep_metrics(scenario: Scenario) -> tuple[str, ...]:
     return tuple(f"{ctrl}.{loop}.{metric}" for ctrl in ("neural", "fixed"))
 
 
+_GUIDANCE_OPTIONS = {"approach": (3e-3, ("los",)), "lookahead": (0.0, ("pursuit", "los")),
+                     "lateral_scale": (-1.0, ("plan", "los"))}  # fmt: skip
+"""A path option, its default and the guidance laws it acts on."""
+
+
+def _check_guidance_options(scenario: Scenario, options: dict[str, Any]) -> None:
+    """Refuse a path option that the chosen guidance law would ignore."""
+    law = str(options.get("guidance", "plan"))
+    for name, (default, laws) in _GUIDANCE_OPTIONS.items():
+        if name in options and float(options[name]) != default and law not in laws:
+            raise ParameterError(
+                f"option {name} = {options[name]!r} acts only with guidance = {' or '.join(laws)}; allowed: "
+                f"--opt guidance={laws[0]}, or no --opt {name} (guidance here: {law})"
+            )
+
+
 def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
     def validate(params: Any, options: dict[str, Any]) -> None:
         """Build what the run would build (path, loop settings, controllers' period) so bad input fails now."""
@@ -313,6 +329,8 @@ def _validator(scenario: Scenario) -> Callable[[Any, dict[str, Any]], None]:
                 f"allocation=phase, or no --opt encoder (allocation here: {alloc})"
             )
         path = None if scenario.path is None else scenario.path(options)
+        if path is not None:
+            _check_guidance_options(scenario, options)
         pp = scenario.plant(params)
         settings = scenario_settings(
             scenario, pp, ts, allocation=str(options["allocation"]),

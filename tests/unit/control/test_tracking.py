@@ -103,3 +103,17 @@ def test_a_plan_with_the_mixer_is_refused_before_work(tmp_path, capsys) -> None:
     assert main(["run", "square", "--opt", "allocation=mixer", "--out", str(out)]) == 2
     assert "or guidance = los" in capsys.readouterr().err
     assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "words"),
+    [(["goto", "--opt", "approach=0.002"], "option approach = 0.002 acts only with guidance = los"),
+     (["square", "--opt", "lookahead=0.002"], "acts only with guidance = pursuit or los"),
+     (["circle", "--opt", "guidance=pursuit", "--opt", "lateral_scale=0.001"], "guidance = plan or los")],
+)  # fmt: skip
+def test_an_option_the_guidance_would_ignore_is_refused(tmp_path, capsys, argv, words) -> None:  # type: ignore[no-untyped-def]
+    from stickslip.cli.main import main
+
+    assert main(["run", *argv, "--out", str(tmp_path / "r")]) == 2
+    assert words in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
