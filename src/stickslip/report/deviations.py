@@ -198,11 +198,15 @@ def _measure_goto(folder: Path) -> str | None:
         return None
     try:
         n, f = m["neural"]["path"], m["fixed"]["path"]
-        return (
+        text = (
             f"within 0.5 mm of the goal for good from {_s(n['time_within_0.5mm'])} / "
             f"{_s(f['time_within_0.5mm'])} (neural / fixed); final distance {_g(n['final_distance'], 1e3)} / "
             f"{_g(f['final_distance'], 1e3)} mm"
         )
+        if n.get("plan_time") is not None:  # planned and tracked (results of 0.5.3 on)
+            text += (f"; complete at {_s(n['completion_time'])} / {_s(f['completion_time'])}, the plan's "
+                     f"minimum {_s(n['plan_time'])}")  # fmt: skip
+        return text
     except (KeyError, TypeError):
         return None
 
@@ -215,7 +219,9 @@ def _measure_paths(folder: Path) -> str | None:
             n, f = m["neural"]["path"]["cross_track_rms"], m["fixed"]["path"]["cross_track_rms"]  # type: ignore[index]
         except (KeyError, TypeError):
             continue
-        parts.append(f"{name} {_g(n, 1e3)} / {_g(f, 1e3)} mm")
+        over = [m[c]["path"].get("time_over_plan") for c in ("neural", "fixed")]  # type: ignore[index]
+        took = f", {_g(over[0])} / {_g(over[1])} × its plan's minimum time" if None not in over else ""
+        parts.append(f"{name} {_g(n, 1e3)} / {_g(f, 1e3)} mm{took}")
     return ("RMS cross-track error (neural / fixed): " + ", ".join(parts)) if parts else None
 
 
@@ -393,9 +399,10 @@ DEVIATIONS: tuple[Deviation, ...] = (
         "Reaching a point and heading",
         "several specific paths are followed",
         "goto (15 mm, 10 mm, 0) is not within 0.5 mm of the goal by 10 s",
-        "the best yaw rate is 0.146 rad/s: turning to the goal and back takes 8.1 s alone",
+        "the fastest turn on the spot without drift is 0.103 rad/s: turning to the goal and back takes 11.4 s "
+        "alone, and the planner's minimum is 14.0 s",
         "stickslip run goto --out DIR",
-        "13.8 / 19.5 s (neural / fixed)",
+        "complete at 15.3 / 16.1 s (neural / fixed), the plan's minimum 14.0 s",
         _measure_goto,
         "result",
     ),
@@ -403,10 +410,10 @@ DEVIATIONS: tuple[Deviation, ...] = (
         "paths",
         "Following a square and a circle",
         "paths followed closely",
-        "RMS cross-track error above 0.5 mm on both",
-        "the robot turns on a 2.1 mm circle while it turns in place; lateral speed is at most 0.38 mm/s",
+        "RMS cross-track error 0.12 mm, but 1.2-2.1 times the plan's minimum time to complete",
+        "the robots turn slower than the plan while they hold their position, and the plan waits for them",
         "stickslip run square circle --out DIR",
-        "square 0.745 / 0.573 mm, circle 1.99 / 1.81 mm (neural / fixed)",
+        "square 0.122 / 0.186 mm, 1.53 / 1.15 ×; circle 0.128 / 0.0328 mm, 2.12 / 1.23 × (neural / fixed)",
         _measure_paths,
         "result",
     ),
