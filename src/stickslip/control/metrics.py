@@ -236,22 +236,28 @@ def loop_metrics(
 
 def path_progress(path: Path, x: NDArray[np.float64], y: NDArray[np.float64]) -> NDArray[np.float64]:
     """Arc length [m] of the path reached at each sample: the projection on the path, searched forward from the
-    segment reached so far (two segments ahead at most, as the guidance does), never decreasing."""
+    segment reached so far (two segments ahead at most, as the guidance does), never decreasing. Where segments
+    overlap (a path that doubles back) and are equally near, the nearest one ahead of the progress so far wins."""
     pts = path.vertices()
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
     seg = 0
     best_s = 0.0
     out = np.empty(len(x))
     for k, (px, py) in enumerate(zip(x, y, strict=True)):
-        best = np.inf
+        found = []
         for i in range(seg, min(len(pts) - 1, seg + 3)):
             a, b = pts[i], pts[i + 1]
             d = b - a
             ll = float(d @ d)
             f = min(1.0, max(0.0, ((px - a[0]) * d[0] + (py - a[1]) * d[1]) / ll)) if ll > 0 else 0.0
-            dist = math.hypot(a[0] + f * d[0] - px, a[1] + f * d[1] - py)
-            if dist < best - 1e-15:
-                best, seg_k, s_k = dist, i, cum[i] + f * (cum[i + 1] - cum[i])
+            found.append(
+                (math.hypot(a[0] + f * d[0] - px, a[1] + f * d[1] - py), i, cum[i] + f * (cum[i + 1] - cum[i]))
+            )
+        near = min(c[0] for c in found)
+        ties = [c for c in found if c[0] <= near + 1e-12]
+        # segments that overlap (a path that doubles back) tie: the nearest one ahead of the progress so far wins
+        ahead = [c for c in ties if c[2] >= best_s - 1e-12]
+        _, seg_k, s_k = min(ahead, key=lambda c: c[2]) if ahead else max(ties, key=lambda c: c[2])
         seg = seg_k
         best_s = max(best_s, s_k)
         out[k] = best_s

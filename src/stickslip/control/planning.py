@@ -1,173 +1,59 @@
 """Motion planning on the robot's own rates: the fastest way along a path, and to a pose, at what its map offers.
 
-**What the robot can hold.** Each entry of the phase map (:func:`stickslip.robot.maps.phase_map`) is a steady
-motion: a forward speed f [m/s] and a yaw rate ω [rad/s] (and a small lateral speed, below). Switching between
-entries mixes their rates, so the robot can hold on average any (f, ω) in the convex hull H of its entries and of
-rest (0, 0): :class:`Capabilities`. The least time to move by d = (Δs, Δφ) (a signed distance along the heading
-and a turn) at constant rates is the gauge of H,
+**What the robot can hold** (:class:`~stickslip.control.capabilities.Capabilities`): the convex hull of the
+phase map's steady motions (forward speed f [m/s], yaw rate ω [rad/s]) and of rest, by default the mixtures with
+no sideslip; its gauge γ(Δs, Δφ) is the least time to move Δs along the heading while turning Δφ at constant
+rates, at the hull's boundary: the top speed on a straight, the fastest speed whose yaw rate turns at 1/R on an
+arc of radius R, the top yaw rate on a turn on the spot. At Table 1: 6.98 mm/s forward, 6.80 backward,
+0.103 rad/s on the spot, 0.97 mm/s on a 10 mm circle.
 
-    γ(d) = min { t > 0 : d / t ∈ H } = max_j (a_j · d) / b_j        over the hull's faces a_j · r ≤ b_j,
+**A plan of a path** (:func:`plan_path`): corners are rounded by circular arcs that pass within ``tolerance`` of
+the vertex (so a finely sampled curve is driven as the curve, and a square's corners become arcs of about 0.1 mm
+radius, turns nearly on the spot); corners sharper than :data:`SHARP` are turns on the spot at the vertex. The
+path is then cut into pieces — a turn to face the first segment, straights, arcs, turns, a turn to a final
+heading — each driven at the hull's rates in its own direction (Δs, Δφ): full speed on straights, slower where the
+curvature asks. The direction of travel (the robot drives both ways, plant.md §1.7) is chosen by dynamic
+programming: forwards or backwards, changing at a sharp corner where that is faster (a path that doubles back is
+driven back without turning). The plan's duration is the minimum time to follow that geometry at steady rates.
 
-and the rates used are d / γ(d), a point of the hull's boundary. On a straight (Δφ = 0) that is the top speed
-(as fast as mixing two entries of opposite yaw allows); on an arc of radius R it is the fastest speed whose yaw
-rate turns at 1/R; a turn in place (Δs = 0) runs at the top yaw rate with no forward motion. At Table 1:
-6.98 mm/s forward, 6.80 backward, 0.145 rad/s in place, 1.38 mm/s on a 10 mm circle.
-
-**A plan of a path** (:func:`plan_path`): the path's corners are rounded by circular fillets that leave the
-path by at most ``tolerance`` (so a finely sampled curve is driven as the curve; a square's corners become
-turns on the spot), and the path is cut into pieces — a turn in place to face the first segment, straights,
-arcs, a turn to a final heading — each driven at the hull's rates in its own direction (Δs, Δφ): full speed on
-straights, slower where the curvature asks. The whole path is driven forwards or backwards (the robot drives
-both ways, plant.md §1.7), whichever is faster. The plan's duration is the minimum time to follow that
-geometry at steady rates.
-
-**A plan to a pose** (:func:`plan_goto`): the fastest of the paths made of an arc, a straight and an arc
-(the Dubins families LSL, RSR, LSR, RSL) over a range of turning radii, radius 0 being turn–drive–turn, each
-forwards and backwards and driven at the hull's rates. Driving while turning beats turn–drive–turn when the
-turns are small.
+**A plan to a pose** (:func:`plan_goto`): the fastest of the paths made of an arc, a straight and an arc (the
+Dubins families LSL, RSR, LSR, RSL) over a range of turning radii, radius 0 being turn–drive–turn, each forwards
+and backwards and driven at the hull's rates. Driving while turning beats turn–drive–turn where the hull bulges
+beyond the diamond between the top speed and the top yaw rate (at Table 1 it barely does).
 
 Left out, as in the limit IAE (:mod:`stickslip.robot.limits`): accelerations (the robot reaches an entry's
-steady rates within a few motor periods), the time a switch of entries costs, and the entries' lateral speed
-(at most 0.38 mm/s at Table 1: the tracking controller uses it to correct, the plan does not count on it).
+steady rates within a few motor periods) and the time a switch of entries costs.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-import xarray as xr
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull, QhullError
 
 from stickslip.common.validation import ParameterError, check_real
+from stickslip.control.capabilities import Capabilities
 from stickslip.control.guidance import Path
 
 __all__ = ["Capabilities", "Piece", "Plan", "plan_goto", "plan_path"]
 
 _TWO_PI = 2.0 * math.pi
+MAX_POINTS = 100_000
+"""Most points of a plan's track (:meth:`Plan.geometry`), as of a path."""
+MAX_TABLE = 20_000_000
+"""Most rows of a plan's table for the compiled loop (200 000 s at 10 ms; 0.96 GB)."""
+SHARP = 2.0 * math.pi / 3.0
+"""Corners that turn the path by more than this [rad] are not rounded: the robot turns on the spot at the vertex,
+or changes its direction of travel there (a reversal costs no turn at all)."""
 GOTO_RADII = (0.0, *np.geomspace(1e-4, 0.1, 40).tolist())
 """Turning radii [m] the goto planner tries (0: turn in place)."""
 
 
 def _wrap(a: float) -> float:
     return (a + math.pi) % _TWO_PI - math.pi
-
-
-def _lateral_slice(f: NDArray[np.float64], lat: NDArray[np.float64], w: NDArray[np.float64]
-                   ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:  # fmt: skip
-    """Points (f, ω) whose convex hull is the slice at lateral speed 0 of the hull of the motions (f, lat, ω)
-    and rest: the motions with lateral speed 0, and the mixture of each pair on opposite sides that has none."""
-    f, lat, w = np.r_[f, 0.0], np.r_[lat, 0.0], np.r_[w, 0.0]
-    pos, neg, zero = np.flatnonzero(lat > 0.0), np.flatnonzero(lat < 0.0), np.flatnonzero(lat == 0.0)
-    a, b = lat[pos][:, None], lat[neg][None, :]
-    share = b / (b - a)  # of the positive one, so that share · a + (1 − share) · b = 0
-    mf = share * f[pos][:, None] + (1.0 - share) * f[neg][None, :]
-    mw = share * w[pos][:, None] + (1.0 - share) * w[neg][None, :]
-    return np.r_[mf.ravel(), f[zero]], np.r_[mw.ravel(), w[zero]]
-
-
-@dataclass(frozen=True)
-class Capabilities:
-    """The steady (forward speed, yaw rate) pairs a robot can hold: the convex hull of its phase map's entries
-    and of rest, as faces ``normals[j] · (f, ω) ≤ offsets[j]`` (f [m/s], ω [rad/s]).
-
-    Build it with :meth:`from_map`.
-    """
-
-    normals: tuple[tuple[float, float], ...]
-    offsets: tuple[float, ...]
-
-    @classmethod
-    def from_map(cls, phase_map: xr.Dataset, *, sideslip: bool = False) -> Capabilities:
-        """The capabilities of the robot whose phase map is ``phase_map`` (``forward_speed``, ``lateral_speed``
-        [m/s] and ``yaw_rate`` [rad/s] over its entries).
-
-        By default the mixtures whose lateral speed is 0 (the slice of the hull of (f, lateral, ω) at lateral
-        0): motion along the heading with no sideslip, what following a path asks for. ``sideslip=True`` takes
-        every mixture whatever its lateral speed (the projection: a looser bound the robot cannot follow a path
-        at; at Table 1 it turns on the spot at 0.145 rad/s where the slice does at 0.103).
-
-        Raises:
-            ParameterError: not such a map, non-finite rates, or a robot that cannot both drive and turn (its
-                rates do not span a plane).
-        """
-        need = {"forward_speed", "lateral_speed", "yaw_rate"}
-        if not isinstance(phase_map, xr.Dataset) or not need <= set(phase_map.data_vars):
-            raise ParameterError(
-                "Capabilities.from_map phase_map must be a phase_map Dataset with forward_speed, lateral_speed "
-                f"and yaw_rate; got {type(phase_map).__name__}"
-            )
-        f, lat, w = (np.asarray(phase_map[v].values, dtype=float).ravel() for v in sorted(need))
-        if not (np.all(np.isfinite(f)) and np.all(np.isfinite(w)) and np.all(np.isfinite(lat))):
-            raise ParameterError("Capabilities.from_map: the map's rates are not finite; allowed: finite rates")
-        if sideslip:
-            return cls.from_rates(f, w)
-        return cls.from_rates(*_lateral_slice(f, lat, w))
-
-    @classmethod
-    def from_rates(cls, forward: NDArray[np.float64], yaw: NDArray[np.float64]) -> Capabilities:
-        """The capabilities from steady rates ``forward`` [m/s] and ``yaw`` [rad/s] (one pair per motion)."""
-        f = np.asarray(forward, dtype=float).ravel()
-        w = np.asarray(yaw, dtype=float).ravel()
-        if f.size != w.size or f.size == 0 or not (np.all(np.isfinite(f)) and np.all(np.isfinite(w))):
-            raise ParameterError("Capabilities: forward and yaw must be finite rates of one length >= 1")
-        fs, ws = float(np.abs(f).max()), float(np.abs(w).max())
-        if fs == 0.0 or ws == 0.0:
-            raise ParameterError(
-                f"Capabilities: top speed {fs:g} m/s, top yaw rate {ws:g} rad/s; a plan needs a robot that both "
-                "drives and turns (both > 0)"
-            )
-        pts = np.column_stack([np.r_[f, 0.0] / fs, np.r_[w, 0.0] / ws])  # scaled: a well-conditioned hull
-        try:
-            hull = ConvexHull(pts)
-        except QhullError:
-            raise ParameterError(
-                "Capabilities: the robot's rates lie on one line (it cannot drive and turn independently); "
-                "no plan can be made on them"
-            ) from None
-        eq = hull.equations  # n · p + c ≤ 0 inside, in scaled units
-        normals = tuple((float(a / fs), float(b / ws)) for a, b in eq[:, :2])
-        offsets = tuple(float(-c) for c in eq[:, 2])
-        return cls(normals, offsets)
-
-    def time(self, ds: float, dphi: float) -> float:
-        """The least time [s] to move ``ds`` [m] along the heading (negative: backwards) while turning ``dphi``
-        [rad] at constant rates: the hull's gauge (inf if the robot cannot move that way)."""
-        if ds == 0.0 and dphi == 0.0:
-            return 0.0
-        best = 0.0
-        for (a, b), c in zip(self.normals, self.offsets, strict=True):
-            lhs = a * ds + b * dphi
-            if c <= 1e-12 * (abs(a) + abs(b)):  # a face through rest: no motion beyond it
-                if lhs > 1e-15:
-                    return math.inf
-                continue
-            best = max(best, lhs / c)
-        return best if best > 0.0 else math.inf
-
-    def rates(self, ds: float, dphi: float) -> tuple[float, float]:
-        """The rates (forward [m/s], yaw [rad/s]) of the fastest constant-rate motion by (``ds``, ``dphi``)."""
-        t = self.time(ds, dphi)
-        if t == 0.0 or not math.isfinite(t):
-            return 0.0, 0.0
-        return ds / t, dphi / t
-
-    @property
-    def forward(self) -> float:
-        """Top forward speed [m/s] (heading kept)."""
-        return 1.0 / self.time(1.0, 0.0)
-
-    @property
-    def backward(self) -> float:
-        """Top backward speed [m/s] (heading kept)."""
-        return 1.0 / self.time(-1.0, 0.0)
-
-    @property
-    def turn_rate(self) -> tuple[float, float]:
-        """Top yaw rates [rad/s] of a turn on the spot, (counter-clockwise, clockwise)."""
-        return 1.0 / self.time(0.0, 1.0), 1.0 / self.time(0.0, -1.0)
 
 
 @dataclass(frozen=True)
@@ -180,6 +66,19 @@ class Piece:
     v: float
     omega: float
     duration: float
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("turn", "straight", "arc"):
+            raise ParameterError(f"Piece.kind = {self.kind!r}; allowed: turn, straight, arc")
+        if len(self.start) != 3:
+            raise ParameterError(f"Piece.start = {self.start!r}; allowed: (x, y, phi)")
+        for k, value in enumerate(self.start):
+            check_real(f"Piece.start[{k}]", value)
+        check_real("Piece.v", self.v)
+        check_real("Piece.omega", self.omega)
+        check_real("Piece.duration", self.duration, low=0.0)
+        if self.kind == "arc" and (self.v == 0.0 or self.omega == 0.0):
+            raise ParameterError("Piece: an arc needs v != 0 and omega != 0; allowed: a straight or a turn")
 
     def pose(self, tau: float | NDArray[np.float64]) -> tuple[NDArray[np.float64], ...]:
         """Pose (x, y, φ) after ``tau`` [s] of the piece (exact integration of the unicycle at constant rates)."""
@@ -205,6 +104,25 @@ class Plan:
     pieces: tuple[Piece, ...]
     direction: int = 1
     note: str = ""
+    heading: float | None = None
+
+    def __post_init__(self) -> None:
+        if (
+            not isinstance(self.pieces, tuple)
+            or not self.pieces
+            or not all(isinstance(p, Piece) for p in self.pieces)
+        ):
+            raise ParameterError("Plan.pieces must be a non-empty tuple of Piece")
+        if self.direction not in (1, -1) or isinstance(self.direction, bool):
+            raise ParameterError(f"Plan.direction = {self.direction!r}; allowed: 1 or -1")
+        if self.heading is not None:
+            check_real("Plan.heading", self.heading)
+
+    @property
+    def reversals(self) -> int:
+        """How often the direction of travel changes."""
+        signs = [1 if p.v > 0 else -1 for p in self.pieces if p.v != 0.0]
+        return sum(1 for a, b in itertools.pairwise(signs) if a != b)
 
     @property
     def duration(self) -> float:
@@ -227,12 +145,20 @@ class Plan:
             f"{kinds.count(k)} {names[k][kinds.count(k) != 1]}" for k in ("straight", "arc", "turn") if k in kinds
         ]
         way = "forwards" if self.direction > 0 else "backwards"
+        if self.reversals:
+            way += f", changing direction {self.reversals} time{'s' if self.reversals > 1 else ''}"
         return f"plan: {self.duration:.3g} s at the robot's rates, {way}: {', '.join(parts)}"
 
     def sample(self, t: NDArray[np.float64] | float) -> dict[str, NDArray[np.float64]]:
         """The plan at times ``t`` [s] (held at its end pose after it): x, y [m], phi [rad], v [m/s], omega
         [rad/s]."""
-        tt = np.atleast_1d(np.asarray(t, dtype=float))
+        try:
+            tt = np.atleast_1d(np.asarray(t, dtype=float))
+        except (TypeError, ValueError):
+            raise ParameterError("Plan.sample t must be real numbers [s]") from None
+        if tt.ndim != 1 or not np.all(np.isfinite(tt)):
+            raise ParameterError(f"Plan.sample t has shape {tt.shape} or non-finite values; allowed: finite times "
+                                 "[s], a number or a 1-D array")  # fmt: skip
         out = {k: np.empty(tt.size) for k in ("x", "y", "phi", "v", "omega")}
         starts = np.cumsum([0.0] + [p.duration for p in self.pieces])
         idx = np.clip(np.searchsorted(starts, tt, side="right") - 1, 0, len(self.pieces) - 1)
@@ -242,7 +168,7 @@ class Plan:
                 continue
             tau = np.clip(tt[sel] - starts[i], 0.0, piece.duration)
             out["x"][sel], out["y"][sel], out["phi"][sel] = piece.pose(tau)
-            running = tt[sel] - starts[i] < piece.duration
+            running = (tt[sel] - starts[i] < piece.duration) & (tt[sel] >= 0.0)
             out["v"][sel] = np.where(running, piece.v, 0.0)
             out["omega"][sel] = np.where(running, piece.omega, 0.0)
         return out
@@ -250,15 +176,28 @@ class Plan:
     def table(self, ts: float) -> NDArray[np.float64]:
         """The plan sampled every ``ts`` [s] from 0 to its end (and one sample past it): rows (t, x, y, φ, v,
         ω) for the compiled tracking loop."""
-        check_real("ts", ts, low=0.0, low_open=True)
-        n = int(math.ceil(self.duration / ts)) + 2
+        check_real("ts", ts, low=1e-6, high=1.0)
+        rows = self.duration / ts
+        if rows > MAX_TABLE:
+            raise ParameterError(
+                f"plan table: {self.duration:.4g} s at ts = {ts:g} s is {rows:.3g} rows; allowed: at most "
+                f"{MAX_TABLE:.0e} (a plan of at most {MAX_TABLE * ts:.4g} s)"
+            )
+        n = int(math.ceil(rows)) + 2
         t = np.arange(n, dtype=np.float64) * ts
         s = self.sample(t)
         return np.ascontiguousarray(np.column_stack([t, s["x"], s["y"], s["phi"], s["v"], s["omega"]]))
 
     def geometry(self, ds: float = 5e-5, heading: float | None = None) -> Path:
         """The plan's track in the plane as a :class:`~stickslip.control.guidance.Path` (points about ``ds``
-        [m] apart on arcs; turns on the spot add none), with the final ``heading`` [rad] if given."""
+        [m] apart on arcs; turns on the spot add none), with the final ``heading`` [rad] (default: the plan's).
+        """
+        check_real("Plan.geometry ds", ds, low=1e-7, high=1.0)
+        heading = self.heading if heading is None else heading
+        arc_points = sum(abs(p.v) * p.duration / ds for p in self.pieces if p.kind == "arc")
+        if arc_points > MAX_POINTS:
+            raise ParameterError(f"Plan.geometry ds = {ds!r} m gives {arc_points:.3g} points; allowed: at most "
+                                 f"{MAX_POINTS} (a larger ds)")  # fmt: skip
         pts: list[tuple[float, float]] = [self.pieces[0].start[:2]]
         for piece in self.pieces:
             length = abs(piece.v) * piece.duration
@@ -278,8 +217,9 @@ class Plan:
 
 def _fillets(pts: NDArray[np.float64], closed: bool, tolerance: float
              ) -> list[tuple[str, NDArray[np.float64], NDArray[np.float64], float]]:  # fmt: skip
-    """The path cut into straights and corner arcs: (kind, from, to, turn [rad]) with arcs that leave the
-    polyline by at most ``tolerance`` [m] and use at most half of each neighbouring segment."""
+    """The path cut into straights and corner arcs: (kind, from, to, turn [rad]) with arcs that pass within
+    ``tolerance`` [m] of their vertex (so within it of the polyline too) and use at most half of each
+    neighbouring segment; corners sharper than :data:`SHARP` are turns on the spot at the vertex."""
     seg = np.diff(pts, axis=0)
     lengths = np.hypot(seg[:, 0], seg[:, 1])
     theta = np.arctan2(seg[:, 1], seg[:, 0])
@@ -293,9 +233,10 @@ def _fillets(pts: NDArray[np.float64], closed: bool, tolerance: float
         half = 0.5 * abs(d)
         if half < 1e-12:
             continue
-        if abs(d) > math.pi - 1e-6:  # a reversal: no fillet, a turn on the spot
+        if abs(d) > SHARP:  # a sharp corner: a turn on the spot at the vertex (or a change of direction)
             continue
-        r = tolerance / (1.0 - math.cos(half))
+        # the arc's midpoint is r (1 / cos(half) − 1) from the vertex and r (1 − cos(half)) from the segments
+        r = tolerance * math.cos(half) / (1.0 - math.cos(half))
         cut[i] = min(r * math.tan(half), 0.5 * lengths[i - 1], 0.5 * lengths[i])
     out: list[tuple[str, NDArray[np.float64], NDArray[np.float64], float]] = []
     del closed  # a closed path is followed once: no corner where it ends at its start
@@ -310,52 +251,106 @@ def _fillets(pts: NDArray[np.float64], closed: bool, tolerance: float
     return out
 
 
+def _turn_time(caps: Capabilities, d: float) -> tuple[float, float]:
+    """The fastest turn on the spot by ``d`` [rad] modulo 2π: (time [s], the signed angle turned)."""
+    d = _wrap(d)
+    if abs(d) <= 1e-9:
+        return 0.0, 0.0
+    # the shorter way round is not always the faster one: the top yaw rates differ by direction
+    return min((caps.time(0.0, a), a) for a in (d, d - math.copysign(_TWO_PI, d)))
+
+
+def _part_motion(kind: str, a: NDArray[np.float64], b: NDArray[np.float64], dtheta: float) -> tuple[float, float]:
+    """(length along the path [m], turn [rad]) of a straight or an arc part."""
+    chord = float(np.hypot(*(b - a)))
+    if kind == "straight":
+        return chord, 0.0
+    return 0.5 * chord / math.sin(0.5 * abs(dtheta)) * abs(dtheta), dtheta
+
+
+def _tangents(parts: list[tuple[str, NDArray[np.float64], NDArray[np.float64], float]]) -> tuple[float, float]:
+    """The path's first and last tangent headings [rad]."""
+    straights = [p for p in parts if p[0] == "straight"]
+    if not straights:
+        raise ParameterError("plan: the path has no segment longer than 1 nm; allowed: points further apart")
+    first, last = straights[0], straights[-1]
+    return (math.atan2(first[2][1] - first[1][1], first[2][0] - first[1][0]),
+            math.atan2(last[2][1] - last[1][1], last[2][0] - last[1][0]))  # fmt: skip
+
+
+def _directions(parts: list[tuple[str, NDArray[np.float64], NDArray[np.float64], float]], caps: Capabilities,
+                start_heading: float, heading: float | None, allowed: tuple[int, ...], flips: bool
+                ) -> tuple[int, set[int]]:  # fmt: skip
+    """The fastest first direction of travel and the turn parts where it changes (dynamic programming over the
+    direction, +1 or −1: a change at a sharp corner turns the robot by the corner's angle ± π instead)."""
+    inf = math.inf
+    t0, t1 = _tangents(parts)
+    face = {1: 0.0, -1: math.pi}
+    cost = {d: (_turn_time(caps, t0 + face[d] - start_heading)[0] if d in allowed else inf) for d in (1, -1)}
+    back: list[dict[int, bool]] = []
+    for kind, a, b, dtheta in parts:
+        if kind == "turn":
+            keep = {d: cost[d] + _turn_time(caps, dtheta)[0] for d in (1, -1)}
+            swap = {d: cost[-d] + _turn_time(caps, dtheta + math.pi)[0] if flips else inf for d in (1, -1)}
+            back.append({d: swap[d] < keep[d] for d in (1, -1)})
+            cost = {d: min(keep[d], swap[d]) for d in (1, -1)}
+            continue
+        length, turn = _part_motion(kind, a, b, dtheta)
+        cost = {d: cost[d] + caps.time(d * length, turn) for d in (1, -1)}
+        back.append({1: False, -1: False})
+    if heading is not None:
+        cost = {d: cost[d] + _turn_time(caps, heading - (t1 + face[d]))[0] for d in (1, -1)}
+    d = min((1, -1), key=lambda k: cost[k])
+    if not math.isfinite(cost[d]):
+        ways = " or ".join("forwards" if k > 0 else "backwards" for k in allowed)
+        raise ParameterError(f"plan: the robot cannot drive this path {ways} (its rates cannot make one of the "
+                             "path's moves or turns)")  # fmt: skip
+    changes: set[int] = set()
+    for i in range(len(parts) - 1, -1, -1):
+        if back[i][d]:
+            changes.add(i)
+            d = -d
+    return d, changes
+
+
 def _drive(parts: list[tuple[str, NDArray[np.float64], NDArray[np.float64], float]], caps: Capabilities,
-           start_heading: float, heading: float | None, direction: int) -> Plan:  # fmt: skip
-    """The pieces that drive ``parts`` in ``direction`` (+1 forwards, −1 backwards) from ``start_heading``."""
-    first = next(p for p in parts if p[0] == "straight")
+           start_heading: float, heading: float | None, direction: int, changes: set[int]) -> Plan:  # fmt: skip
+    """The pieces that drive ``parts`` from ``start_heading``, first in ``direction`` (+1 forwards, −1
+    backwards), changing it at the turn parts ``changes``."""
+    t0, _ = _tangents(parts)
     x0, y0 = (float(v) for v in parts[0][1])
-    tangent = math.atan2(first[2][1] - first[1][1], first[2][0] - first[1][0])
-    phi = start_heading
     pieces: list[Piece] = []
 
-    def turn_to(target: float, x: float, y: float, phi: float) -> float:
-        d = _wrap(target - phi)
-        # the shorter way round is not always the faster one: the top yaw rates differ by direction
-        options = [(caps.time(0.0, a), a) for a in (d, d - math.copysign(_TWO_PI, d))] if abs(d) > 1e-9 else []
-        if options:
-            t, a = min(options)
-            if not math.isfinite(t):
-                raise ParameterError("plan: the robot cannot turn on the spot (no entry turns it that way)")
-            pieces.append(Piece("turn", (x, y, phi), 0.0, a / t, t))
-            return phi + a
-        return phi
+    def turn_by(d: float, x: float, y: float, phi: float) -> float:
+        t, a = _turn_time(caps, d)
+        if t == 0.0:
+            return phi
+        pieces.append(Piece("turn", (x, y, phi), 0.0, a / t, t))
+        return phi + a
 
-    face = 0.0 if direction > 0 else math.pi
-    phi = turn_to(tangent + face, x0, y0, phi)
-    for kind, a, b, dtheta in parts:
+    phi = turn_by(t0 + (0.0 if direction > 0 else math.pi) - start_heading, x0, y0, start_heading)
+    for i, (kind, a, b, dtheta) in enumerate(parts):
         x, y = float(a[0]), float(a[1])
         if kind == "turn":
-            phi = turn_to(phi + dtheta, x, y, phi)
+            if i in changes:
+                direction = -direction
+                phi = turn_by(dtheta + math.pi, x, y, phi)
+            else:
+                phi = turn_by(dtheta, x, y, phi)
             continue
-        if kind == "straight":
-            length = float(np.hypot(*(b - a)))
-            ds, dphi = direction * length, 0.0
-        else:  # an arc of turn dtheta between tangent points a and b: radius from its chord
-            chord = float(np.hypot(*(b - a)))
-            r = 0.5 * chord / math.sin(0.5 * abs(dtheta))
-            ds, dphi = direction * r * abs(dtheta), dtheta
-        t = caps.time(ds, dphi)
-        if not math.isfinite(t):
-            way = "forwards" if direction > 0 else "backwards"
-            raise ParameterError(f"plan: the robot cannot drive {way} with a turn of {dphi:.3g} rad over "
-                                 f"{abs(ds) * 1e3:.3g} mm")  # fmt: skip
-        pieces.append(Piece(kind, (x, y, phi), ds / t, dphi / t, t))
+        length, dphi = _part_motion(kind, a, b, dtheta)
+        t = caps.time(direction * length, dphi)
+        pieces.append(Piece(kind, (x, y, phi), direction * length / t, dphi / t, t))
         phi += dphi
     if heading is not None:
         x, y, _ = pieces[-1].end
-        turn_to(heading, x, y, phi)
-    return Plan(tuple(pieces), direction)
+        turn_by(heading - phi, x, y, phi)
+    return Plan(tuple(pieces), 1 if pieces and _first_direction(pieces) > 0 else -1, heading=heading)
+
+
+def _first_direction(pieces: list[Piece]) -> int:
+    moving = [p.v for p in pieces if p.v != 0.0]
+    return 1 if not moving or moving[0] > 0 else -1
 
 
 def plan_path(path: Path, caps: Capabilities, *, start_heading: float = 0.0, tolerance: float = 5e-5,
@@ -368,7 +363,8 @@ def plan_path(path: Path, caps: Capabilities, *, start_heading: float = 0.0, tol
         caps: the robot's :class:`Capabilities`.
         start_heading: the robot's heading at the start [rad].
         tolerance: how far the rounded corners may leave the path [m] (> 0).
-        direction: +1 forwards, −1 backwards, None: whichever is faster.
+        direction: +1 forwards all the way, −1 backwards all the way, None: whichever is faster, changing
+            direction at sharp corners where that is faster (a reversal of the path costs no turn at all).
 
     Raises:
         ParameterError: bad arguments, or a path the robot cannot drive.
@@ -382,16 +378,9 @@ def plan_path(path: Path, caps: Capabilities, *, start_heading: float = 0.0, tol
     if direction not in (None, 1, -1):
         raise ParameterError(f"plan_path direction = {direction!r}; allowed: 1, -1 or None")
     parts = _fillets(path.vertices(), path.closed, tolerance)
-    plans = []
-    for d in (1, -1) if direction is None else (direction,):
-        try:
-            plans.append(_drive(parts, caps, start_heading, path.heading, d))
-        except ParameterError:
-            if direction is not None:
-                raise
-    if not plans:
-        raise ParameterError("plan: the robot cannot drive this path forwards or backwards")
-    return min(plans, key=lambda p: p.duration)
+    allowed = (1, -1) if direction is None else (direction,)
+    first, changes = _directions(parts, caps, start_heading, path.heading, allowed, direction is None)
+    return _drive(parts, caps, start_heading, path.heading, first, changes)
 
 
 def _circle_centre(x: float, y: float, phi: float, r: float, side: int) -> tuple[float, float]:
@@ -440,8 +429,13 @@ def plan_goto(x: float, y: float, heading: float, caps: Capabilities, *, start_h
         raise ParameterError("plan_goto goal = (0, 0) is the start; allowed: a goal away from (0, 0)")
     if not isinstance(caps, Capabilities):
         raise ParameterError(f"plan_goto caps must be Capabilities, got {type(caps).__name__}")
-    if not radii or any(not math.isfinite(r) or r < 0.0 for r in radii):
-        raise ParameterError(f"plan_goto radii = {radii!r}; allowed: numbers >= 0 [m]")
+    try:
+        rs = tuple(float(r) for r in np.asarray(radii, dtype=float).ravel())
+    except (TypeError, ValueError):
+        rs = ()
+    if np.ndim(radii) != 1 or not rs or any(not math.isfinite(r) or r < 0.0 for r in rs):
+        raise ParameterError(f"plan_goto radii = {radii!r}; allowed: a sequence of numbers >= 0 [m]")
+    radii = rs
     best: Plan | None = None
     for direction in (1, -1):
         face = 0.0 if direction > 0 else math.pi
@@ -483,7 +477,7 @@ def _goto_plan(caps: Capabilities, r: float, a1: float, straight: float, a2: flo
         pose = pieces[-1].end
     if not pieces:
         return None
-    plan = Plan(tuple(pieces), direction)
+    plan = Plan(tuple(pieces), direction, heading=goal[2])
     ex, ey, ephi = plan.end
     scale = max(1e-3, math.hypot(goal[0], goal[1]))
     if math.hypot(ex - goal[0], ey - goal[1]) > 1e-9 * scale or abs(_wrap(ephi - goal[2])) > 1e-7:

@@ -128,7 +128,7 @@ class Tracker:
         cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
         faces = [np.asarray(self.caps.normals), np.asarray(self.caps.offsets)]
         hull = np.ascontiguousarray(np.column_stack(faces))
-        end_heading = self.plan.end[2] if self.plan.pieces[-1].kind == "turn" else math.nan
+        end_heading = math.nan if self.plan.heading is None else self.plan.heading
         gains = np.array([self.steer_gain, self.speed_floor, reach[0], reach[1], self.lookahead, self.turn_angle,
                           self.stop_gain, self.heading_gain, end_heading, self.pace, self.heading_slack,
                           self.position_slack, self.band], dtype=np.float64)  # fmt: skip

@@ -94,3 +94,15 @@ def test_gain_changes_after_arrival_are_relative_to_the_gains_mean_after_it():
     assert math.isnan(never["gain_jump_after_arrival"]) and math.isnan(never["gains_tv_after_arrival"])
     fixed = loop_metrics(closed_loop_log(e_t=e, Kp_t=np.full_like(T, 100.0)))["rotation"]  # Kd 0 throughout
     assert fixed["gain_jump_after_arrival"] == 0.0
+
+
+def test_the_progress_along_a_path_that_doubles_back_reaches_its_end() -> None:
+    import numpy as np
+
+    from stickslip.control.guidance import Path
+    from stickslip.control.metrics import path_progress
+
+    path = Path(((0.0, 0.0), (0.01, 0.0), (0.0, 0.0)))
+    x = np.r_[np.linspace(0.0, 0.0098, 50), np.linspace(0.0098, 0.0, 50)]  # turns back 0.2 mm short of the vertex
+    s = path_progress(path, x, np.zeros_like(x))
+    assert s[49] < 0.01 and s[-1] > 0.0195

@@ -10,8 +10,9 @@ import pytest
 from scipy.optimize import linprog
 
 from stickslip.common.validation import ParameterError
-from stickslip.control.guidance import polyline_distance, square
-from stickslip.control.planning import Capabilities, _lateral_slice, plan_goto, plan_path
+from stickslip.control.capabilities import _lateral_slice
+from stickslip.control.guidance import Path, polyline_distance, square
+from stickslip.control.planning import Capabilities, Piece, Plan, plan_goto, plan_path
 from stickslip.robot.limits import RobotLimits, turn_drive_turn_time
 
 V, W = 0.007, 0.1  # [m/s], [rad/s]
@@ -129,3 +130,50 @@ def test_a_plan_says_what_it_is() -> None:
     line = plan_path(square(0.01), _diamond(), tolerance=1e-9).describe()
     assert line.startswith("plan: 52.8 s at the robot's rates, forwards: 4 straights, 3 arcs")
     assert "2 turns on the spot" in plan_goto(0.015, 0.01, 0.0, _diamond()).describe()
+
+
+def test_a_path_that_doubles_back_is_driven_back_without_turning() -> None:
+    caps = _diamond(back=0.5 * V)
+    plan = plan_path(Path(((0.0, 0.0), (0.01, 0.0), (0.0, 0.0))), caps)
+    assert plan.reversals == 1 and [p.kind for p in plan.pieces] == ["straight", "straight"]
+    assert plan.duration == pytest.approx(0.01 / V + 0.01 / (0.5 * V))
+    assert "changing direction 1 time" in plan.describe()
+    # all the way forwards it turns round on the spot: slower
+    assert plan_path(Path(((0.0, 0.0), (0.01, 0.0), (0.0, 0.0))), caps, direction=1).duration > plan.duration
+
+
+@pytest.mark.parametrize("turn", [0.3, 1.5, 2.0, 2.5, 3.0, 3.14])
+def test_every_corner_is_passed_within_the_tolerance(turn: float) -> None:
+    pts = ((0.0, 0.0), (0.01, 0.0), (0.01 + 0.01 * math.cos(turn), 0.01 * math.sin(turn)))
+    plan = plan_path(Path(pts), _diamond(), tolerance=5e-5)
+    s = plan.sample(np.linspace(0.0, plan.duration, 40001))
+    assert np.min(np.hypot(s["x"] - 0.01, s["y"])) <= 5e-5 * (1 + 1e-6)
+
+
+def test_a_plan_refuses_what_would_not_fit_or_means_nothing() -> None:
+    caps = _diamond()
+    with pytest.raises(ParameterError, match=r"no segment longer than 1 nm"):
+        plan_path(Path(((0.0, 0.0), (1e-12, 0.0), (1e-12, 1e-12))), caps)
+    long = plan_path(Path(((0.0, 0.0), (1e3, 0.0))), caps)
+    with pytest.raises(ParameterError, match=r"rows; allowed: at most"):
+        long.table(1e-3)
+    with pytest.raises(ParameterError, match=r"Plan.geometry ds"):
+        plan_goto(0.01, 0.01, 0.0, caps, radii=(1e-3,)).geometry(0.0)
+    with pytest.raises(ParameterError, match=r"Plan.sample t"):
+        long.sample(np.zeros((2, 2)))
+    with pytest.raises(ParameterError, match=r"Piece.duration"):
+        Piece("turn", (0.0, 0.0, 0.0), 0.0, 0.1, -5.0)
+    with pytest.raises(ParameterError, match=r"an arc needs"):
+        Piece("arc", (0.0, 0.0, 0.0), 0.001, 0.0, 1.0)
+    with pytest.raises(ParameterError, match=r"Plan.direction"):
+        Plan(long.pieces, True)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError, match=r"radii"):
+        plan_goto(0.01, 0.0, 0.0, caps, radii=0.0)  # type: ignore[arg-type]
+    assert plan_goto(0.01, 0.0, 0.0, caps, radii=np.array([0.0, 1e-3])).duration > 0.0
+    before = long.sample(-1.0)
+    assert before["v"][0] == 0.0 and before["omega"][0] == 0.0
+
+
+def test_a_goto_plan_keeps_its_heading_for_scoring() -> None:
+    plan = plan_goto(0.004, 0.002, 1.0, _diamond())
+    assert plan.heading == 1.0 and plan.geometry().heading == 1.0
