@@ -22,10 +22,11 @@ the lateral demand (the map's small lateral rates) corrects instead.
 the point ``lookahead`` ahead of the robot's projection on the track; with α its bearing in the robot's frame,
 the arc through it has curvature κ = 2 sin α / lookahead, driven at the fastest rates of the robot's hull on
 that curvature (:class:`~stickslip.control.planning.Capabilities`). A carrot more than ``turn_angle`` off the
-heading is turned to on the spot first. At the end of an open path, within 0.2 ``lookahead`` of the end point,
-the robot stops along its heading (what is left across it stays: at 5 mm lookahead about 0.5 mm) and turns
-to the final heading (proportional laws, capped at the top rates). The two loops get zero errors: the law
-drives the robot through the feedforward alone.
+heading is turned to on the spot first. Within 0.2 ``lookahead`` of the end of an open path the two loops take
+over, as the line-of-sight guidance ends a path: the translation loop on the distance along the heading, the
+rotation loop on the bearing to the end point (folded into ±π/2, so the robot may back up), the offset across
+as a lateral demand; within 0.2 mm, the final heading. The two loops get zero errors: the law
+drives the robot through the feedforward alone until the end.
 """
 
 from __future__ import annotations
@@ -49,6 +50,10 @@ PLAN, PURSUIT = 1, 2
 # mem slots: 0 segment reached (pursuit), 1 arrived, 2 lateral demand, 3 feedforward forward, 4 feedforward yaw,
 # 5 samples done
 _N_MEM = 6
+_ARRIVE = 2e-4
+"""Pure pursuit's loops turn to the final heading within this distance of the end point [m]."""
+_END_LATERAL = 5e-4
+"""Cross-track offset [m] at which pure pursuit's end approach asks for the full lateral speed."""
 
 
 @dataclass(frozen=True)
@@ -66,7 +71,7 @@ class Tracker:
         lateral_scale: cross-track error [m] at which the full lateral speed is asked for (0: none).
         lookahead: pure pursuit's carrot distance [m].
         turn_angle: pure pursuit turns on the spot while the carrot is more than this off the heading [rad].
-        stop_gain, heading_gain: pure pursuit's proportional gains at the end [1/s].
+        stop_gain: pure pursuit slows onto the end point at this rate [1/s] (speed ∝ distance).
         pace: plan tracking runs the plan at this fraction of its own speed (≤ 1: room for the loops to correct).
         heading_slack, position_slack: the plan's clock slows linearly with the heading error [rad] and the
             distance to the plan's pose [m], and stops at either of these.
@@ -84,7 +89,6 @@ class Tracker:
     lookahead: float = 5e-3
     turn_angle: float = 0.5 * math.pi
     stop_gain: float = 2.0
-    heading_gain: float = 2.0
     pace: float = 1.0
     heading_slack: float = 0.2
     position_slack: float = 2e-3
@@ -107,7 +111,6 @@ class Tracker:
             "cap",
             "lookahead",
             "stop_gain",
-            "heading_gain",
             "heading_slack",
             "position_slack",
         ):
@@ -130,7 +133,7 @@ class Tracker:
         hull = np.ascontiguousarray(np.column_stack(faces))
         end_heading = math.nan if self.plan.heading is None else self.plan.heading
         gains = np.array([self.steer_gain, self.speed_floor, reach[0], reach[1], self.lookahead, self.turn_angle,
-                          self.stop_gain, self.heading_gain, end_heading, self.pace, self.heading_slack,
+                          self.stop_gain, end_heading, self.pace, self.heading_slack,
                           self.position_slack, self.band], dtype=np.float64)  # fmt: skip
         mem = np.zeros(_N_MEM)
         mem[2] = math.nan
@@ -175,9 +178,9 @@ def _plan_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
     e_a = dx * c + dy * s
     e_c = -dx * s + dy * c
     e_h = wrap(phi_r - phi)
-    band = g.gains[12]  # within this fraction of the slacks the clock runs at full pace
-    late = max(abs(e_h) / g.gains[10], math.hypot(dx, dy) / g.gains[11])
-    rate = g.gains[9] * min(1.0, max(0.0, (1.0 - late) / (1.0 - band)))
+    band = g.gains[11]  # within this fraction of the slacks the clock runs at full pace
+    late = max(abs(e_h) / g.gains[9], math.hypot(dx, dy) / g.gains[10])
+    rate = g.gains[8] * min(1.0, max(0.0, (1.0 - late) / (1.0 - band)))
     g.mem[5] = tau + rate * ts
     v_r = row[4] * rate
     v0 = g.gains[1]
@@ -196,27 +199,32 @@ def _pursuit_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
     total = g.cum[n_seg]
     _, _, s_here = progress(g, px, py)
     g.mem[2] = math.nan
-    v_top, _ = _hull_rates(g.hull, 1.0, 0.0)
     _, w_ccw = _hull_rates(g.hull, 0.0, 1.0)
     _, w_cw = _hull_rates(g.hull, 0.0, -1.0)
     end_x = pts[n_seg, 0]
     end_y = pts[n_seg, 1]
     c = math.cos(phi)
     sn = math.sin(phi)
-    heading = g.gains[8]
+    heading = g.gains[7]
     at_end = s_here + g.lookahead >= total
     if at_end and (g.mem[1] > 0.0 or math.hypot(end_x - px, end_y - py) < 0.2 * g.lookahead):
-        # stop on the end point, then turn to the final heading
+        # the last 0.2 lookahead: the loops take the robot onto the end point (distance along the heading,
+        # bearing folded into ±π/2 so that it may back up), then turn it to the final heading
         g.mem[1] = 1.0
-        along = (end_x - px) * c + (end_y - py) * sn
-        v = max(-v_top, min(v_top, g.gains[6] * along))
-        w = 0.0
-        if not math.isnan(heading):
-            e_h = wrap(heading - phi)
-            w = max(-w_cw, min(w_ccw, g.gains[7] * e_h))
-        g.mem[3] = v / g.gains[2]
-        g.mem[4] = w / g.gains[3]
-        return x_body, phi
+        g.mem[3] = 0.0
+        g.mem[4] = 0.0
+        ex = end_x - px
+        ey = end_y - py
+        dist = math.hypot(ex, ey)
+        along = ex * c + ey * sn
+        g.mem[2] = max(-1.0, min(1.0, (-ex * sn + ey * c) / _END_LATERAL))
+        if dist > _ARRIVE:
+            e_r = wrap(math.atan2(ey, ex) - phi)
+            if abs(e_r) > 0.5 * math.pi:
+                e_r = wrap(e_r - math.pi)
+            return x_body + max(-g.cap, min(g.cap, along)), phi + e_r
+        e_h = 0.0 if math.isnan(heading) else wrap(heading - phi)
+        return x_body + along, phi + e_h
     lx, ly = _point_at(pts, g.cum, min(s_here + g.lookahead, total))
     ex = lx - px
     ey = ly - py

@@ -46,10 +46,9 @@ def test_a_line_and_a_turn_are_followed(caps: Capabilities, law: str) -> None:
     res = _follow(Tracker(plan, caps, law=law, path=path), t_end=math.ceil(plan.duration * 2.0))
     m = path_metrics(res, path, plan.duration)
     assert m["progress"] == pytest.approx(1.0)
-    assert m["final_distance"] < (5e-4 if law == "plan" else 1e-3)  # pursuit stops along its heading
-    assert m["cross_track_rms"] < (3.5e-4 if law == "plan" else 8e-4)  # measured 0.26 and 0.62 mm
-    if law == "plan":
-        assert m["time_over_plan"] < 2.0
+    assert m["final_distance"] < 5e-4
+    assert m["cross_track_rms"] < (3.5e-4 if law == "plan" else 9e-4)  # measured 0.25 and 0.71 mm
+    assert m["time_over_plan"] < 2.0  # measured 1.15 and 1.78
 
 
 def test_plan_tracking_holds_a_goto_pose(caps: Capabilities) -> None:
