@@ -12,15 +12,36 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import xarray as xr
+from numba import njit
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from stickslip.common.validation import ParameterError
 
-__all__ = ["Capabilities"]
+__all__ = ["Capabilities", "gauge"]
+
+
+@njit(cache=True)
+def gauge(hull, ds, dphi):  # type: ignore[no-untyped-def]
+    """The least time [s] to move ``ds`` [m] along the heading while turning ``dphi`` [rad] at constant rates
+    inside the hull whose faces are the rows (a, b, c) of ``hull``, a·f + b·ω ≤ c: max (a ds + b dphi) / c over
+    the faces (inf if the robot cannot move that way; 0 for no move)."""
+    if ds == 0.0 and dphi == 0.0:
+        return 0.0
+    best = 0.0
+    for j in range(hull.shape[0]):
+        lhs = hull[j, 0] * ds + hull[j, 1] * dphi
+        c = hull[j, 2]
+        if c <= 1e-12 * (abs(hull[j, 0]) + abs(hull[j, 1])):  # a face through rest: no motion beyond it
+            if lhs > 1e-15:
+                return math.inf
+            continue
+        best = max(best, lhs / c)
+    return best if best > 0.0 else math.inf
 
 
 def _lateral_slice(f: NDArray[np.float64], lat: NDArray[np.float64], w: NDArray[np.float64]
@@ -109,20 +130,15 @@ class Capabilities:
         offsets = tuple(float(-c) for c in eq[:, 2])
         return cls(normals, offsets)
 
+    @cached_property
+    def hull(self) -> NDArray[np.float64]:
+        """The faces as rows (a, b, c) of a·f + b·ω ≤ c, the array :func:`gauge` and the compiled loop take."""
+        return np.ascontiguousarray(np.column_stack([np.asarray(self.normals), np.asarray(self.offsets)]))
+
     def time(self, ds: float, dphi: float) -> float:
         """The least time [s] to move ``ds`` [m] along the heading (negative: backwards) while turning ``dphi``
-        [rad] at constant rates: the hull's gauge (inf if the robot cannot move that way)."""
-        if ds == 0.0 and dphi == 0.0:
-            return 0.0
-        best = 0.0
-        for (a, b), c in zip(self.normals, self.offsets, strict=True):
-            lhs = a * ds + b * dphi
-            if c <= 1e-12 * (abs(a) + abs(b)):  # a face through rest: no motion beyond it
-                if lhs > 1e-15:
-                    return math.inf
-                continue
-            best = max(best, lhs / c)
-        return best if best > 0.0 else math.inf
+        [rad] at constant rates: the hull's :func:`gauge` (inf if the robot cannot move that way)."""
+        return float(gauge(self.hull, float(ds), float(dphi)))
 
     def rates(self, ds: float, dphi: float) -> tuple[float, float]:
         """The rates (forward [m/s], yaw [rad/s]) of the fastest constant-rate motion by (``ds``, ``dphi``)."""

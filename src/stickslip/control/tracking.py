@@ -39,6 +39,7 @@ from numba import njit
 
 from stickslip.common.validation import ParameterError, check_real
 from stickslip.control.allocation import wrap
+from stickslip.control.capabilities import gauge
 from stickslip.control.guidance import GuidanceBlock, Path, _point_at, progress
 from stickslip.control.planning import Capabilities, Plan
 
@@ -50,6 +51,9 @@ PLAN, PURSUIT = 1, 2
 # mem slots: 0 segment reached (pursuit), 1 arrived, 2 lateral demand, 3 feedforward forward, 4 feedforward yaw,
 # 5 samples done
 _N_MEM = 6
+# slots of a block's gains
+_STEER, _V0, _REACH_F, _REACH_R, _STOP, _END_HEADING, _PACE, _H_SLACK, _P_SLACK, _BAND = range(10)
+_N_GAINS = 10
 _ARRIVE = 2e-4
 """Pure pursuit's loops turn to the final heading within this distance of the end point [m]."""
 _END_LATERAL = 5e-4
@@ -129,35 +133,27 @@ class Tracker:
         geom = self.plan.geometry()
         pts = np.ascontiguousarray(geom.vertices())
         cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(pts, axis=0).T))])
-        faces = [np.asarray(self.caps.normals), np.asarray(self.caps.offsets)]
-        hull = np.ascontiguousarray(np.column_stack(faces))
         end_heading = math.nan if self.plan.heading is None else self.plan.heading
-        gains = np.array([self.steer_gain, self.speed_floor, reach[0], reach[1], self.lookahead, self.turn_angle,
-                          self.stop_gain, end_heading, self.pace, self.heading_slack,
-                          self.position_slack, self.band], dtype=np.float64)  # fmt: skip
+        gains = np.empty(_N_GAINS)
+        gains[_STEER], gains[_V0], gains[_REACH_F], gains[_REACH_R] = self.steer_gain, self.speed_floor, *reach
+        gains[_STOP], gains[_END_HEADING], gains[_PACE] = self.stop_gain, end_heading, self.pace
+        gains[_H_SLACK], gains[_P_SLACK], gains[_BAND] = self.heading_slack, self.position_slack, self.band
         mem = np.zeros(_N_MEM)
         mem[2] = math.nan
         return GuidanceBlock(True, pts, cum, False, float(self.lookahead), math.nan, 0.0, False, float(self.cap),
-                             1.0, float(self.lateral_scale), mem, PLAN if self.law == "plan" else PURSUIT,
-                             self.plan.table(ts), hull, gains)  # fmt: skip
+                             float(self.turn_angle), float(self.lateral_scale), mem,
+                             PLAN if self.law == "plan" else PURSUIT,
+                             self.plan.table(ts), self.caps.hull, gains)  # fmt: skip
 
 
 @njit(cache=True)
 def _hull_rates(hull, ds, dphi):  # type: ignore[no-untyped-def]
-    """The fastest constant rates (forward [m/s], yaw [rad/s]) in the direction (``ds``, ``dphi``) (the gauge of
-    :class:`~stickslip.control.planning.Capabilities`); (0, 0) if none."""
-    best = 0.0
-    for j in range(hull.shape[0]):
-        lhs = hull[j, 0] * ds + hull[j, 1] * dphi
-        c = hull[j, 2]
-        if c <= 1e-12 * (abs(hull[j, 0]) + abs(hull[j, 1])):
-            if lhs > 1e-15:
-                return 0.0, 0.0
-            continue
-        best = max(best, lhs / c)
-    if best <= 0.0:
+    """The fastest constant rates (forward [m/s], yaw [rad/s]) in the direction (``ds``, ``dphi``) on the hull
+    (:func:`~stickslip.control.capabilities.gauge`); (0, 0) if none."""
+    t = gauge(hull, ds, dphi)
+    if t == 0.0 or not math.isfinite(t):
         return 0.0, 0.0
-    return ds / best, dphi / best
+    return ds / t, dphi / t
 
 
 @njit(cache=True)
@@ -178,17 +174,17 @@ def _plan_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
     e_a = dx * c + dy * s
     e_c = -dx * s + dy * c
     e_h = wrap(phi_r - phi)
-    band = g.gains[11]  # within this fraction of the slacks the clock runs at full pace
-    late = max(abs(e_h) / g.gains[9], math.hypot(dx, dy) / g.gains[10])
-    rate = g.gains[8] * min(1.0, max(0.0, (1.0 - late) / (1.0 - band)))
+    band = g.gains[_BAND]  # within this fraction of the slacks the clock runs at full pace
+    late = max(abs(e_h) / g.gains[_H_SLACK], math.hypot(dx, dy) / g.gains[_P_SLACK])
+    rate = g.gains[_PACE] * min(1.0, max(0.0, (1.0 - late) / (1.0 - band)))
     g.mem[5] = tau + rate * ts
     v_r = row[4] * rate
-    v0 = g.gains[1]
+    v0 = g.gains[_V0]
     sigma = v_r / (abs(v_r) + v0)
-    steer = sigma * math.atan(g.gains[0] * e_c / (abs(v_r) + v0))
+    steer = sigma * math.atan(g.gains[_STEER] * e_c / (abs(v_r) + v0))
     g.mem[2] = max(-1.0, min(1.0, e_c / g.lateral)) if g.lateral > 0.0 else math.nan
-    g.mem[3] = v_r / g.gains[2]
-    g.mem[4] = row[5] * rate / g.gains[3]
+    g.mem[3] = v_r / g.gains[_REACH_F]
+    g.mem[4] = row[5] * rate / g.gains[_REACH_R]
     return x_body + max(-g.cap, min(g.cap, e_a)), phi + e_h + steer
 
 
@@ -205,7 +201,7 @@ def _pursuit_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
     end_y = pts[n_seg, 1]
     c = math.cos(phi)
     sn = math.sin(phi)
-    heading = g.gains[7]
+    heading = g.gains[_END_HEADING]
     at_end = s_here + g.lookahead >= total
     if at_end and (g.mem[1] > 0.0 or math.hypot(end_x - px, end_y - py) < 0.2 * g.lookahead):
         # the last 0.2 lookahead: the loops take the robot onto the end point (distance along the heading,
@@ -234,18 +230,18 @@ def _pursuit_law(g, px, py, phi, x_body):  # type: ignore[no-untyped-def]
         g.mem[4] = 0.0
         return x_body, phi
     alpha = wrap(math.atan2(ey, ex) - phi)
-    if abs(alpha) > g.gains[5]:  # the carrot is behind: turn on the spot towards it
+    if abs(alpha) > g.turn:  # the carrot is behind: turn on the spot towards it
         v = 0.0
         w = w_ccw if alpha > 0.0 else -w_cw
     else:
         kappa = 2.0 * math.sin(alpha) / max(dist, 1e-9)
         v, w = _hull_rates(g.hull, 1.0, kappa)
         if at_end:  # slow down onto the end point
-            scale = min(1.0, g.gains[6] * dist / max(v, 1e-12))
+            scale = min(1.0, g.gains[_STOP] * dist / max(v, 1e-12))
             v *= scale
             w *= scale
-    g.mem[3] = v / g.gains[2]
-    g.mem[4] = w / g.gains[3]
+    g.mem[3] = v / g.gains[_REACH_F]
+    g.mem[4] = w / g.gains[_REACH_R]
     return x_body, phi
 
 
