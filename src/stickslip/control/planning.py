@@ -99,11 +99,11 @@ class Piece:
 
 @dataclass(frozen=True)
 class Plan:
-    """A timed plan: consecutive :class:`Piece` s from the start pose; ``direction`` +1 (forwards) or −1."""
+    """A timed plan: consecutive :class:`Piece` s from the start pose; ``direction`` +1 (forwards) or −1, the
+    first direction of travel; ``heading`` the final heading it was asked for [rad] (None: none)."""
 
     pieces: tuple[Piece, ...]
     direction: int = 1
-    note: str = ""
     heading: float | None = None
 
     def __post_init__(self) -> None:
@@ -215,11 +215,12 @@ class Plan:
         return Path(tuple(keep), heading=heading)
 
 
-def _fillets(pts: NDArray[np.float64], closed: bool, tolerance: float
+def _fillets(pts: NDArray[np.float64], tolerance: float
              ) -> list[tuple[str, NDArray[np.float64], NDArray[np.float64], float]]:  # fmt: skip
     """The path cut into straights and corner arcs: (kind, from, to, turn [rad]) with arcs that pass within
     ``tolerance`` [m] of their vertex (so within it of the polyline too) and use at most half of each
-    neighbouring segment; corners sharper than :data:`SHARP` are turns on the spot at the vertex."""
+    neighbouring segment; corners sharper than :data:`SHARP` are turns on the spot at the vertex. A closed path
+    is followed once: there is no corner where it ends at its start."""
     seg = np.diff(pts, axis=0)
     lengths = np.hypot(seg[:, 0], seg[:, 1])
     theta = np.arctan2(seg[:, 1], seg[:, 0])
@@ -239,7 +240,6 @@ def _fillets(pts: NDArray[np.float64], closed: bool, tolerance: float
         r = tolerance * math.cos(half) / (1.0 - math.cos(half))
         cut[i] = min(r * math.tan(half), 0.5 * lengths[i - 1], 0.5 * lengths[i])
     out: list[tuple[str, NDArray[np.float64], NDArray[np.float64], float]] = []
-    del closed  # a closed path is followed once: no corner where it ends at its start
     for i in range(n):
         u = seg[i] / lengths[i]
         a = pts[i] + u * cut[i]
@@ -319,6 +319,7 @@ def _drive(parts: list[tuple[str, NDArray[np.float64], NDArray[np.float64], floa
     backwards), changing it at the turn parts ``changes``."""
     t0, _ = _tangents(parts)
     x0, y0 = (float(v) for v in parts[0][1])
+    first = direction
     pieces: list[Piece] = []
 
     def turn_by(d: float, x: float, y: float, phi: float) -> float:
@@ -345,12 +346,7 @@ def _drive(parts: list[tuple[str, NDArray[np.float64], NDArray[np.float64], floa
     if heading is not None:
         x, y, _ = pieces[-1].end
         turn_by(heading - phi, x, y, phi)
-    return Plan(tuple(pieces), 1 if pieces and _first_direction(pieces) > 0 else -1, heading=heading)
-
-
-def _first_direction(pieces: list[Piece]) -> int:
-    moving = [p.v for p in pieces if p.v != 0.0]
-    return 1 if not moving or moving[0] > 0 else -1
+    return Plan(tuple(pieces), first, heading=heading)
 
 
 def plan_path(path: Path, caps: Capabilities, *, start_heading: float = 0.0, tolerance: float = 5e-5,
@@ -377,7 +373,7 @@ def plan_path(path: Path, caps: Capabilities, *, start_heading: float = 0.0, tol
     check_real("tolerance", tolerance, low=0.0, low_open=True, high=1e-2)
     if direction not in (None, 1, -1):
         raise ParameterError(f"plan_path direction = {direction!r}; allowed: 1, -1 or None")
-    parts = _fillets(path.vertices(), path.closed, tolerance)
+    parts = _fillets(path.vertices(), tolerance)
     allowed = (1, -1) if direction is None else (direction,)
     first, changes = _directions(parts, caps, start_heading, path.heading, allowed, direction is None)
     return _drive(parts, caps, start_heading, path.heading, first, changes)
@@ -443,7 +439,7 @@ def plan_goto(x: float, y: float, heading: float, caps: Capabilities, *, start_h
             for s1 in (1, -1):
                 for s2 in (1, -1):
                     if r == 0.0 and (s1, s2) != (1, 1):
-                        continue  # on the spot the side does not matter: turn_to takes the faster way
+                        continue  # on the spot the side does not matter: _turn_time takes the faster way
                     for a1, straight, a2 in _csc((gx, gy, h + face), r, s1, s2, p0 + face):
                         plan = _goto_plan(caps, r, a1, straight, a2, p0, (gx, gy, h), direction)
                         if plan is not None and (best is None or plan.duration < best.duration):
@@ -461,11 +457,9 @@ def _goto_plan(caps: Capabilities, r: float, a1: float, straight: float, a2: flo
     pose = (0.0, 0.0, phi0)
     for kind, ds, dphi in (("arc", r * abs(a1), a1), ("straight", straight, 0.0), ("arc", r * abs(a2), a2)):
         if r == 0.0 and kind == "arc":
-            d = _wrap(dphi)
-            options = [(caps.time(0.0, a), a) for a in (d, d - math.copysign(_TWO_PI, d))] if d else []
-            if not options:
+            t, dphi = _turn_time(caps, dphi)
+            if dphi == 0.0:
                 continue
-            t, dphi = min(options)
             kind, ds = "turn", 0.0
         else:
             if ds == 0.0 and dphi == 0.0:
