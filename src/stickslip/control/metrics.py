@@ -119,6 +119,14 @@ def tracking_metrics(
     return {name: out[name] for name in METRICS}
 
 
+def _for_good(t: NDArray[np.float64], ok: NDArray[np.bool_]) -> float:
+    """The first time [s] from which ``ok`` holds to the end (0 if always, NaN if not at the end)."""
+    bad = np.flatnonzero(~ok)
+    if bad.size == 0:
+        return 0.0
+    return float(t[bad[-1] + 1]) if bad[-1] + 1 < ok.size else math.nan
+
+
 def _arrival(t: NDArray[np.float64], e: NDArray[np.float64], band: float) -> tuple[float, float]:
     """(IAE after the first sample inside the band, the time from which it stays inside), NaN when never."""
     inside = np.abs(e) <= band
@@ -126,9 +134,7 @@ def _arrival(t: NDArray[np.float64], e: NDArray[np.float64], band: float) -> tup
         return math.nan, math.nan
     first = int(np.argmax(inside))
     iae_after = float(trapezoid(np.abs(e[first:]), t[first:])) if e.size - first > 1 else 0.0
-    outside = np.flatnonzero(~inside)
-    stays = 0.0 if outside.size == 0 else (float(t[outside[-1] + 1]) if outside[-1] + 1 < t.size else math.nan)
-    return iae_after, stays
+    return iae_after, _for_good(t, inside)
 
 
 def arrival_time(t: NDArray[np.float64], e: NDArray[np.float64], band: float) -> float:
@@ -262,14 +268,6 @@ def path_progress(path: Path, x: NDArray[np.float64], y: NDArray[np.float64]) ->
         best_s = max(best_s, s_k)
         out[k] = best_s
     return out
-
-
-def _for_good(t: NDArray[np.float64], ok: NDArray[np.bool_]) -> float:
-    """The first time [s] from which ``ok`` holds to the end (0 if always, NaN if not at the end)."""
-    bad = np.flatnonzero(~ok)
-    if bad.size == 0:
-        return 0.0
-    return float(t[bad[-1] + 1]) if bad[-1] + 1 < ok.size else math.nan
 
 
 def path_metrics(result: ClosedLoopResult, path: Path, plan_time: float | None = None) -> dict[str, float]:
