@@ -77,8 +77,8 @@ def _own(opts: dict[str, Any], name: str, default: float) -> float:
 def _guidance_options(opts: dict[str, Any]) -> _Guidance:
     """The guidance settings among a path scenario's options (defaults: those of :class:`Path`)."""
     return {
-        "lookahead": float(opts.get("lookahead", 0.0)) or 1e-3,  # 0: line of sight's own
-        "lateral_scale": _own(opts, "lateral_scale", 5e-4),
+        "lookahead": float(opts.get("lookahead", 0.0)) or Path.lookahead,  # 0: line of sight's own
+        "lateral_scale": _own(opts, "lateral_scale", Path.lateral_scale),
     }
 
 
@@ -191,6 +191,8 @@ class Scenario:
         describe: what the run follows, in a line printed before it starts (:func:`path_note`), or None.
         fingerprint: what the options name beyond their text (a file's path and hash; the experiment's
             ``fingerprint``), or None.
+        free_route: the path only names its end pose: a plan (:func:`path_guidance`) drives there its own way
+            and the run is scored against the plan's track.
     """
 
     name: str
@@ -209,6 +211,7 @@ class Scenario:
     in_all: bool = True
     describe: Callable[[dict[str, Any]], str] | None = None
     fingerprint: Callable[[dict[str, Any]], dict[str, str]] | None = None
+    free_route: bool = False
 
     @property
     def main_loop(self) -> str:
@@ -260,7 +263,7 @@ SCENARIOS: dict[str, Scenario] = {
             change=lambda p: dataclasses.replace(p, M=1.3 * p.M),
         ),
         Scenario("goto", "drive to a point and a final heading, default (15 mm, 10 mm, 0 rad)", "several paths",
-                 30.0, path=_goto, tune_loop=None),
+                 30.0, path=_goto, tune_loop=None, free_route=True),
         Scenario("square", "follow a square of 10 mm sides at the robot's pace", "several paths", 120.0,
                  path=_square, tune_loop=None),
         Scenario("circle", "follow a circle of radius 10 mm at the robot's pace", "several paths", 150.0,
@@ -294,8 +297,8 @@ def path_guidance(scenario: Scenario, path: Path, opts: dict[str, Any], params: 
                   settings: LoopSettings) -> Path | Tracker:  # fmt: skip
     """What the loop follows for ``scenario``'s ``path`` with options ``opts`` (``guidance``, default "plan"):
     the path itself (line of sight), or a :class:`~stickslip.control.tracking.Tracker` of the plan made on the
-    capabilities of the map the allocation knows (for goto, the fastest plan to the goal pose; the run is then
-    scored against that plan's track)."""
+    capabilities of the map the allocation knows (for a scenario with a ``free_route``, the fastest plan to the
+    path's end pose; the run is then scored against that plan's track)."""
     law = str(opts.get("guidance", "plan"))
     if law not in GUIDANCE:
         raise ParameterError(f"option guidance = {law!r}; allowed: {', '.join(GUIDANCE)}")
@@ -307,12 +310,10 @@ def path_guidance(scenario: Scenario, path: Path, opts: dict[str, Any], params: 
             "phase map and fed forward through it; allowed: allocation = phase, or guidance = los"
         )
     caps = Capabilities.from_map(settings.allocation.resolved_map(params))
-    score: Path | None = None
-    plan: Plan
-    if scenario.name == "goto":
-        x, y, heading = float(opts.get("x", 0.015)), float(opts.get("y", 0.010)), float(opts.get("heading", 0.0))
-        plan = plan_goto(x, y, heading, caps)
-        score = plan.geometry(heading=heading)
+    if scenario.free_route:  # the path names the goal pose; the plan finds its own way there
+        (x, y), heading = path.vertices()[-1], path.heading
+        plan = plan_goto(float(x), float(y), 0.0 if heading is None else heading, caps)
+        score = plan.geometry()
     else:
         plan = plan_path(path, caps)
         score = path
